@@ -1,0 +1,9 @@
+"""QP-based whole-body operational-space control (controller core, MuJoCo validation, CLI)."""
+
+from .controller import Controller, StepResult
+from .formulation import Formulation
+from .robot_data import RobotData
+from .solvers import ProxQPSolver, QpsolversSolver
+
+__all__ = ["Controller", "StepResult", "Formulation", "RobotData", "ProxQPSolver", "QpsolversSolver"]
+__version__ = "0.1.0"

@@ -1,0 +1,234 @@
+"""The whole-body operational-space controller: one QP per tick.
+
+    >>> import robots, tasks, osc
+    >>> panda = robots.load("panda")
+    >>> ee = tasks.FrameTask("panda_hand_tcp", kp=100.0)
+    >>> ctrl = osc.Controller(panda, [ee, tasks.PostureTask(), tasks.TorqueLimit()])
+    >>> tau, res = ctrl.step(panda.q_home, np.zeros(7))
+
+Each :meth:`Controller.step`:
+
+1. checks the inputs (shapes, finite values);
+2. runs one pinocchio pass (:class:`~osc.robot_data.RobotData`);
+3. lets every task and constraint write its rows (:class:`~osc.formulation.Formulation`);
+4. solves the QP (ProxSuite, kept alive and warm-started);
+5. returns ``τ`` and a :class:`StepResult`.
+
+Failure policy: if the solver does not report success, or returns non-finite values, the
+controller returns the *safe hold* torque ``τ = clip(h(q, v) − M(q) K_hold v, −τ_max, τ_max)``
+(gravity and Coriolis compensation plus joint damping ``K_hold`` = 20 1/s, inside the
+URDF effort limits), sets ``result.fallback`` to the reason and ``result.solved = False``.
+It never returns a torque it did not check.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import NamedTuple, Sequence
+
+import numpy as np
+
+from tasks.base import Constraint, Task
+
+from .formulation import Formulation
+from .robot_data import RobotData
+from .solvers import make_solver
+
+__all__ = ["Controller", "StepResult"]
+
+_perf = time.perf_counter
+
+
+class StepResult(NamedTuple):
+    """Everything one tick produced. Times are seconds.
+
+    Attributes:
+        tau: joint torques sent to the actuators (na).
+        qdd: joint accelerations the QP planned (nv).
+        lam: contact wrenches (empty without contacts).
+        task_errors: each task's error (reference − measured) by task name.
+        solved: the QP solver reported success.
+        status: the solver's status string.
+        iterations: solver iterations.
+        fallback: ``None``, or why the safe hold torque was returned instead.
+        t_model, t_assembly, t_solve, t_total: time in the pinocchio pass, in the task
+            rows and QP assembly, in the solver, and in the whole ``step`` call.
+    """
+
+    tau: np.ndarray
+    qdd: np.ndarray
+    lam: np.ndarray
+    task_errors: dict
+    solved: bool
+    status: str
+    iterations: int
+    fallback: str | None
+    t_model: float
+    t_assembly: float
+    t_solve: float
+    t_total: float
+
+
+@dataclass
+class _Stack:
+    tasks: list = field(default_factory=list)
+    constraints: list = field(default_factory=list)
+
+
+class Controller:
+    """QP-based operational-space controller for one robot.
+
+    Args:
+        robot: a :class:`robots.Robot`.
+        tasks: tasks and constraints, in any order (``Task`` instances become costs or hard
+            equalities, ``Constraint`` instances inequalities).
+        dt: control period [s] (used by limits with horizons).
+        solver: ``"proxsuite"`` (default) or a qpsolvers backend name (``"osqp"``, ``"daqp"``,
+            ``"quadprog"``, …) or a solver object.
+        formulation: ``"reduced"`` (τ eliminated, default) or ``"full"`` (x = [q̈, τ]).
+        regularization: ``ε`` of the ``ε ‖x‖²`` term that keeps the Hessian positive definite.
+    """
+
+    HOLD_DAMPING = 20.0  # [1/s] joint damping of the safe hold torque
+
+    def __init__(
+        self,
+        robot,
+        tasks: Sequence[Task | Constraint],
+        *,
+        dt: float = 1e-3,
+        solver="proxsuite",
+        formulation: str = "reduced",
+        regularization: float = 1e-9,
+    ) -> None:
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be finite and > 0 [s], got {dt!r}")
+        self.robot = robot
+        self.dt = float(dt)
+        self.rd = RobotData(robot, dt)
+        self.solver = make_solver(solver)
+        self._mode = formulation
+        self._reg = regularization
+        self.stack = _Stack()
+        names = set()
+        for item in tasks:
+            if isinstance(item, Task):
+                self.stack.tasks.append(item)
+            elif isinstance(item, Constraint):
+                self.stack.constraints.append(item)
+            else:
+                raise TypeError(f"expected tasks.Task or tasks.Constraint, got {type(item).__name__}")
+            if item.name in names:
+                raise ValueError(f"two tasks are named {item.name!r}; give each a unique name")
+            names.add(item.name)
+            item.bind(robot, self.dt)
+        self._tau_max = robot.effort_limit.copy()
+        self._q_shape = (robot.nq,)
+        self._v_shape = (robot.nv,)
+        self._last_tau = np.zeros(robot.na)
+        self.rebuild()
+
+    # ----------------------------------------------------------------- structure
+    @property
+    def tasks(self) -> list[Task]:
+        return list(self.stack.tasks)
+
+    @property
+    def constraints(self) -> list[Constraint]:
+        return list(self.stack.constraints)
+
+    def task(self, name: str) -> Task | Constraint:
+        for item in self.stack.tasks + self.stack.constraints:
+            if item.name == name:
+                return item
+        from robots.robot import close_matches_message
+
+        raise KeyError(close_matches_message("task", name, [t.name for t in self.stack.tasks + self.stack.constraints]))
+
+    def rebuild(self) -> None:
+        """Re-layout the QP (after a task was switched between hard and soft)."""
+        self.formulation = Formulation(self.robot, self.stack.tasks, self.stack.constraints, self._mode, self._reg)
+        self.solver.reset()
+
+    @property
+    def qp_size(self) -> dict:
+        """Variables, equality rows, inequality rows and stacked cost rows of the QP."""
+        return dict(self.formulation.sizes)
+
+    # ----------------------------------------------------------------- tick
+    def _check_state(self, q, v):
+        robot = self.robot
+        if type(q) is not np.ndarray or q.dtype != np.float64:
+            q = np.asarray(q, dtype=float)
+        if type(v) is not np.ndarray or v.dtype != np.float64:
+            v = np.asarray(v, dtype=float)
+        if q.shape != self._q_shape:
+            raise ValueError(f"q must have shape ({robot.nq},) for robot {robot.name!r}, got {q.shape}")
+        if v.shape != self._v_shape:
+            raise ValueError(f"v must have shape ({robot.nv},) for robot {robot.name!r}, got {v.shape}")
+        # one cheap test (a NaN or inf anywhere makes the sum of squares non-finite) ...
+        if not math.isfinite(q @ q + v @ v):
+            # ... and the exact one only on the rare path (overflow of huge finite values passes)
+            bad = [f"q[{i}]={q[i]}" for i in np.flatnonzero(~np.isfinite(q))]
+            bad += [f"v[{i}]={v[i]}" for i in np.flatnonzero(~np.isfinite(v))]
+            if bad:
+                raise ValueError(f"state is not finite: {', '.join(bad)}")
+        return q, v
+
+    def step(self, q, v, sensors=None) -> tuple[np.ndarray, StepResult]:
+        """Compute the joint torques for state ``(q, v)``; see the module docstring."""
+        t0 = _perf()
+        q, v = self._check_state(q, v)
+        rd = self.rd
+        rd.update(q, v, sensors)
+        t1 = _perf()
+        form = self.formulation
+        H, g, A, b, C, l, u = form.assemble(rd)
+        t2 = _perf()
+        sol = self.solver.solve(H, g, A, b, C, l, u)
+        t3 = _perf()
+        fallback = None
+        if sol.solved and math.isfinite(sol.x @ sol.x):
+            qdd, tau, lam = form.extract(sol.x, rd)
+        else:
+            fallback = f"QP not solved (status {sol.status})" if not sol.solved else "QP solution is not finite"
+            qdd, tau, lam = self._safe_hold(rd)
+        errors = {t.name: t.error for t in self.stack.tasks}
+        self._last_tau = tau
+        t4 = _perf()
+        return tau, StepResult(
+            tau=tau,
+            qdd=qdd,
+            lam=lam,
+            task_errors=errors,
+            solved=fallback is None,
+            status=sol.status,
+            iterations=sol.iterations,
+            fallback=fallback,
+            t_model=t1 - t0,
+            t_assembly=t2 - t1,
+            t_solve=t3 - t2,
+            t_total=t4 - t0,
+        )
+
+    def _safe_hold(self, rd):
+        tau = rd.h - rd.M @ (self.HOLD_DAMPING * rd.v)
+        np.clip(tau, -self._tau_max, self._tau_max, out=tau)
+        return np.zeros(self.robot.nv), tau, np.zeros(self.formulation.nlam)
+
+    # ----------------------------------------------------------------- status
+    def status(self) -> str:
+        """One line per task: its error norm and mode (like PlaCo's ``dump_status``)."""
+        lines = [f"{'task':<32} {'mode':<14} {'|error|':>12}"]
+        for t in self.stack.tasks:
+            mode = "hard" if t.hard else f"soft w={t.weight:g}"
+            err = float(np.linalg.norm(t.error)) if np.size(t.error) else 0.0
+            lines.append(f"{t.name:<32} {mode:<14} {err:12.3e}")
+        for c in self.stack.constraints:
+            lines.append(f"{c.name:<32} {'constraint':<14} {'':>12}")
+        return "\n".join(lines)
+
+    def dump_status(self) -> None:
+        print(self.status())

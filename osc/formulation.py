@@ -1,0 +1,193 @@
+"""The QP of one control tick, over ``x = [q̈, τ, λ]``.
+
+Physics (fixed base, fully actuated, ``S = I``)::
+
+    M(q) q̈ + h(q, v) = Sᵀ τ + J_cᵀ λ
+
+Two formulations give the same solution:
+
+``"reduced"`` (default)
+    τ is eliminated with the dynamics, ``τ = M q̈ + h − J_cᵀ λ``, and the QP is solved over
+    ``y = [q̈, λ]``: a task row ``A_q q̈ + A_τ τ + A_λ λ ≈ b`` becomes
+    ``(A_q + A_τ M) q̈ + (A_λ − A_τ J_cᵀ) λ ≈ b − A_τ h``. Smaller QP, no equality rows.
+``"full"``
+    x is kept whole and the dynamics is an equality constraint
+    ``[M  −Sᵀ  −J_cᵀ] x = −h``.
+
+Costs: ``Σ w_i ‖A_i x − b_i‖² + ε ‖x‖²`` assembled as ``H = εI + Σ w_i A_iᵀA_i``,
+``g = −Σ w_i A_iᵀ b_i``; a task that declares ``constant_jacobian`` (posture, limits) has
+its ``w AᵀA`` computed once. Hard tasks become equality rows; constraints inequality rows.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from tasks.base import Constraint, Task
+
+__all__ = ["Formulation", "FORMULATIONS"]
+
+FORMULATIONS = ("reduced", "full")
+
+
+class Formulation:
+    """Preallocated QP matrices filled by the tasks every tick."""
+
+    def __init__(
+        self,
+        robot,
+        tasks: Sequence[Task],
+        constraints: Sequence[Constraint],
+        mode: str = "reduced",
+        regularization: float = 1e-9,
+    ) -> None:
+        if mode not in FORMULATIONS:
+            raise ValueError(f"formulation must be one of {FORMULATIONS}, got {mode!r}")
+        if not (np.isfinite(regularization) and regularization >= 0):
+            raise ValueError(f"regularization must be finite and >= 0, got {regularization!r}")
+        self.mode = mode
+        self.nv, self.na = robot.nv, robot.na
+        self.nlam = 0
+        self.reduced = mode == "reduced"
+        nv, na = self.nv, self.na
+        self.n = nv + self.nlam if self.reduced else nv + na + self.nlam
+        self.q_cols = slice(0, nv)
+        self.tau_cols = slice(nv, nv + na)  # full mode only
+        self.soft = [t for t in tasks if not t.hard]
+        self.hard = [t for t in tasks if t.hard]
+        self.constraints = list(constraints)
+
+        def layout(items):
+            out, r = [], 0
+            for it in items:
+                out.append(slice(r, r + it.dim))
+                r += it.dim
+            return out, r
+
+        self.soft_rows, m_cost = layout(self.soft)
+        self.hard_rows, m_hard = layout(self.hard)
+        self.cons_rows, m_in = layout(self.constraints)
+        m_dyn = 0 if self.reduced else nv
+        self.A = np.zeros((m_dyn + m_hard, self.n))
+        self.b = np.zeros(m_dyn + m_hard)
+        self.C = np.zeros((m_in, self.n))
+        self.l = np.zeros(m_in)
+        self.u = np.zeros(m_in)
+        self.m_dyn = m_dyn
+        self.reg = float(regularization) * np.eye(self.n)
+        self.sizes = {"variables": self.n, "equalities": m_dyn + m_hard, "inequalities": m_in, "cost_rows": m_cost}
+        if not self.reduced:
+            # S = I for fixed-base robots: the dynamics rows are [M  −I] x = −h
+            self.A[:nv, nv:nv + na] = -np.eye(na)
+        self.prepare()
+
+    # ------------------------------------------------------------------ rows
+    def _mapped(self, item, M: np.ndarray, h: np.ndarray):
+        """(A over the QP variables, rhs correction) of ``item``'s current row blocks."""
+        Aq, At = item.A_qdd, item.A_tau
+        if self.reduced:
+            if At is None:
+                return Aq, None
+            return (At @ M if Aq is None else Aq + At @ M), At @ h  # b_reduced = b − A_τ h
+        A = np.zeros((item.dim, self.n))
+        if Aq is not None:
+            A[:, : self.nv] = Aq
+        if At is not None:
+            A[:, self.tau_cols] = At
+        return A, None
+
+    def _is_constant(self, item) -> bool:
+        """Rows whose mapped matrix never changes (e.g. posture, joint limits; τ rows in full mode)."""
+        if not getattr(item, "constant_jacobian", False):
+            return False
+        return not (self.reduced and item.A_tau is not None)
+
+    def prepare(self) -> None:
+        """Precompute the parts of H, g, A and C that come from constant rows (after ``bind``)."""
+        dummy_M = np.zeros((self.nv, self.nv))
+        dummy_h = np.zeros(self.nv)
+        self.H_const = self.reg.copy()
+        self._soft_plan = []
+        for task, rows in zip(self.soft, self.soft_rows):
+            if self._is_constant(task):
+                A, _ = self._mapped(task, dummy_M, dummy_h)
+                self.H_const += task.weight * (A.T @ A)
+                self._soft_plan.append((task, True, -task.weight * A.T))
+            else:
+                self._soft_plan.append((task, False, None))
+        off = self.m_dyn
+        self._hard_plan = []
+        for task, rows in zip(self.hard, self.hard_rows):
+            r = slice(rows.start + off, rows.stop + off)
+            const = self._is_constant(task)
+            if const:
+                self.A[r], _ = self._mapped(task, dummy_M, dummy_h)
+            self._hard_plan.append((task, r, const))
+        self._cons_plan = []
+        for con, rows in zip(self.constraints, self.cons_rows):
+            const = self._is_constant(con)
+            if const:
+                self.C[rows], _ = self._mapped(con, dummy_M, dummy_h)
+            self._cons_plan.append((con, rows, const))
+
+    def assemble(self, rd):
+        """Compute every task and constraint at the state of ``rd``; return the QP data.
+
+        Cost: ``H = εI + Σ w AᵀA``, ``g = −Σ w Aᵀ b``; rows with a constant matrix contribute
+        their precomputed ``w AᵀA`` and only a matrix–vector product to ``g`` per tick.
+        """
+        M, h = rd.M, rd.h
+        H = self.H_const.copy()
+        g = np.zeros(self.n)
+        for task, const, G in self._soft_plan:
+            task.compute(rd)
+            if const:
+                g += G @ task.b
+                continue
+            A, corr = self._mapped(task, M, h)
+            b = task.b if corr is None else task.b - corr
+            Aw = A.T * task.weight
+            H += Aw @ A
+            g -= Aw @ b
+        A_eq, b_eq = self.A, self.b
+        if not self.reduced:
+            A_eq[: self.nv, : self.nv] = M
+            np.negative(h, out=b_eq[: self.nv])
+        for task, r, const in self._hard_plan:
+            task.compute(rd)
+            if const:
+                b_eq[r] = task.b
+                continue
+            A, corr = self._mapped(task, M, h)
+            A_eq[r] = A
+            b_eq[r] = task.b if corr is None else task.b - corr
+        C, l, u = self.C, self.l, self.u
+        for con, rows, const in self._cons_plan:
+            con.compute(rd)
+            if const:
+                l[rows] = con.lower
+                u[rows] = con.upper
+                continue
+            A, corr = self._mapped(con, M, h)
+            C[rows] = A
+            if corr is None:
+                l[rows] = con.lower
+                u[rows] = con.upper
+            else:
+                np.subtract(con.lower, corr, out=l[rows])
+                np.subtract(con.upper, corr, out=u[rows])
+        return H, g, A_eq, b_eq, C, l, u
+
+    # ------------------------------------------------------------------ solution
+    def extract(self, x: np.ndarray, rd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q̈, τ, λ) from the QP solution."""
+        nv = self.nv
+        qdd = x[:nv].copy()
+        lam = np.zeros(self.nlam)
+        if self.reduced:
+            tau = rd.M @ qdd + rd.h
+        else:
+            tau = x[self.tau_cols].copy()
+        return qdd, tau, lam

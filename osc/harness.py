@@ -1,0 +1,198 @@
+"""Closed-loop validation in MuJoCo: the controller drives the simulated robot.
+
+Every control tick (1 kHz by default)::
+
+    q, v  ← MuJoCo (joint encoders: exact qpos / qvel of the robot's joints)
+    hook(t, controller)            (the scenario moves its references)
+    τ     ← controller.step(q, v, sensors)
+    MuJoCo: ctrl ← τ, then ``substeps`` physics steps (zero-order hold)
+
+and one row is logged: time, q, v, τ, q̈ planned, every task's error, the normal force of
+every compliant surface as MuJoCo's contacts measure it, the solver status and the
+per-phase times. :class:`Log` saves to a ``.npz`` that ``numpy.load`` reads.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from typing import Callable
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+__all__ = ["Simulation", "Log", "run_closed_loop"]
+
+
+class Simulation:
+    """A MuJoCo model of ``robot`` (with ``scene``) stepped at ``dt / substeps``.
+
+    Args:
+        robot: a :class:`robots.Robot`.
+        scene: scene objects (:mod:`robots.scene`).
+        dt: control period [s].
+        substeps: physics steps per control tick.
+        q0, v0: initial state (pinocchio convention); default ``robot.q_home`` at rest.
+    """
+
+    def __init__(self, robot, scene=(), *, dt: float = 1e-3, substeps: int = 2, q0=None, v0=None) -> None:
+        if substeps < 1:
+            raise ValueError(f"substeps must be >= 1, got {substeps}")
+        self.robot = robot
+        self.dt = float(dt)
+        self.substeps = int(substeps)
+        self.mj = robot.build_mujoco(scene, timestep=self.dt / self.substeps)
+        self.model = self.mj.model
+        self.data = self.mj.make_data()
+        self.surfaces = [s for s in self.mj.scene if hasattr(s, "normal_force")]
+        self.reset(q0, v0)
+
+    def reset(self, q0=None, v0=None) -> None:
+        mujoco.mj_resetData(self.model, self.data)
+        q0 = self.robot.q_home if q0 is None else np.asarray(q0, dtype=float)
+        self.mj.set_state(self.data, q0, v0)
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.mj.get_state(self.data)
+
+    def apply(self, tau: np.ndarray) -> None:
+        """Hold ``tau`` for one control period."""
+        self.mj.set_torque(self.data, tau)
+        for _ in range(self.substeps):
+            mujoco.mj_step(self.model, self.data)
+
+    def surface_forces(self) -> np.ndarray:
+        """Normal force on each compliant surface [N], positive pushing into it (MuJoCo contacts)."""
+        return np.array([s.normal_force(self.model, self.data) for s in self.surfaces])
+
+    def body_position(self, name: str) -> np.ndarray:
+        return self.data.body(name).xpos.copy()
+
+
+@dataclass
+class Log:
+    """Per-tick record of a closed-loop run (arrays with one row per tick)."""
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    tau: np.ndarray
+    qdd: np.ndarray
+    task_errors: dict[str, np.ndarray]
+    surface_force: np.ndarray
+    solved: np.ndarray
+    iterations: np.ndarray
+    t_model: np.ndarray
+    t_assembly: np.ndarray
+    t_solve: np.ndarray
+    t_total: np.ndarray
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def save(self, path: str) -> None:
+        """Write a ``.npz``; task errors are stored as ``error/<task name>``, extras as ``extra/<name>``."""
+        arrays = {k: getattr(self, k) for k in (
+            "t", "q", "v", "tau", "qdd", "surface_force", "solved", "iterations",
+            "t_model", "t_assembly", "t_solve", "t_total")}
+        arrays.update({f"error/{k}": v for k, v in self.task_errors.items()})
+        arrays.update({f"extra/{k}": v for k, v in self.extra.items()})
+        np.savez_compressed(path, **arrays)
+
+    @classmethod
+    def load(cls, path: str) -> "Log":
+        z = np.load(path)
+        base = {k: z[k] for k in z.files if "/" not in k}
+        errors = {k.split("/", 1)[1]: z[k] for k in z.files if k.startswith("error/")}
+        extra = {k.split("/", 1)[1]: z[k] for k in z.files if k.startswith("extra/")}
+        return cls(task_errors=errors, extra=extra, **base)
+
+    def after(self, t0: float) -> np.ndarray:
+        """Boolean mask of the ticks at or after time ``t0`` [s]."""
+        return self.t >= t0 - 1e-12
+
+
+def run_closed_loop(
+    sim: Simulation,
+    controller,
+    duration: float,
+    *,
+    hook: Callable[[float, object], None] | None = None,
+    sensors: Callable[[Simulation], object] | None = None,
+    record: Callable[[Simulation, object], dict] | None = None,
+    progress: bool = False,
+) -> Log:
+    """Run ``controller`` on ``sim`` for ``duration`` seconds; return the :class:`Log`.
+
+    Args:
+        hook: ``hook(t, controller)`` before each tick (move references, switch tasks).
+        sensors: ``sensors(sim)`` → the ``sensors`` argument of ``controller.step``.
+        record: ``record(sim, result)`` → dict of extra per-tick values to log.
+        progress: show a progress bar on stderr (tqdm).
+    """
+    if not duration > 0:
+        raise ValueError(f"duration must be > 0 [s], got {duration!r}")
+    robot = sim.robot
+    n = int(round(duration / sim.dt))
+    task_names = [t.name for t in controller.tasks]
+    log = Log(
+        t=np.zeros(n), q=np.zeros((n, robot.nq)), v=np.zeros((n, robot.nv)),
+        tau=np.zeros((n, robot.na)), qdd=np.zeros((n, robot.nv)),
+        task_errors={name: np.zeros((n, controller.task(name).dim)) for name in task_names},
+        surface_force=np.zeros((n, len(sim.surfaces))), solved=np.zeros(n, dtype=bool),
+        iterations=np.zeros(n, dtype=int), t_model=np.zeros(n), t_assembly=np.zeros(n),
+        t_solve=np.zeros(n), t_total=np.zeros(n),
+    )
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n, file=sys.stderr, unit="tick", leave=False, mininterval=0.25)
+    t_start = sim.time
+    for k in range(n):
+        t = sim.time - t_start
+        q, v = sim.state()
+        if hook is not None:
+            hook(t, controller)
+        tau, res = controller.step(q, v, sensors(sim) if sensors is not None else None)
+        log.t[k] = t
+        log.q[k] = q
+        log.v[k] = v
+        log.tau[k] = tau
+        log.qdd[k] = res.qdd
+        for name in task_names:
+            log.task_errors[name][k] = res.task_errors[name]
+        log.solved[k] = res.solved
+        log.iterations[k] = res.iterations
+        log.t_model[k] = res.t_model
+        log.t_assembly[k] = res.t_assembly
+        log.t_solve[k] = res.t_solve
+        log.t_total[k] = res.t_total
+        sim.apply(tau)
+        if sim.surfaces:
+            log.surface_force[k] = sim.surface_forces()
+        if record is not None:
+            for key, value in record(sim, res).items():
+                if key not in log.extra:
+                    log.extra[key] = np.zeros((n,) + np.shape(value))
+                log.extra[key][k] = value
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    return log
+
+
+def frame_positions(robot, q_log: np.ndarray, frame: str) -> np.ndarray:
+    """World positions of ``frame`` for each configuration row of ``q_log`` (pinocchio FK)."""
+    model = robot.model
+    data = model.createData()
+    fid = robot.frame_id(frame)
+    out = np.zeros((len(q_log), 3))
+    for k, q in enumerate(q_log):
+        pin.framesForwardKinematics(model, data, q)
+        out[k] = data.oMf[fid].translation
+    return out

@@ -1,0 +1,70 @@
+"""One pinocchio pass per control tick, read by every task.
+
+:meth:`RobotData.update` runs ``pinocchio.computeAllTerms`` (mass matrix ``M``, nonlinear
+effects ``h = C(q, v) v + g(q)``, joint Jacobians, joint placements, velocities and the
+zero-``q̈`` accelerations that give ``J̇ v``). Frame quantities are then read by the
+tasks from that pass (a frame placement is one ``updateFramePlacement``).
+
+Frame conventions (pinocchio's ``LOCAL_WORLD_ALIGNED``): a twist or acceleration of a
+frame is ``[linear; angular]``, expressed in world axes, at the frame's origin. The
+"drift" ``J̇ v`` is the *classical* acceleration of the frame origin when ``q̈ = 0``, so
+that ``p̈ = J_lin q̈ + (J̇ v)_lin`` exactly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+__all__ = ["RobotData"]
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class RobotData:
+    """pinocchio ``Data`` plus the per-tick state, shared by the tasks of one controller."""
+
+    def __init__(self, robot, dt: float) -> None:
+        self.robot = robot
+        self.model = robot.model
+        self.data = self.model.createData()
+        self.dt = float(dt)
+        self.nv = robot.nv
+        self.na = robot.na
+        self.q = robot.q_home.copy()
+        self.v = np.zeros(robot.nv)
+        self.t = 0.0
+        #: latest sensor readings passed to ``Controller.step`` (``None`` if none)
+        self.sensors = None
+        self.M = np.zeros((self.nv, self.nv))
+        self.h = np.zeros(self.nv)
+
+    def update(self, q: np.ndarray, v: np.ndarray, sensors=None) -> None:
+        """The one pinocchio pass of the tick."""
+        model, data = self.model, self.data
+        self.q = q
+        self.v = v
+        self.sensors = sensors
+        pin.computeAllTerms(model, data, q, v)
+        self.M = data.M  # computeAllTerms fills the full symmetric matrix (pinocchio ≥ 3)
+        self.h = data.nle
+
+    # ------------------------------------------------------------- frames
+    def frame_placement(self, frame_id: int) -> pin.SE3:
+        """World placement ``oMf`` of the frame (updated from the joint placements of this tick)."""
+        return pin.updateFramePlacement(self.model, self.data, frame_id)
+
+    def frame_jacobian(self, frame_id: int) -> np.ndarray:
+        """6 × nv Jacobian ``J`` with ``[v; ω] = J v`` in world axes at the frame origin."""
+        J = pin.getFrameJacobian(self.model, self.data, frame_id, _LWA)
+        if self.nv == 1:  # eigenpy returns a 6 × 1 matrix as a flat (6,) array
+            J = J.reshape(6, 1)
+        return J
+
+    def frame_drift(self, frame_id: int) -> np.ndarray:
+        """``J̇ v`` (6): classical acceleration of the frame origin at ``q̈ = 0``, world axes."""
+        return pin.getFrameClassicalAcceleration(self.model, self.data, frame_id, _LWA).vector
+
+    def frame_velocity(self, frame_id: int) -> np.ndarray:
+        """Twist ``[v; ω]`` of the frame, world axes at its origin."""
+        return pin.getFrameVelocity(self.model, self.data, frame_id, _LWA).vector

@@ -1,0 +1,100 @@
+"""``panda-reach``: the Panda's tool tracks a circle with a fixed orientation.
+
+Stack: :class:`~tasks.FrameTask` on ``panda_hand_tcp`` (PD + feedforward on a moving
+reference), :class:`~tasks.PostureTask` with a small weight (the redundancy), and
+:class:`~tasks.TorqueLimit` at the URDF effort limits. The start posture comes from
+inverse kinematics (mink): tool at ``(start_x, start_y, start_z)`` pointing down.
+
+Reference: ``p_r(t) = p_0 + r [0, sin ωt, cos ωt − 1]`` in the world y–z plane
+(through ``p_0`` at ``t = 0``), with its exact velocity and acceleration as feedforward,
+ω = 2π·frequency. The robot starts at rest, so the first ~0.5 s is a transient (the
+reference starts moving at ``r ω``); metrics are taken after ``settle`` seconds.
+
+Metrics (measured by MuJoCo on the tool body): ``pos_rms`` [m] and ``rot_rms`` [rad] of
+the tracking error after ``settle``, ``max_torque_ratio`` = max |τ_i| / effort_i over the run.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+import robots
+import tasks
+from osc.controller import Controller
+from osc.harness import Simulation
+from robots.ik import solve_posture
+
+from .base import Metric, Param, Scenario, Setup, register, rms
+from .common import orientation_errors, tool_recorder
+
+
+def circle_reference(t: float, p0: np.ndarray, radius: float, omega: float):
+    s, c = np.sin(omega * t), np.cos(omega * t)
+    p = p0 + radius * np.array([0.0, s, c - 1.0])
+    v = radius * omega * np.array([0.0, c, -s])
+    a = -radius * omega**2 * np.array([0.0, s, c])
+    return p, v, a
+
+
+@register
+class PandaReach(Scenario):
+    name = "panda-reach"
+    description = "Panda tool tracks a circle (fixed orientation), posture in the redundancy, torque limits"
+    default_duration = 4.0
+    params = {
+        "radius": Param(0.1, "m", "circle radius"),
+        "frequency": Param(0.5, "Hz", "revolutions per second"),
+        "kp": Param(100.0, "1/s^2", "frame task stiffness (position and orientation)"),
+        "kd": Param(20.0, "1/s", "frame task damping"),
+        "weight": Param(1.0, "", "frame task weight"),
+        "posture_kp": Param(10.0, "1/s^2", "posture task stiffness"),
+        "posture_weight": Param(1e-3, "", "posture task weight"),
+        "start_x": Param(0.45, "m", "tool start position x (world)"),
+        "start_y": Param(0.0, "m", "tool start position y"),
+        "start_z": Param(0.45, "m", "tool start position z"),
+        "settle": Param(1.0, "s", "metrics ignore the first `settle` seconds"),
+        "formulation": Param("reduced", "", "QP formulation", ("reduced", "full")),
+        "solver": Param("proxsuite", "", "proxsuite or a qpsolvers backend name"),
+        "dt": Param(1e-3, "s", "control period"),
+        "substeps": Param(2, "", "MuJoCo steps per control tick"),
+    }
+
+    def setup(self, p: dict, duration: float) -> Setup:
+        robot = robots.load("panda")
+        frame = robot.tool_frame
+        start = pin.SE3(np.diag([1.0, -1.0, -1.0]), np.array([p["start_x"], p["start_y"], p["start_z"]]))
+        q0 = solve_posture(robot, frame, start)
+        ee = tasks.FrameTask(frame, kp=p["kp"], kd=p["kd"], weight=p["weight"], name="tool")
+        posture = tasks.PostureTask(kp=p["posture_kp"], weight=p["posture_weight"], reference=q0)
+        ctrl = Controller(robot, [ee, posture, tasks.TorqueLimit()], dt=p["dt"],
+                          formulation=p["formulation"], solver=p["solver"])
+        ee.set_reference(start)
+        omega = 2.0 * np.pi * p["frequency"]
+        p0 = start.translation.copy()
+        # references for every tick, computed once (the planner's job, not the controller's)
+        n = int(round(duration / p["dt"])) + 1
+        refs = [circle_reference(k * p["dt"], p0, p["radius"], omega) for k in range(n)]
+        P, V, A = (np.array([r[i] for r in refs]) for i in range(3))
+        dt = p["dt"]
+
+        def hook(t, _ctrl):
+            k = min(int(round(t / dt)), n - 1)
+            ee.set_position_reference(P[k], V[k], A[k])
+
+        sim = Simulation(robot, [robots.Ground()], dt=dt, substeps=p["substeps"], q0=q0)
+        return Setup(robot, ctrl, sim, hook, tool_recorder(frame),
+                     context={"P": P, "dt": dt, "R_ref": start.rotation.copy()})
+
+    def evaluate(self, st: Setup, log, p: dict) -> dict:
+        k = np.minimum(np.round(log.t / st.context["dt"]).astype(int), len(st.context["P"]) - 1)
+        ref = st.context["P"][k]
+        mask = log.after(p["settle"])
+        pos_err = ref[mask] - log.extra["tool_pos"][mask]
+        rot_err = orientation_errors(log.extra["tool_rot"][mask], st.context["R_ref"])
+        ratio = float(np.max(np.abs(log.tau) / st.robot.effort_limit))
+        return {
+            "pos_rms": Metric(rms(pos_err), 0.0, 2e-3, "abs", "m"),
+            "rot_rms": Metric(rms(rot_err), 0.0, 1e-2, "abs", "rad"),
+            "max_torque_ratio": Metric(ratio, 1.0, 0.0, "le", ""),
+        }

@@ -1,0 +1,151 @@
+"""QP back ends for ``min ½ xᵀ H x + gᵀ x  s.t.  A x = b,  l ≤ C x ≤ u``.
+
+:class:`ProxQPSolver` (default) keeps one ProxSuite dense ``QP`` object alive between
+ticks: the first call (or a change of problem size) runs ``init``; every later call runs
+``update`` with the new matrices and solves warm-started from the previous solution.
+:class:`QpsolversSolver` calls any backend of ``qpsolvers`` by name, for comparison.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+import proxsuite
+
+__all__ = ["QPSolution", "ProxQPSolver", "QpsolversSolver", "make_solver"]
+
+
+class QPSolution(NamedTuple):
+    """Solver output: ``x`` (``None`` unless solved), success flag, status text, iterations."""
+
+    x: np.ndarray | None
+    solved: bool
+    status: str
+    iterations: int
+
+
+class ProxQPSolver:
+    """ProxSuite ``proxqp.dense`` kept alive and warm-started.
+
+    Args:
+        eps_abs: absolute primal/dual residual tolerance.
+        max_iter: iteration cap (the solve reports failure past it).
+        warm_start: start each solve from the previous tick's primal and dual solution.
+    """
+
+    name = "proxsuite"
+
+    def __init__(self, eps_abs: float = 1e-9, max_iter: int = 1000, warm_start: bool = True) -> None:
+        if not (math.isfinite(eps_abs) and eps_abs > 0):
+            raise ValueError(f"eps_abs must be finite and > 0, got {eps_abs!r}")
+        self.eps_abs = float(eps_abs)
+        self.max_iter = int(max_iter)
+        self.warm_start = bool(warm_start)
+        self._qp = None
+        self._dims: tuple[int, int, int] | None = None
+        self._solved_status = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+
+    def reset(self) -> None:
+        """Forget the QP object (next solve re-initialises)."""
+        self._qp = None
+        self._dims = None
+
+    def _make(self, n: int, neq: int, nin: int):
+        qp = proxsuite.proxqp.dense.QP(n, neq, nin)
+        s = qp.settings
+        s.eps_abs = self.eps_abs
+        s.eps_rel = 0.0
+        s.max_iter = self.max_iter
+        s.verbose = False
+        s.compute_timings = False
+        s.initial_guess = (
+            proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            if self.warm_start
+            else proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
+        )
+        return qp
+
+    def solve(self, H, g, A, b, C, l, u) -> QPSolution:
+        qp = self._qp
+        if qp is None or (H.shape[0], A.shape[0], C.shape[0]) != self._dims:
+            n, neq, nin = H.shape[0], A.shape[0], C.shape[0]
+            self._dims = (n, neq, nin)
+            self._args = (neq > 0, nin > 0)
+            qp = self._qp = self._make(n, neq, nin)
+            has_eq, has_in = self._args
+            qp.init(H, g, A if has_eq else None, b if has_eq else None,
+                    C if has_in else None, l if has_in else None, u if has_in else None)
+        else:
+            has_eq, has_in = self._args
+            if has_eq and has_in:
+                qp.update(H, g, A, b, C, l, u)
+            elif has_in:
+                qp.update(H, g, None, None, C, l, u)
+            elif has_eq:
+                qp.update(H, g, A, b)
+            else:
+                qp.update(H, g)
+        qp.solve()
+        res = qp.results
+        info = res.info
+        ok = info.status == self._solved_status
+        return QPSolution(res.x if ok else None, ok, info.status.name, info.iter)
+
+
+class QpsolversSolver:
+    """Any ``qpsolvers`` backend (``osqp``, ``daqp``, ``quadprog``, ``proxqp``, …), solved from scratch.
+
+    ``l ≤ C x ≤ u`` is passed as ``G x ≤ h`` with ``G = [C; −C]`` (infinite sides dropped).
+    """
+
+    def __init__(self, name: str, **options) -> None:
+        import qpsolvers
+
+        if name not in qpsolvers.available_solvers:
+            raise ValueError(
+                f"qpsolvers backend {name!r} is not installed; available: {', '.join(sorted(qpsolvers.available_solvers))}"
+            )
+        self.name = name
+        self.options = options
+        self._qpsolvers = qpsolvers
+
+    def reset(self) -> None:
+        pass
+
+    def solve(self, H, g, A, b, C, l, u) -> QPSolution:
+        G = h = None
+        if C is not None and C.shape[0]:
+            up = np.isfinite(u)
+            lo = np.isfinite(l)
+            G = np.vstack([C[up], -C[lo]])
+            h = np.concatenate([u[up], -l[lo]])
+        Aeq = A if A is not None and A.shape[0] else None
+        beq = b if Aeq is not None else None
+        if self.name in ("osqp", "scs", "clarabel", "piqp"):  # sparse-matrix back ends
+            import scipy.sparse as sp
+
+            H = sp.csc_matrix(H)
+            G = None if G is None else sp.csc_matrix(G)
+            Aeq = None if Aeq is None else sp.csc_matrix(Aeq)
+        problem = self._qpsolvers.Problem(H, g, G, h, Aeq, beq)
+        sol = self._qpsolvers.solve_problem(problem, solver=self.name, **self.options)
+        ok = bool(sol.found) and sol.x is not None and bool(np.all(np.isfinite(sol.x)))
+        iters = -1
+        if isinstance(sol.extras, dict):
+            raw = sol.extras.get("iter", sol.extras.get("iterations"))
+            if np.ndim(raw) == 0 and raw is not None:
+                iters = int(raw)
+        return QPSolution(np.asarray(sol.x) if ok else None, ok, "solved" if ok else "failed", iters)
+
+
+def make_solver(solver) -> ProxQPSolver | QpsolversSolver:
+    """``"proxsuite"`` (default, persistent), ``"qpsolvers:<name>"`` or a bare qpsolvers name, or an instance."""
+    if not isinstance(solver, str):
+        return solver
+    if solver in ("proxsuite", "proxqp-dense"):
+        return ProxQPSolver()
+    if solver.startswith("qpsolvers:"):
+        return QpsolversSolver(solver.split(":", 1)[1])
+    return QpsolversSolver(solver)

@@ -1,0 +1,64 @@
+"""Initial postures by inverse kinematics, with mink.
+
+mink works on the robot's MuJoCo model (the same description as the pinocchio model;
+every URDF link is a MuJoCo body, so any frame name a task uses is available here).
+"""
+
+from __future__ import annotations
+
+import mink
+import numpy as np
+import pinocchio as pin
+
+__all__ = ["solve_posture"]
+
+
+def solve_posture(
+    robot,
+    frame: str,
+    target: pin.SE3,
+    *,
+    q_init: np.ndarray | None = None,
+    posture_cost: float = 1e-3,
+    position_tolerance: float = 1e-5,
+    orientation_tolerance: float = 1e-4,
+    max_iterations: int = 500,
+    dt: float = 0.05,
+) -> np.ndarray:
+    """Joint configuration that puts ``frame`` at ``target`` (world), inside the joint limits.
+
+    Differential IK with mink (frame task + small posture regularisation towards
+    ``q_init`` + configuration limits), integrated until the position error is below
+    ``position_tolerance`` [m] and the orientation error below ``orientation_tolerance``
+    [rad]. Raises ``RuntimeError`` if that is not reached (target out of reach).
+    """
+    robot.frame_id(frame)  # clear error for unknown names
+    model = robot.mj_model
+    q0 = robot.q_home if q_init is None else np.asarray(q_init, dtype=float)
+    config = mink.Configuration(model, q0.copy())
+    task = mink.FrameTask(frame, "body", position_cost=1.0, orientation_cost=1.0, lm_damping=1e-6)
+    task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(target.rotation), target.translation))
+    posture = mink.PostureTask(model, cost=posture_cost)
+    posture.set_target(q0)
+    limits = [mink.ConfigurationLimit(model)]
+    err = np.full(6, np.inf)
+    for _ in range(max_iterations):
+        err = task.compute_error(config)
+        if np.linalg.norm(err[:3]) < position_tolerance and np.linalg.norm(err[3:]) < orientation_tolerance:
+            break
+        vel = mink.solve_ik(config, [task, posture], dt, "proxqp", damping=1e-9, limits=limits)
+        config.integrate_inplace(vel, dt)
+    else:
+        raise RuntimeError(
+            f"IK for frame {frame!r} did not converge in {max_iterations} iterations "
+            f"(position error {np.linalg.norm(err[:3]):.2e} m, orientation error {np.linalg.norm(err[3:]):.2e} rad); "
+            "is the target reachable?"
+        )
+    q = config.q.copy()
+    # the result must agree with pinocchio's kinematics of the same description
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    gap = np.linalg.norm(data.oMf[robot.frame_id(frame)].translation - target.translation)
+    if gap > 10 * position_tolerance:  # pragma: no cover - would mean the two models disagree
+        raise RuntimeError(f"mink and pinocchio disagree on {frame!r} by {gap:.2e} m")
+    return q

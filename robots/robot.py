@@ -1,0 +1,246 @@
+"""One robot description → a pinocchio ``Model`` and a MuJoCo ``MjModel``.
+
+:class:`Robot` holds the geometry-free URDF text, the pinocchio model built from it, and
+builds MuJoCo models from the *same* text with :class:`mujoco.MjSpec`, adding one torque
+(motor) actuator per actuated joint (``ctrl`` = joint torque [N·m] or force [N], range =
+the URDF effort limit), the robot's contact geometry and, on request, a scene.
+
+State vectors: for the fixed-base robots of this module pinocchio's ``q``/``v`` and
+MuJoCo's robot ``qpos``/``qvel`` entries are the same numbers in the same joint order;
+:class:`MujocoRobot` keeps the addresses, so MuJoCo models with extra joints (a spring
+plate of a scene) map correctly.
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass, field
+from typing import Iterable, Sequence
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from .urdf import add_mujoco_compiler_block
+
+__all__ = ["Robot", "MujocoRobot", "ContactSphere", "close_matches_message"]
+
+
+def close_matches_message(kind: str, name: str, candidates: Iterable[str]) -> str:
+    """Error text for an unknown name that lists the closest valid names."""
+    candidates = list(candidates)
+    close = difflib.get_close_matches(name, candidates, n=5, cutoff=0.4)
+    hint = f"; closest: {', '.join(close)}" if close else ""
+    return f"unknown {kind} {name!r}{hint} (there are {len(candidates)} {kind}s; see robot.frame_names())"
+
+
+@dataclass(frozen=True)
+class ContactSphere:
+    """A collision sphere attached to a robot body in MuJoCo.
+
+    ``pos`` is the sphere centre in the body frame [m]. Robot tool frames are defined at
+    the centre of their contact sphere; scenes offset their surfaces by ``radius`` so that
+    contact starts exactly when the tool frame origin reaches the surface position.
+    """
+
+    body: str
+    radius: float
+    pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass
+class MujocoRobot:
+    """A compiled MuJoCo model of a robot (plus scene) and its state-vector mapping.
+
+    Attributes:
+        model: the ``MjModel``.
+        qpos_adr: indices into ``data.qpos`` of pinocchio's ``q`` entries, in order.
+        dof_adr: indices into ``data.qvel`` of pinocchio's ``v`` entries, in order.
+        actuator_ids: MuJoCo actuator index of each actuated joint, in the robot's order.
+        scene: the scene objects that were added (with their MuJoCo ids resolved).
+    """
+
+    robot: "Robot"
+    model: mujoco.MjModel
+    qpos_adr: np.ndarray
+    dof_adr: np.ndarray
+    actuator_ids: np.ndarray
+    scene: list = field(default_factory=list)
+
+    def make_data(self) -> mujoco.MjData:
+        return mujoco.MjData(self.model)
+
+    def get_state(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """(q, v) in pinocchio's convention, read from MuJoCo ``data``."""
+        return data.qpos[self.qpos_adr].copy(), data.qvel[self.dof_adr].copy()
+
+    def set_state(self, data: mujoco.MjData, q: np.ndarray, v: np.ndarray | None = None) -> None:
+        """Write pinocchio ``q`` (and ``v``, default zero) into MuJoCo ``data`` and run ``mj_forward``."""
+        data.qpos[self.qpos_adr] = q
+        data.qvel[self.dof_adr] = 0.0 if v is None else v
+        mujoco.mj_forward(self.model, data)
+
+    def set_torque(self, data: mujoco.MjData, tau: np.ndarray) -> None:
+        """Command joint torques ``tau`` (robot's actuated-joint order) to the motors."""
+        data.ctrl[self.actuator_ids] = tau
+
+
+class Robot:
+    """A robot described once, available to pinocchio and MuJoCo.
+
+    Attributes:
+        name: catalogue name.
+        urdf: the geometry-free URDF text both models are built from.
+        model: pinocchio ``Model`` (fixed base).
+        joint_names: names of the moving joints in pinocchio's order.
+        actuated_joints: names of the actuated joints (all of them for fixed-base robots).
+        selection: ``S`` (na × nv) with ``v_actuated = S v``; ``Sᵀ τ`` is the generalised force.
+        effort_limit, velocity_limit, q_lower, q_upper: from the URDF, per actuated joint / per q.
+        q_home: a default configuration.
+        tool_frame: the frame name scenarios use as end effector.
+        contact_spheres: collision spheres added to the MuJoCo model.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        urdf: str,
+        *,
+        tool_frame: str,
+        q_home: Sequence[float],
+        contact_spheres: Sequence[ContactSphere] = (),
+        description: str = "",
+    ) -> None:
+        self.name = name
+        self.description = description
+        self.urdf = urdf
+        self.model: pin.Model = pin.buildModelFromXML(urdf)
+        model = self.model
+        if model.joints[1].shortname() == "JointModelFreeFlyer":  # pragma: no cover - issue 4
+            raise NotImplementedError("floating-base robots are not supported yet")
+        self.nq, self.nv = model.nq, model.nv
+        self.joint_names: list[str] = [model.names[i] for i in range(1, model.njoints)]
+        for i in range(1, model.njoints):
+            if model.joints[i].nq != 1 or model.joints[i].nv != 1:
+                raise NotImplementedError(
+                    f"joint {model.names[i]!r} of type {model.joints[i].shortname()} is not supported "
+                    "(only 1-DoF revolute and prismatic joints for fixed-base robots)"
+                )
+        self.actuated_joints = list(self.joint_names)
+        self.na = len(self.actuated_joints)
+        self.selection = np.eye(self.na, self.nv)
+        self.effort_limit = np.array(model.effortLimit, dtype=float).copy()
+        self.velocity_limit = np.array(model.velocityLimit, dtype=float).copy()
+        self.q_lower = np.array(model.lowerPositionLimit, dtype=float).copy()
+        self.q_upper = np.array(model.upperPositionLimit, dtype=float).copy()
+        if np.any(self.effort_limit <= 0):
+            raise ValueError(f"robot {name!r}: every actuated joint needs a positive URDF effort limit, got {self.effort_limit}")
+        self.q_home = np.asarray(q_home, dtype=float).copy()
+        if self.q_home.shape != (self.nq,):
+            raise ValueError(f"robot {name!r}: q_home has shape {self.q_home.shape}, expected ({self.nq},)")
+        self.tool_frame = tool_frame
+        self.frame_id(tool_frame)  # validates
+        self.contact_spheres = tuple(contact_spheres)
+        self._mj_model: mujoco.MjModel | None = None
+
+    # ------------------------------------------------------------------ frames
+    def frame_names(self) -> list[str]:
+        return [f.name for f in self.model.frames]
+
+    def frame_id(self, name: str) -> int:
+        """pinocchio frame index of ``name``; ``KeyError`` listing close matches if unknown."""
+        if not isinstance(name, str):
+            raise TypeError(f"frame name must be a str, got {type(name).__name__}")
+        if not self.model.existFrame(name):
+            raise KeyError(close_matches_message("frame", name, self.frame_names()))
+        return self.model.getFrameId(name)
+
+    def joint_index(self, name: str) -> int:
+        """Index of joint ``name`` in ``v`` (and ``q``) of this fixed-base robot."""
+        if name not in self.joint_names:
+            raise KeyError(close_matches_message("joint", name, self.joint_names))
+        return self.joint_names.index(name)
+
+    # ------------------------------------------------------------------ MuJoCo
+    def mujoco_spec(self) -> mujoco.MjSpec:
+        """A fresh ``MjSpec`` of the robot: URDF + motors + contact spheres, nothing else.
+
+        Each call returns a new spec, so scenes added to it never leak into another model.
+        """
+        spec = mujoco.MjSpec.from_string(add_mujoco_compiler_block(self.urdf))
+        spec.option.timestep = 5e-4
+        spec.modelname = self.name
+        for jname, effort in zip(self.actuated_joints, self.effort_limit):
+            act = spec.add_actuator(name=f"{jname}_motor", target=jname, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+            # A pure torque source: force = gain * ctrl with gain 1, no bias.
+            act.gainprm[0] = 1.0
+            act.ctrlrange = [-float(effort), float(effort)]
+            act.ctrllimited = True
+        for k, sph in enumerate(self.contact_spheres):
+            body = spec.body(sph.body)
+            if body is None:
+                raise KeyError(f"contact sphere body {sph.body!r} is not a body of the MuJoCo model")
+            body.add_geom(
+                name=f"contact_sphere_{k}",
+                type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                size=[sph.radius, 0.0, 0.0],
+                pos=list(sph.pos),
+                mass=0.0,
+                density=0.0,
+                rgba=[0.9, 0.4, 0.1, 1.0],
+            )
+        return spec
+
+    def build_mujoco(self, scene: Sequence = (), timestep: float = 5e-4) -> MujocoRobot:
+        """Compile the robot with the given scene objects (see :mod:`robots.scene`).
+
+        ``timestep`` is MuJoCo's integration step [s]; the default 0.5 ms (two physics steps
+        per 1 kHz control tick) resolves the stiff tool–surface contacts of the scenes.
+        """
+        if not timestep > 0:
+            raise ValueError(f"timestep must be positive [s], got {timestep!r}")
+        spec = self.mujoco_spec()
+        spec.option.timestep = float(timestep)
+        added = [obj.add_to(spec, self) for obj in scene]
+        model = spec.compile()
+        return self._bind(model, added)
+
+    def _bind(self, model: mujoco.MjModel, scene: list) -> MujocoRobot:
+        qpos_adr, dof_adr, act_ids = [], [], []
+        for jname in self.joint_names:
+            jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, jname)
+            if jid < 0:
+                raise RuntimeError(f"joint {jname!r} is missing from the MuJoCo model")
+            qpos_adr.append(model.jnt_qposadr[jid])
+            dof_adr.append(model.jnt_dofadr[jid])
+        for jname in self.actuated_joints:
+            act_ids.append(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{jname}_motor"))
+        if np.any(np.diff(dof_adr) <= 0):  # pragma: no cover - defensive
+            raise RuntimeError("MuJoCo and pinocchio joint orders differ")
+        for obj in scene:
+            if hasattr(obj, "resolve"):
+                obj.resolve(model)
+        return MujocoRobot(
+            robot=self,
+            model=model,
+            qpos_adr=np.array(qpos_adr, dtype=int),
+            dof_adr=np.array(dof_adr, dtype=int),
+            actuator_ids=np.array(act_ids, dtype=int),
+            scene=scene,
+        )
+
+    @property
+    def mj_model(self) -> mujoco.MjModel:
+        """The robot alone in MuJoCo (no scene), compiled once and cached."""
+        if self._mj_model is None:
+            self._mj_model = self.build_mujoco().model
+        return self._mj_model
+
+    def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
+        """Uniform sample inside the joint limits (finite limits only)."""
+        lo = np.maximum(self.q_lower, -np.pi)
+        hi = np.minimum(self.q_upper, np.pi)
+        return rng.uniform(lo, hi)
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, na={self.na}, tool_frame={self.tool_frame!r})"

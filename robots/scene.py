@@ -1,0 +1,224 @@
+"""Scene objects added to a robot's MuJoCo model: ground and compliant surfaces.
+
+A compliant surface is a rigid plate on a spring joint: the plate slides along the
+surface normal ``n`` with joint stiffness ``k_e`` [N/m] and damping ``d_e`` [N·s/m], and
+is gravity-compensated so that it rests exactly at its nominal position. The contact
+between the robot's tool sphere and the plate is made very stiff (penetration of
+micrometres), so the contact force obeys the environment model of the seeds
+
+    f = k_e · (x − x_e)        (static),  with  x − x_e = n · (p_e − p_tool) ≥ 0,
+
+where ``p_tool`` is the tool frame origin (the centre of the robot's contact sphere),
+``p_e`` the surface's nominal point and ``f`` the normal force the robot applies to the
+surface, **positive when pushing into the surface**. The plate face is set back by the
+tool-sphere radius so that contact begins exactly when ``n · (p_e − p_tool) = 0``. The
+law is measured in ``tests/test_scene.py``, not assumed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+__all__ = ["Ground", "CompliantSurface", "table", "wall", "slanted_plane", "quat_from_normal"]
+
+
+def quat_from_normal(normal: np.ndarray, spin: float = 0.0) -> np.ndarray:
+    """Unit quaternion (w, x, y, z) rotating the z axis onto ``normal``, then ``spin`` [rad] about it."""
+    n = np.asarray(normal, dtype=float)
+    norm = np.linalg.norm(n)
+    if not np.isfinite(norm) or norm < 1e-12:
+        raise ValueError(f"surface normal must be a non-zero finite 3-vector, got {normal!r}")
+    n = n / norm
+    z = np.array([0.0, 0.0, 1.0])
+    c = float(np.dot(z, n))
+    axis = np.cross(z, n)
+    s = np.linalg.norm(axis)
+    if s < 1e-12:
+        q = np.array([1.0, 0.0, 0.0, 0.0]) if c > 0 else np.array([0.0, 1.0, 0.0, 0.0])
+    else:
+        angle = np.arctan2(s, c)
+        axis = axis / s
+        q = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
+    if spin:
+        qs = np.array([np.cos(spin / 2), 0.0, 0.0, np.sin(spin / 2)])
+        q = _quat_mul(q, qs)
+    return q
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array([
+        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+    ])
+
+
+@dataclass
+class Ground:
+    """A horizontal plane at ``z = height`` (visual reference; robots here are fixed-base)."""
+
+    height: float = 0.0
+    name: str = "ground"
+
+    def add_to(self, spec: mujoco.MjSpec, robot) -> "Ground":
+        spec.worldbody.add_geom(
+            name=self.name,
+            type=mujoco.mjtGeom.mjGEOM_PLANE,
+            size=[5.0, 5.0, 0.1],
+            pos=[0.0, 0.0, self.height],
+            rgba=[0.8, 0.85, 0.8, 1.0],
+        )
+        return self
+
+
+@dataclass
+class CompliantSurface:
+    """A flat surface of known stiffness, placed at a given pose.
+
+    Args:
+        position: a point ``p_e`` of the surface at rest, world frame [m].
+        normal: outward normal ``n`` (pointing from the surface towards the robot), world frame.
+        stiffness: environment stiffness ``k_e`` along ``n`` [N/m], > 0.
+        damping: environment damping ``d_e`` along ``n`` [N·s/m], ≥ 0.
+        size: half-extents of the face in its own x and y [m].
+        friction: Coulomb friction coefficient of the face; 0 gives a frictionless contact.
+        tool_radius: radius of the robot's contact sphere [m]; ``None`` takes the robot's first.
+        mass: plate mass [kg]; ``None`` picks ``max(0.005, k_e (4 Δt)², 4 d_e Δt)`` for the
+            simulation step ``Δt``, which keeps the plate's own spring mode (ω Δt ≤ 1/4) and its
+            damping (d_e Δt / m ≤ 1/4) well inside what the integrator resolves. With the default
+            Δt = 0.5 ms that is 5 g for k_e ≤ 1.25e3 N/m and 0.4 kg for k_e = 1e5 N/m; the plate
+            mass adds to the robot's inertia while in contact (scenarios account for it).
+        contact_impedance: MuJoCo ``solimp`` impedance of the tool–plate contact, in (0, 1);
+            closer to 1 is harder (less penetration).
+    """
+
+    position: tuple[float, float, float]
+    normal: tuple[float, float, float]
+    stiffness: float
+    damping: float = 0.0
+    size: tuple[float, float] = (0.3, 0.3)
+    friction: float = 0.0
+    tool_radius: float | None = None
+    mass: float | None = None
+    spin: float = 0.0
+    thickness: float = 0.02
+    contact_impedance: float = 0.999
+    name: str = "surface"
+    # resolved after compilation
+    joint_qpos_adr: int = field(default=-1, init=False)
+    joint_dof_adr: int = field(default=-1, init=False)
+    geom_id: int = field(default=-1, init=False)
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.stiffness) and self.stiffness > 0):
+            raise ValueError(f"CompliantSurface stiffness must be finite and > 0 [N/m], got {self.stiffness!r}")
+        if not (0.0 < self.contact_impedance < 1.0):
+            raise ValueError(f"CompliantSurface contact_impedance must be in (0, 1), got {self.contact_impedance!r}")
+        if not (np.isfinite(self.damping) and self.damping >= 0):
+            raise ValueError(f"CompliantSurface damping must be finite and >= 0 [N·s/m], got {self.damping!r}")
+        if not (np.isfinite(self.friction) and self.friction >= 0):
+            raise ValueError(f"CompliantSurface friction must be >= 0, got {self.friction!r}")
+        n = np.asarray(self.normal, dtype=float)
+        self.unit_normal = n / np.linalg.norm(n) if np.linalg.norm(n) > 0 else n
+        quat_from_normal(n)  # validates
+
+    def plate_mass_for(self, timestep: float) -> float:
+        if self.mass is not None:
+            return float(self.mass)
+        return max(0.005, self.stiffness * (4.0 * timestep) ** 2, 4.0 * self.damping * timestep)
+
+    def add_to(self, spec: mujoco.MjSpec, robot) -> "CompliantSurface":
+        radius = self.tool_radius
+        if radius is None:
+            radius = robot.contact_spheres[0].radius if robot.contact_spheres else 0.0
+        self.tool_radius = float(radius)
+        self.plate_mass = self.plate_mass_for(spec.option.timestep)
+        quat = quat_from_normal(np.asarray(self.normal, dtype=float), self.spin)
+        body = spec.worldbody.add_body(name=self.name, pos=list(map(float, self.position)), quat=list(quat))
+        body.gravcomp = 1.0
+        body.add_joint(
+            name=f"{self.name}_spring",
+            type=mujoco.mjtJoint.mjJNT_SLIDE,
+            axis=[0.0, 0.0, 1.0],
+            stiffness=float(self.stiffness),
+            damping=float(self.damping),
+            springref=0.0,
+        )
+        geom = body.add_geom(
+            name=f"{self.name}_face",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[self.size[0], self.size[1], self.thickness / 2],
+            pos=[0.0, 0.0, -self.tool_radius - self.thickness / 2],
+            mass=self.plate_mass,
+            rgba=[0.3, 0.5, 0.8, 0.6],
+        )
+        # A nearly hard contact: the shortest stable time constant (2 steps), critically damped,
+        # and an impedance of 0.999, so that the static penetration is (1 - d)/d · a0 / k ≈ µm.
+        # priority makes these parameters (not the tool geom's) govern the contact.
+        geom.solref = [2.0 * float(spec.option.timestep), 1.0]
+        geom.solimp = [self.contact_impedance, self.contact_impedance, 0.001, 0.5, 2.0]
+        geom.priority = 1
+        if self.friction > 0:
+            geom.condim = 3
+            geom.friction = [float(self.friction), 0.005, 0.0001]
+        else:
+            geom.condim = 1
+        return self
+
+    def resolve(self, model: mujoco.MjModel) -> None:
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{self.name}_spring")
+        self.joint_qpos_adr = int(model.jnt_qposadr[jid])
+        self.joint_dof_adr = int(model.jnt_dofadr[jid])
+        self.geom_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{self.name}_face")
+
+    # ----------------------------------------------------------- measurements
+    def penetration(self, tool_position: np.ndarray) -> float:
+        """``x − x_e = n · (p_e − p_tool)``: how far the tool frame is past the rest surface [m]."""
+        return float(np.dot(self.unit_normal, np.asarray(self.position) - tool_position))
+
+    def plate_displacement(self, data: mujoco.MjData) -> float:
+        """How far the plate has been pushed in from rest along ``−n`` [m] (≥ 0 when pushed)."""
+        return -float(data.qpos[self.joint_qpos_adr])
+
+    def contact_force(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+        """Total force the robot applies to this surface, world frame [N] (MuJoCo's contacts)."""
+        total = np.zeros(3)
+        buf = np.zeros(6)
+        for i in range(data.ncon):
+            con = data.contact[i]
+            if con.geom1 == self.geom_id or con.geom2 == self.geom_id:
+                mujoco.mj_contactForce(model, data, i, buf)
+                # buf is the force of geom1 on geom2, in the contact frame (rows of con.frame).
+                f_world = con.frame.reshape(3, 3).T @ buf[:3]
+                total += f_world if con.geom2 == self.geom_id else -f_world
+        return total
+
+    def normal_force(self, model: mujoco.MjModel, data: mujoco.MjData) -> float:
+        """Normal force the robot applies to the surface [N], positive pushing into it."""
+        return float(-np.dot(self.unit_normal, self.contact_force(model, data)))
+
+
+def table(height: float, center: tuple[float, float] = (0.5, 0.0), stiffness: float = 1e4, **kw) -> CompliantSurface:
+    """A horizontal compliant table top at ``z = height`` with upward normal."""
+    return CompliantSurface(position=(center[0], center[1], height), normal=(0.0, 0.0, 1.0), stiffness=stiffness, **kw)
+
+
+def wall(x: float, stiffness: float = 1e4, y: float = 0.0, z: float = 0.0, **kw) -> CompliantSurface:
+    """A vertical wall at world ``x = x`` facing −x (the robot pushes it along +x)."""
+    return CompliantSurface(position=(x, y, z), normal=(-1.0, 0.0, 0.0), stiffness=stiffness, **kw)
+
+
+def slanted_plane(position, angle: float, stiffness: float = 1e3, **kw) -> CompliantSurface:
+    """A plane whose outward normal lies in the world x–z plane, ``angle`` [rad] from −x towards +z.
+
+    ``angle = 0`` is a wall facing −x, ``angle = π/2`` a table; ``angle = π/4`` is seed 001's
+    45° surface for the Cartesian robot (normal force along ``u = (x − z)/√2``).
+    """
+    normal = (-np.cos(angle), 0.0, np.sin(angle))
+    return CompliantSurface(position=tuple(position), normal=normal, stiffness=stiffness, **kw)

@@ -1,0 +1,96 @@
+"""URDF text utilities shared by every robot builder.
+
+The pinocchio model and the MuJoCo model of a robot are both built from *one* URDF
+string produced here, so that they cannot disagree on inertias, joint order or limits.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import os
+import re
+from functools import lru_cache
+
+__all__ = [
+    "example_robot_data_dir",
+    "read_example_robot_urdf",
+    "strip_geometry",
+    "lock_joints",
+    "add_mujoco_compiler_block",
+]
+
+
+@lru_cache(maxsize=1)
+def example_robot_data_dir() -> str:
+    """Directory holding the ``robots/`` tree of the installed example-robot-data.
+
+    example-robot-data ≥ 5 is distributed as a cmeel wheel without a Python module; its
+    files live under ``<site-packages>/cmeel.prefix/share/example-robot-data/robots``.
+    """
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError as exc:  # pragma: no cover - install error
+        raise RuntimeError(
+            "the package 'example-robot-data' is not installed; "
+            "install it with `pip install example-robot-data`"
+        ) from exc
+    path = str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots"))
+    if not os.path.isdir(path):  # pragma: no cover - broken install
+        raise RuntimeError(f"example-robot-data is installed but {path!r} does not exist")
+    return path
+
+
+def read_example_robot_urdf(relative_path: str) -> str:
+    """Return the text of ``robots/<relative_path>`` from example-robot-data."""
+    path = os.path.join(example_robot_data_dir(), relative_path)
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"example-robot-data has no file {relative_path!r} (looked at {path})")
+    with open(path, encoding="utf-8") as f:
+        return f.read()
+
+
+def strip_geometry(urdf: str) -> str:
+    """Remove every ``<visual>`` and ``<collision>`` element.
+
+    Dynamics only depend on ``<inertial>``; the collision geometry the simulation needs
+    (tool spheres, feet) is added explicitly in MuJoCo so that it matches the contact
+    model of the controller.
+    """
+    urdf = re.sub(r"<visual\b.*?</visual>", "", urdf, flags=re.S)
+    return re.sub(r"<collision\b.*?</collision>", "", urdf, flags=re.S)
+
+
+def lock_joints(urdf: str, joint_names: list[str]) -> str:
+    """Turn the named joints into ``fixed`` joints (welded at their zero position).
+
+    The child link's inertia stays in the model, rigidly attached to the parent; any
+    ``<mimic>`` tag (meaningless on a fixed joint) is removed.
+    """
+    for name in joint_names:
+        urdf, count = re.subn(
+            r'(<joint\s+name="%s"\s+type=")(?:prismatic|revolute|continuous)(")' % re.escape(name),
+            r"\1fixed\2",
+            urdf,
+        )
+        if count != 1:
+            raise ValueError(f"joint {name!r} to lock was found {count} times in the URDF (expected once)")
+    return re.sub(r"<mimic[^>]*/>", "", urdf)
+
+
+def add_mujoco_compiler_block(urdf: str) -> str:
+    """Append the ``<mujoco><compiler/></mujoco>`` extension MuJoCo's URDF parser reads.
+
+    ``fusestatic="false"`` keeps one MuJoCo body per URDF link (so every frame a task may
+    name, e.g. ``panda_hand_tcp``, exists in both models); ``balanceinertia`` stays off so
+    the inertias are exactly the URDF's.
+    """
+    block = (
+        '<mujoco><compiler fusestatic="false" discardvisual="true" '
+        'balanceinertia="false" strippath="false"/></mujoco>'
+    )
+    if "<mujoco>" in urdf:
+        return urdf
+    idx = urdf.rfind("</robot>")
+    if idx < 0:
+        raise ValueError("URDF text has no closing </robot> tag")
+    return urdf[:idx] + block + urdf[idx:]

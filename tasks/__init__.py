@@ -1,0 +1,18 @@
+"""Task families, one per module: each writes rows of the QP over ``x = [q̈, τ, λ]``."""
+
+from .base import Constraint, Task
+from .frame import FrameTask, OrientationTask, PositionTask
+from .limits import JointPositionLimit, JointVelocityLimit, TorqueLimit
+from .posture import PostureTask
+
+__all__ = [
+    "Task",
+    "Constraint",
+    "FrameTask",
+    "PositionTask",
+    "OrientationTask",
+    "PostureTask",
+    "JointPositionLimit",
+    "JointVelocityLimit",
+    "TorqueLimit",
+]

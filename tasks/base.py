@@ -1,0 +1,143 @@
+"""The small interface every task and constraint implements.
+
+Decision variables of the QP (see :mod:`osc.formulation`)::
+
+    x = [ q̈ (nv) ,  τ (na) ,  λ (nλ) ]
+
+A :class:`Task` writes ``dim`` rows ``A x ≈ b`` as three blocks (``A_qdd``, ``A_tau``,
+``A_lam``; a block left ``None`` is zero) and is used either as a weighted cost
+``weight · ‖A x − b‖²`` or, with ``hard=True``, as an equality constraint ``A x = b``.
+A :class:`Constraint` writes ``lower ≤ A x ≤ upper`` the same way. Tasks know nothing about
+the solver and the formulation knows nothing about any particular task.
+
+Gains: proportional ``kp`` [1/s²] and derivative ``kd`` [1/s] act on the task error ``e``
+(reference minus measured) as ``ẍ* = ẍ_ref + kp e + kd ė``; ``kd`` defaults to the critical
+value ``2 √kp``. Both may be scalars or one value per row and may change at any time.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from osc.robot_data import RobotData
+    from robots import Robot
+
+__all__ = ["Task", "Constraint", "check_gain", "check_vector"]
+
+
+def check_vector(name: str, value, size: int, *, finite: bool = True) -> np.ndarray:
+    """``value`` as a new float array of shape ``(size,)``, or a ``ValueError`` that names it.
+
+    Called on every reference update, so the common case (a float64 array of the right
+    shape) costs two cheap tests: the shape and ``isfinite(v·v)``.
+    """
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
+        arr = value.copy()
+    else:
+        arr = np.array(value, dtype=float)
+        if arr.shape != (size,):
+            raise ValueError(f"{name} must have shape ({size},), got {arr.shape}")
+    if finite and not math.isfinite(arr @ arr) and not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr}")
+    return arr
+
+
+def check_gain(name: str, value, size: int, *, positive: bool = False) -> np.ndarray:
+    """A gain given as a scalar or per-row vector, broadcast to ``(size,)``; finite and ≥ 0 (or > 0)."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(size, float(arr))
+    if arr.shape != (size,):
+        raise ValueError(f"{name} must be a scalar or have shape ({size},), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr}")
+    if positive and np.any(arr <= 0):
+        raise ValueError(f"{name} must be > 0, got {arr}")
+    if np.any(arr < 0):
+        raise ValueError(f"{name} must be >= 0, got {arr}")
+    return arr
+
+
+class _Rows:
+    """Storage shared by tasks and constraints: the three column blocks of the rows."""
+
+    dim: int = 0
+    name: str = ""
+
+    #: ``dim × nv`` block on q̈ (or ``None``)
+    A_qdd: np.ndarray | None = None
+    #: ``dim × na`` block on τ (or ``None``)
+    A_tau: np.ndarray | None = None
+    #: ``dim × nλ`` block on λ (or ``None``)
+    A_lam: np.ndarray | None = None
+    #: True if the blocks set in ``bind`` never change (the formulation then precomputes them)
+    constant_jacobian: bool = False
+
+    def bind(self, robot: "Robot", dt: float) -> None:
+        """Resolve names against ``robot`` and allocate arrays; called once by the controller."""
+        raise NotImplementedError
+
+    def compute(self, rd: "RobotData") -> None:
+        """Fill the rows for the state held by ``rd`` (one pinocchio pass, shared by every task)."""
+        raise NotImplementedError
+
+
+class Task(_Rows):
+    """Rows ``A x ≈ b``: a weighted cost, or an equality constraint when ``hard``.
+
+    Subclasses set ``dim``, fill ``A_*`` and ``b`` in :meth:`compute`, and keep the current
+    task-space error in ``error`` (reference − measured, the task's own units).
+    """
+
+    def __init__(self, name: str, weight: float = 1.0, hard: bool = False) -> None:
+        self.name = name
+        self.weight = weight
+        self.hard = bool(hard)
+        self.b: np.ndarray = np.zeros(0)
+        self.error: np.ndarray = np.zeros(0)
+
+    @property
+    def weight(self) -> float:
+        """Cost weight ``w`` of ``w ‖A x − b‖²`` (ignored when ``hard``); finite and > 0."""
+        return self._weight
+
+    @weight.setter
+    def weight(self, value: float) -> None:
+        value = float(value)
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"task {self.name!r}: weight must be finite and > 0, got {value!r}")
+        self._weight = value
+        self.sqrt_weight = math.sqrt(value)
+
+    def configure(self, mode: str, weight: float | None = None) -> "Task":
+        """PlaCo-style switch: ``configure("hard")`` or ``configure("soft", 10.0)``.
+
+        Changing between hard and soft changes the QP's structure: call it before
+        :class:`~osc.Controller` is built, or call ``controller.rebuild()`` afterwards.
+        """
+        if mode not in ("hard", "soft"):
+            raise ValueError(f"task {self.name!r}: mode must be 'hard' or 'soft', got {mode!r}")
+        self.hard = mode == "hard"
+        if weight is not None:
+            self.weight = weight
+        return self
+
+    def __repr__(self) -> str:
+        mode = "hard" if self.hard else f"soft w={self.weight:g}"
+        return f"{type(self).__name__}({self.name!r}, dim={self.dim}, {mode})"
+
+
+class Constraint(_Rows):
+    """Rows ``lower ≤ A x ≤ upper`` (always hard)."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.lower: np.ndarray = np.zeros(0)
+        self.upper: np.ndarray = np.zeros(0)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r}, dim={self.dim})"

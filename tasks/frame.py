@@ -1,0 +1,155 @@
+"""Frame motion tasks: full pose (SE3), position only, orientation only.
+
+For a frame with world placement ``(R, p)`` and reference ``(R_r, p_r)`` the error is
+
+    e = [ p_r − p ;  log₃(R_r Rᵀ) ]          (world axes, 6-vector [m; rad])
+
+and the task asks the frame's classical acceleration to follow the PD law with feedforward
+
+    J q̈ + J̇ v = a_r + K_P e + K_D (v_r − J v)
+
+where ``J`` is the ``LOCAL_WORLD_ALIGNED`` frame Jacobian, ``v_r`` and ``a_r`` the reference
+twist and acceleration ``[linear; angular]`` in world axes at the frame origin. With
+exact dynamics and the task satisfied, each row obeys ``ë + K_D ė + K_P e = 0``
+(for the rotation rows, to first order in the error).
+
+:class:`PositionTask` keeps rows 0–2, :class:`OrientationTask` rows 3–5.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .base import Task, check_gain, check_vector
+
+__all__ = ["FrameTask", "PositionTask", "OrientationTask"]
+
+
+class _FrameMotionTask(Task):
+    _rows: slice = slice(0, 6)
+
+    def __init__(
+        self,
+        frame: str,
+        *,
+        kp: float | np.ndarray = 100.0,
+        kd: float | np.ndarray | None = None,
+        weight: float = 1.0,
+        hard: bool = False,
+        name: str | None = None,
+    ) -> None:
+        super().__init__(name or f"{type(self).__name__}:{frame}", weight, hard)
+        self.frame = frame
+        self.dim = self._rows.stop - self._rows.start
+        self._p_ref: np.ndarray | None = None
+        self._R_ref = np.eye(3)
+        self._vel_ref = np.zeros(6)
+        self._acc_ref = np.zeros(6)
+        self.set_gains(kp, kd)
+        self.error = np.zeros(self.dim)
+        self.frame_id = -1
+
+    # ------------------------------------------------------------ settings
+    def set_gains(self, kp, kd=None) -> None:
+        """``kp`` [1/s²] and ``kd`` [1/s] (scalar or per row); ``kd`` defaults to ``2 √kp``."""
+        self.kp = check_gain(f"{self.name} kp", kp, self.dim)
+        self.kd = 2.0 * np.sqrt(self.kp) if kd is None else check_gain(f"{self.name} kd", kd, self.dim)
+        self._update_offset()
+
+    def set_reference(self, pose: pin.SE3, velocity=None, acceleration=None) -> None:
+        """Reference placement (world), twist and acceleration (6-vectors ``[lin; ang]``, world axes).
+
+        For :class:`PositionTask` / :class:`OrientationTask` only the matching part is used.
+        """
+        if not isinstance(pose, pin.SE3):
+            raise TypeError(f"{self.name}: pose must be a pinocchio.SE3, got {type(pose).__name__}")
+        R = np.array(pose.rotation)
+        p = np.array(pose.translation)
+        if not (np.all(np.isfinite(p)) and np.all(np.isfinite(R))):
+            raise ValueError(f"{self.name}: reference pose is not finite: {pose}")
+        if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0:
+            raise ValueError(f"{self.name}: reference rotation is not a rotation matrix (RᵀR ≠ I): {R}")
+        self._R_ref = np.ascontiguousarray(R)
+        self._p_ref = p
+        self._vel_ref = np.zeros(6) if velocity is None else check_vector(f"{self.name} velocity", velocity, 6)
+        self._acc_ref = np.zeros(6) if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 6)
+        self._update_offset()
+
+    def set_position_reference(self, position, velocity=None, acceleration=None) -> None:
+        """Change only the translational part of the reference (keeps the reference rotation).
+
+        The fast path for trajectories: ``position``, ``velocity``, ``acceleration`` are 3-vectors [m, m/s, m/s²].
+        """
+        if self._p_ref is None:
+            raise RuntimeError(f"{self.name}: bind the task to a controller (or set a full reference) first")
+        self._p_ref = check_vector(f"{self.name} position", position, 3)
+        vel, acc = self._vel_ref, self._acc_ref
+        vel[:3] = 0.0 if velocity is None else check_vector(f"{self.name} velocity", velocity, 3)
+        acc[:3] = 0.0 if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 3)
+        self._update_offset()
+
+    def _update_offset(self) -> None:
+        # b = (a_r + K_D v_r) + K_P e − K_D J v − J̇ v: the bracket changes only with reference/gains
+        if self._acc_ref is not None and hasattr(self, "kd"):
+            rows = self._rows
+            self._offset = self._acc_ref[rows] + self.kd * self._vel_ref[rows]
+
+    @property
+    def reference(self) -> pin.SE3 | None:
+        """The reference placement (a copy)."""
+        return None if self._p_ref is None else pin.SE3(self._R_ref, self._p_ref)
+
+    # ------------------------------------------------------------ binding
+    def bind(self, robot, dt: float) -> None:
+        self.frame_id = robot.frame_id(self.frame)
+        self.nv = robot.nv
+        if self._p_ref is None:
+            # default reference: the frame's placement at the robot's home configuration
+            data = robot.model.createData()
+            pin.framesForwardKinematics(robot.model, data, robot.q_home)
+            self.set_reference(data.oMf[self.frame_id])
+
+    # ------------------------------------------------------------ rows
+    def _error(self, oMf: pin.SE3) -> np.ndarray:
+        return np.concatenate((self._p_ref - oMf.translation, pin.log3(self._R_ref @ oMf.rotation.T)))
+
+    def compute(self, rd) -> None:
+        fid = self.frame_id
+        e = self._error(rd.frame_placement(fid))
+        J = rd.frame_jacobian(fid)
+        drift = rd.frame_drift(fid)
+        if self.dim != 6:
+            J = J[self._rows]
+            drift = drift[self._rows]
+        self.error = e
+        self.A_qdd = J
+        b = self.kp * e
+        b += self._offset
+        b -= self.kd * (J @ rd.v)
+        b -= drift
+        self.b = b
+
+
+class FrameTask(_FrameMotionTask):
+    """Full pose of a frame (6 rows: position then orientation, world axes)."""
+
+    _rows = slice(0, 6)
+
+
+class PositionTask(_FrameMotionTask):
+    """Position of a frame origin (3 rows, world axes)."""
+
+    _rows = slice(0, 3)
+
+    def _error(self, oMf: pin.SE3) -> np.ndarray:
+        return self._p_ref - oMf.translation
+
+
+class OrientationTask(_FrameMotionTask):
+    """Orientation of a frame (3 rows: rotation-vector error, world axes)."""
+
+    _rows = slice(3, 6)
+
+    def _error(self, oMf: pin.SE3) -> np.ndarray:
+        return pin.log3(self._R_ref @ oMf.rotation.T)
