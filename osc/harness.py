@@ -7,8 +7,9 @@ Every control tick (1 kHz by default)::
     τ     ← controller.step(q, v, sensors)
     MuJoCo: ctrl ← τ, then ``substeps`` physics steps (zero-order hold)
 
-and one row is logged: time, q, v, τ, q̈ planned, every task's error, the normal force of
-every compliant surface as MuJoCo's contacts measure it, the solver status and the
+and one row is logged: time, q, v, τ, q̈ planned, every task's error, the scenario's own
+MuJoCo measurements at that instant (``record``), the normal force of every compliant
+surface as MuJoCo's contacts measure it at that instant, the solver status and the
 per-phase times. :class:`Log` saves to a ``.npz`` that ``numpy.load`` reads.
 """
 
@@ -61,10 +62,13 @@ class Simulation:
         return self.mj.get_state(self.data)
 
     def apply(self, tau: np.ndarray) -> None:
-        """Hold ``tau`` for one control period."""
+        """Hold ``tau`` for one control period, then bring every derived quantity (body poses,
+        contacts, sensors) up to date with the new state (``mj_step`` leaves them one physics
+        step behind)."""
         self.mj.set_torque(self.data, tau)
         for _ in range(self.substeps):
             mujoco.mj_step(self.model, self.data)
+        mujoco.mj_forward(self.model, self.data)
 
     def surface_forces(self) -> np.ndarray:
         """Normal force on each compliant surface [N], positive pushing into it (MuJoCo contacts)."""
@@ -171,14 +175,14 @@ def run_closed_loop(
         log.t_assembly[k] = res.t_assembly
         log.t_solve[k] = res.t_solve
         log.t_total[k] = res.t_total
-        sim.apply(tau)
-        if sim.surfaces:
-            log.surface_force[k] = sim.surface_forces()
-        if record is not None:
+        if record is not None:  # MuJoCo's own measurements at the same instant as q, v
             for key, value in record(sim, res).items():
                 if key not in log.extra:
                     log.extra[key] = np.zeros((n,) + np.shape(value))
                 log.extra[key][k] = value
+        if sim.surfaces:  # contact forces at this instant (under the previous tick's τ)
+            log.surface_force[k] = sim.surface_forces()
+        sim.apply(tau)
         if bar is not None:
             bar.update(1)
     if bar is not None:

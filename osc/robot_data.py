@@ -1,7 +1,8 @@
 """One pinocchio pass per control tick, read by every task.
 
 :meth:`RobotData.update` runs ``pinocchio.computeAllTerms`` (mass matrix ``M``, nonlinear
-effects ``h = C(q, v) v + g(q)``, joint Jacobians, joint placements, velocities and the
+effects ``h = C(q, v) v + g(q) + D v`` with ``D`` the description's viscous joint damping
+(zero for most robots; 0.003 N·m·s/rad per Panda joint), joint Jacobians, joint placements, velocities and the
 zero-``q̈`` accelerations that give ``J̇ v``). Frame quantities are then read by the
 tasks from that pass (a frame placement is one ``updateFramePlacement``).
 
@@ -38,6 +39,10 @@ class RobotData:
         self.sensors = None
         self.M = np.zeros((self.nv, self.nv))
         self.h = np.zeros(self.nv)
+        #: viscous joint damping of the description (URDF ``<dynamics damping>``), also
+        #: simulated by MuJoCo; it is part of ``h`` so that inverse dynamics cancels it
+        self.damping = np.array(self.model.damping, dtype=float)
+        self._has_damping = bool(np.any(self.damping != 0.0))
 
     def update(self, q: np.ndarray, v: np.ndarray, sensors=None) -> None:
         """The one pinocchio pass of the tick."""
@@ -47,7 +52,7 @@ class RobotData:
         self.sensors = sensors
         pin.computeAllTerms(model, data, q, v)
         self.M = data.M  # computeAllTerms fills the full symmetric matrix (pinocchio ≥ 3)
-        self.h = data.nle
+        self.h = data.nle + self.damping * v if self._has_damping else data.nle
 
     # ------------------------------------------------------------- frames
     def frame_placement(self, frame_id: int) -> pin.SE3:
