@@ -26,14 +26,15 @@ def _random_states(robot, n, seed=0):
 @pytest.mark.parametrize("formulation", ["reduced", "full"])
 @pytest.mark.parametrize("robot_name", ["panda", "ur5"])
 def test_dynamics_equality_holds(robot_name, formulation):
-    """M q̈ + h = τ (recomputed independently with pinocchio's RNEA) to 1e-6."""
+    """M q̈ + h = τ (recomputed independently with pinocchio's RNEA, plus the URDF joint
+    damping D v that MuJoCo also simulates) to 1e-6."""
     robot = robots.load(robot_name)
     ctrl = osc.Controller(robot, _stack(robot), formulation=formulation)
     data = robot.model.createData()
     for q, v in _random_states(robot, 10):
         tau, res = ctrl.step(q, v)
         assert res.solved, res.status
-        tau_rnea = pin.rnea(robot.model, data, q, v, res.qdd)
+        tau_rnea = pin.rnea(robot.model, data, q, v, res.qdd) + robot.model.damping * v
         np.testing.assert_allclose(tau, tau_rnea, atol=1e-6)
 
 
