@@ -168,14 +168,14 @@ class Controller:
             raise ValueError(f"q must have shape ({robot.nq},) for robot {robot.name!r}, got {q.shape}")
         if v.shape != self._v_shape:
             raise ValueError(f"v must have shape ({robot.nv},) for robot {robot.name!r}, got {v.shape}")
-        # one cheap test (a NaN or inf anywhere makes the sum of squares non-finite) ...
-        if not math.isfinite(q @ q + v @ v):
-            # ... and the exact one only on the rare path (overflow of huge finite values passes)
-            bad = [f"q[{i}]={q[i]}" for i in np.flatnonzero(~np.isfinite(q))]
-            bad += [f"v[{i}]={v[i]}" for i in np.flatnonzero(~np.isfinite(v))]
-            if bad:
-                raise ValueError(f"state is not finite: {', '.join(bad)}")
         return q, v
+
+    @staticmethod
+    def _raise_if_not_finite(q, v) -> None:
+        bad = [f"q[{i}]={q[i]}" for i in np.flatnonzero(~np.isfinite(q))]
+        bad += [f"v[{i}]={v[i]}" for i in np.flatnonzero(~np.isfinite(v))]
+        if bad:
+            raise ValueError(f"state is not finite: {', '.join(bad)}")
 
     def step(self, q, v, sensors=None) -> tuple[np.ndarray, StepResult]:
         """Compute the joint torques for state ``(q, v)``; see the module docstring."""
@@ -183,6 +183,11 @@ class Controller:
         q, v = self._check_state(q, v)
         rd = self.rd
         rd.update(q, v, sensors)
+        h = rd.h
+        # NaN/inf anywhere in q or v reaches h = C(q, v) v + g(q) (IEEE: NaN·0 = NaN), so one
+        # test of h catches a bad state; the exact check that names the entries runs only then.
+        if not math.isfinite(h @ h):
+            self._raise_if_not_finite(q, v)
         t1 = _perf()
         form = self.formulation
         H, g, A, b, C, l, u = form.assemble(rd)

@@ -76,6 +76,8 @@ class Formulation:
         self.l = np.zeros(m_in)
         self.u = np.zeros(m_in)
         self.m_dyn = m_dyn
+        self._no_lam = np.zeros(0)
+        self._no_lam.flags.writeable = False
         self.reg = float(regularization) * np.eye(self.n)
         self.sizes = {"variables": self.n, "equalities": m_dyn + m_hard, "inequalities": m_in, "cost_rows": m_cost}
         if not self.reduced:
@@ -90,6 +92,8 @@ class Formulation:
         if self.reduced:
             if At is None:
                 return Aq, None
+            if item.tau_identity:  # rows on τ alone: τ = M q̈ + h
+                return M, h
             return (At @ M if Aq is None else Aq + At @ M), At @ h  # b_reduced = b − A_τ h
         A = np.zeros((item.dim, self.n))
         if Aq is not None:
@@ -131,6 +135,8 @@ class Formulation:
             if const:
                 self.C[rows], _ = self._mapped(con, dummy_M, dummy_h)
             self._cons_plan.append((con, rows, const))
+        self._single_constraint = self.constraints[0] if len(self.constraints) == 1 else None
+        self._single_const = bool(self._cons_plan and self._cons_plan[0][2])
 
     def assemble(self, rd):
         """Compute every task and constraint at the state of ``rd``; return the QP data.
@@ -139,18 +145,24 @@ class Formulation:
         their precomputed ``w AᵀA`` and only a matrix–vector product to ``g`` per tick.
         """
         M, h = rd.M, rd.h
-        H = self.H_const.copy()
-        g = np.zeros(self.n)
+        H = self.H_const
+        g = None
         for task, const, G in self._soft_plan:
             task.compute(rd)
             if const:
-                g += G @ task.b
-                continue
-            A, corr = self._mapped(task, M, h)
-            b = task.b if corr is None else task.b - corr
-            Aw = A.T * task.weight
-            H += Aw @ A
-            g -= Aw @ b
+                gi = G @ task.b
+            else:
+                A, corr = self._mapped(task, M, h)
+                b = task.b if corr is None else task.b - corr
+                Aw = A.T * (-task.weight)
+                H = H - Aw @ A  # new array: H_const is never modified
+                gi = Aw @ b
+            if g is None:
+                g = gi
+            else:
+                g += gi
+        if g is None:
+            g = np.zeros(self.n)
         A_eq, b_eq = self.A, self.b
         if not self.reduced:
             A_eq[: self.nv, : self.nv] = M
@@ -164,6 +176,16 @@ class Formulation:
             A_eq[r] = A
             b_eq[r] = task.b if corr is None else task.b - corr
         C, l, u = self.C, self.l, self.u
+        if self._single_constraint is not None:
+            # one constraint block: hand its mapped rows to the solver without copying
+            con = self._single_constraint
+            con.compute(rd)
+            if self._single_const:
+                return H, g, A_eq, b_eq, C, con.lower, con.upper
+            A, corr = self._mapped(con, M, h)
+            if corr is None:
+                return H, g, A_eq, b_eq, A, con.lower, con.upper
+            return H, g, A_eq, b_eq, A, con.lower - corr, con.upper - corr
         for con, rows, const in self._cons_plan:
             con.compute(rd)
             if const:
@@ -183,11 +205,10 @@ class Formulation:
     # ------------------------------------------------------------------ solution
     def extract(self, x: np.ndarray, rd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q̈, τ, λ) from the QP solution."""
-        nv = self.nv
-        qdd = x[:nv].copy()
-        lam = np.zeros(self.nlam)
+        qdd = x[: self.nv].copy()
         if self.reduced:
-            tau = rd.M @ qdd + rd.h
+            tau = rd.M @ qdd
+            tau += rd.h
         else:
             tau = x[self.tau_cols].copy()
-        return qdd, tau, lam
+        return qdd, tau, self._no_lam

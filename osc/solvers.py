@@ -37,7 +37,7 @@ class ProxQPSolver:
 
     name = "proxsuite"
 
-    def __init__(self, eps_abs: float = 1e-9, max_iter: int = 1000, warm_start: bool = True) -> None:
+    def __init__(self, eps_abs: float = 1e-7, max_iter: int = 1000, warm_start: bool = True) -> None:
         if not (math.isfinite(eps_abs) and eps_abs > 0):
             raise ValueError(f"eps_abs must be finite and > 0, got {eps_abs!r}")
         self.eps_abs = float(eps_abs)

@@ -76,6 +76,8 @@ class _Rows:
     A_lam: np.ndarray | None = None
     #: True if the blocks set in ``bind`` never change (the formulation then precomputes them)
     constant_jacobian: bool = False
+    #: True if ``A_tau`` is the identity and ``A_qdd``, ``A_lam`` are ``None`` (rows on τ alone)
+    tau_identity: bool = False
 
     def bind(self, robot: "Robot", dt: float) -> None:
         """Resolve names against ``robot`` and allocate arrays; called once by the controller."""

@@ -25,6 +25,9 @@ from .base import Task, check_gain, check_vector
 
 __all__ = ["FrameTask", "PositionTask", "OrientationTask"]
 
+_ZERO3 = np.zeros(3)
+_ZERO3.flags.writeable = False
+
 
 class _FrameMotionTask(Task):
     _rows: slice = slice(0, 6)
@@ -79,15 +82,24 @@ class _FrameMotionTask(Task):
     def set_position_reference(self, position, velocity=None, acceleration=None) -> None:
         """Change only the translational part of the reference (keeps the reference rotation).
 
-        The fast path for trajectories: ``position``, ``velocity``, ``acceleration`` are 3-vectors [m, m/s, m/s²].
+        The fast path for trajectories: ``position``, ``velocity``, ``acceleration`` are 3-vectors
+        [m, m/s, m/s²] in world axes (velocity and acceleration default to zero).
         """
         if self._p_ref is None:
             raise RuntimeError(f"{self.name}: bind the task to a controller (or set a full reference) first")
-        self._p_ref = check_vector(f"{self.name} position", position, 3)
-        vel, acc = self._vel_ref, self._acc_ref
-        vel[:3] = 0.0 if velocity is None else check_vector(f"{self.name} velocity", velocity, 3)
-        acc[:3] = 0.0 if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 3)
-        self._update_offset()
+        if self._rows.start >= 3:
+            raise TypeError(f"{self.name}: an orientation task has no position reference")
+        p = check_vector(f"{self.name} position", position, 3)
+        v = _ZERO3 if velocity is None else check_vector(f"{self.name} velocity", velocity, 3)
+        a = _ZERO3 if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 3)
+        self._p_ref = p
+        self._vel_ref[:3] = v
+        self._acc_ref[:3] = a
+        # the translational rows of the offset a_r + K_D v_r
+        kd = self.kd[:3]
+        off = kd * v
+        off += a
+        self._offset[:3] = off
 
     def _update_offset(self) -> None:
         # b = (a_r + K_D v_r) + K_P e − K_D J v − J̇ v: the bracket changes only with reference/gains
@@ -112,7 +124,10 @@ class _FrameMotionTask(Task):
 
     # ------------------------------------------------------------ rows
     def _error(self, oMf: pin.SE3) -> np.ndarray:
-        return np.concatenate((self._p_ref - oMf.translation, pin.log3(self._R_ref @ oMf.rotation.T)))
+        e = np.empty(6)
+        e[:3] = self._p_ref - oMf.translation
+        e[3:] = pin.log3(self._R_ref @ oMf.rotation.T)
+        return e
 
     def compute(self, rd) -> None:
         fid = self.frame_id
@@ -124,10 +139,13 @@ class _FrameMotionTask(Task):
             drift = drift[self._rows]
         self.error = e
         self.A_qdd = J
+        # b = K_P e + (a_r + K_D v_r) − K_D (J v) − J̇ v
         b = self.kp * e
         b += self._offset
-        b -= self.kd * (J @ rd.v)
         b -= drift
+        Jv = J @ rd.v
+        Jv *= self.kd
+        b -= Jv
         self.b = b
 
 

@@ -81,6 +81,7 @@ class TorqueLimit(Constraint):
     """``−τ_max ≤ τ ≤ τ_max`` with the URDF effort limits (times ``scale``) or given limits."""
 
     constant_jacobian = True
+    tau_identity = True
 
     def __init__(self, limits: np.ndarray | None = None, scale: float = 1.0, name: str = "torque_limit") -> None:
         super().__init__(name)

@@ -90,7 +90,9 @@ def test_qpsolvers_backends_agree_with_proxsuite(backend):
         t1, _ = ref.step(q, v)
         t2, r2 = other.step(q, v)
         assert r2.solved
-        np.testing.assert_allclose(t1, t2, atol=1e-3 if backend == "osqp" else 1e-5)
+        # ProxSuite runs at eps_abs = 1e-7 (one iteration per tick); the posture rows carry a
+        # weight of 1e-3, so weakly determined directions differ by up to ~1e-4 N·m.
+        np.testing.assert_allclose(t1, t2, atol=1e-3 if backend == "osqp" else 1e-4)
 
 
 def test_qp_is_warm_started_not_reinitialised():

@@ -78,8 +78,12 @@ class PandaReach(Scenario):
         P, V, A = (np.array([r[i] for r in refs]) for i in range(3))
         dt = p["dt"]
 
+        last = n - 1
+
         def hook(t, _ctrl):
-            k = min(int(round(t / dt)), n - 1)
+            k = int(t / dt + 0.5)
+            if k > last:
+                k = last
             ee.set_position_reference(P[k], V[k], A[k])
 
         sim = Simulation(robot, [robots.Ground()], dt=dt, substeps=p["substeps"], q0=q0)
