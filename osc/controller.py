@@ -31,6 +31,7 @@ from typing import NamedTuple, Sequence
 import numpy as np
 
 from tasks.base import Constraint, Task
+from tasks.contact import Contact
 
 from .formulation import Formulation
 from .robot_data import RobotData
@@ -112,19 +113,36 @@ class Controller:
         self._mode = formulation
         self._reg = regularization
         self.stack = _Stack()
+        self.contacts: list = []
         names = set()
-        for item in tasks:
+
+        def add(item):
+            if isinstance(item, Contact):
+                if item in self.contacts:
+                    return
+                self.contacts.append(item)
+                item.bind(robot, self.dt)
+                for sub in item.items():
+                    add(sub)
+                return
             if isinstance(item, Task):
                 self.stack.tasks.append(item)
             elif isinstance(item, Constraint):
                 self.stack.constraints.append(item)
             else:
-                raise TypeError(f"expected tasks.Task or tasks.Constraint, got {type(item).__name__}")
+                raise TypeError(f"expected tasks.Task, tasks.Constraint or tasks.Contact, got {type(item).__name__}")
             if item.name in names:
                 raise ValueError(f"two tasks are named {item.name!r}; give each a unique name")
             names.add(item.name)
+            # contacts a task owns (force, impedance with force sensing) join the stack first
+            for contact in getattr(item, "contacts", ()):
+                add(contact)
             item.bind(robot, self.dt)
+
+        for item in tasks:
+            add(item)
         self._tau_max = robot.effort_limit.copy()
+        self._next_t = 0.0
         self._q_shape = (robot.nq,)
         self._v_shape = (robot.nv,)
         self._last_tau = np.zeros(robot.na)
@@ -149,7 +167,8 @@ class Controller:
 
     def rebuild(self) -> None:
         """Re-layout the QP (after a task was switched between hard and soft)."""
-        self.formulation = Formulation(self.robot, self.stack.tasks, self.stack.constraints, self._mode, self._reg)
+        self.formulation = Formulation(self.robot, self.stack.tasks, self.stack.constraints, self._mode, self._reg,
+                                       contacts=self.contacts)
         self.solver.reset()
 
     @property
@@ -177,11 +196,21 @@ class Controller:
         if bad:
             raise ValueError(f"state is not finite: {', '.join(bad)}")
 
-    def step(self, q, v, sensors=None) -> tuple[np.ndarray, StepResult]:
-        """Compute the joint torques for state ``(q, v)``; see the module docstring."""
+    def step(self, q, v, sensors=None, t: float | None = None) -> tuple[np.ndarray, StepResult]:
+        """Compute the joint torques for state ``(q, v)``; see the module docstring.
+
+        Args:
+            q, v: joint positions and velocities (pinocchio convention).
+            sensors: readings for tasks that use them (e.g. ``{"wrench": …}``, see
+                :mod:`osc.sensing`); ``None`` if there are none.
+            t: controller time [s] (contact ramps, integrators); default: the previous
+                tick's time plus ``dt`` (0 at the first tick).
+        """
         t0 = _perf()
         q, v = self._check_state(q, v)
         rd = self.rd
+        rd.t = self._next_t if t is None else float(t)
+        self._next_t = rd.t + self.dt
         rd.update(q, v, sensors)
         h = rd.h
         # NaN/inf anywhere in q or v reaches h = C(q, v) v + g(q) (IEEE: NaN·0 = NaN), so one
@@ -222,6 +251,10 @@ class Controller:
         tau = rd.h - rd.M @ (self.HOLD_DAMPING * rd.v)
         np.clip(tau, -self._tau_max, self._tau_max, out=tau)
         return np.zeros(self.robot.nv), tau, np.zeros(self.formulation.nlam)
+
+    def contact_forces(self, result: StepResult) -> dict:
+        """λ of each contact (environment on robot, world axes) from a step result."""
+        return {c.name: result.lam[c.lam_slice] for c in self.contacts}
 
     # ----------------------------------------------------------------- status
     def status(self) -> str:

@@ -1,6 +1,7 @@
 """The QP of one control tick, over ``x = [q̈, τ, λ]``.
 
-Physics (fixed base, fully actuated, ``S = I``)::
+Physics (fixed base, fully actuated, ``S = I``; λ = wrenches of the environment on the
+robot, world axes at each contact frame origin, see :mod:`tasks.contact`)::
 
     M(q) q̈ + h(q, v) = Sᵀ τ + J_cᵀ λ
 
@@ -15,8 +16,10 @@ Two formulations give the same solution:
     ``[M  −Sᵀ  −J_cᵀ] x = −h``.
 
 Costs: ``Σ w_i ‖A_i x − b_i‖² + ε ‖x‖²`` assembled as ``H = εI + Σ w_i A_iᵀA_i``,
-``g = −Σ w_i A_iᵀ b_i``; a task that declares ``constant_jacobian`` (posture, limits) has
-its ``w AᵀA`` computed once. Hard tasks become equality rows; constraints inequality rows.
+``g = −Σ w_i A_iᵀ b_i``; a task that declares ``constant_jacobian`` (posture, limits,
+friction cones) has its matrix computed once. Hard tasks become equality rows,
+constraints inequality rows. Tasks write λ columns as ``lam_blocks``: a list of
+``(contact, block)`` pairs, ``block`` being ``dim × contact.dim``.
 """
 
 from __future__ import annotations
@@ -42,6 +45,7 @@ class Formulation:
         constraints: Sequence[Constraint],
         mode: str = "reduced",
         regularization: float = 1e-9,
+        contacts: Sequence = (),
     ) -> None:
         if mode not in FORMULATIONS:
             raise ValueError(f"formulation must be one of {FORMULATIONS}, got {mode!r}")
@@ -49,12 +53,19 @@ class Formulation:
             raise ValueError(f"regularization must be finite and >= 0, got {regularization!r}")
         self.mode = mode
         self.nv, self.na = robot.nv, robot.na
-        self.nlam = 0
         self.reduced = mode == "reduced"
         nv, na = self.nv, self.na
-        self.n = nv + self.nlam if self.reduced else nv + na + self.nlam
+        self.contacts = list(contacts)
+        off = 0
+        for c in self.contacts:
+            c.lam_slice = slice(off, off + c.dim)
+            off += c.dim
+        self.nlam = off
+        self.lam_off = nv if self.reduced else nv + na
+        self.n = self.lam_off + self.nlam
         self.q_cols = slice(0, nv)
         self.tau_cols = slice(nv, nv + na)  # full mode only
+        self.lam_cols = slice(self.lam_off, self.n)
         self.soft = [t for t in tasks if not t.hard]
         self.hard = [t for t in tasks if t.hard]
         self.constraints = list(constraints)
@@ -78,10 +89,13 @@ class Formulation:
         self.m_dyn = m_dyn
         self._no_lam = np.zeros(0)
         self._no_lam.flags.writeable = False
+        self.Jc = np.zeros((self.nlam, nv))  # stacked contact Jacobians of the current tick
+        self.JcT = self.Jc.T
         self.reg = float(regularization) * np.eye(self.n)
-        self.sizes = {"variables": self.n, "equalities": m_dyn + m_hard, "inequalities": m_in, "cost_rows": m_cost}
+        self.sizes = {"variables": self.n, "equalities": m_dyn + m_hard, "inequalities": m_in,
+                      "cost_rows": m_cost, "contact_wrench": self.nlam}
         if not self.reduced:
-            # S = I for fixed-base robots: the dynamics rows are [M  −I] x = −h
+            # S = I for fixed-base robots: the dynamics rows are [M  −I  −J_cᵀ] x = −h
             self.A[:nv, nv:nv + na] = -np.eye(na)
         self.prepare()
 
@@ -89,21 +103,39 @@ class Formulation:
     def _mapped(self, item, M: np.ndarray, h: np.ndarray):
         """(A over the QP variables, rhs correction) of ``item``'s current row blocks."""
         Aq, At = item.A_qdd, item.A_tau
-        if self.reduced:
+        blocks = getattr(item, "lam_blocks", None)
+        if self.reduced and self.nlam == 0:  # the fast path: columns are q̈ only
             if At is None:
                 return Aq, None
             if item.tau_identity:  # rows on τ alone: τ = M q̈ + h
                 return M, h
             return (At @ M if Aq is None else Aq + At @ M), At @ h  # b_reduced = b − A_τ h
+        nv = self.nv
         A = np.zeros((item.dim, self.n))
+        corr = None
         if Aq is not None:
-            A[:, : self.nv] = Aq
+            A[:, :nv] = Aq
+        if blocks:
+            off = self.lam_off
+            for contact, B in blocks:
+                s = contact.lam_slice
+                A[:, off + s.start: off + s.stop] += B
         if At is not None:
-            A[:, self.tau_cols] = At
-        return A, None
+            if self.reduced:  # τ = M q̈ + h − J_cᵀ λ
+                if item.tau_identity:
+                    A[:, :nv] += M
+                    A[:, self.lam_cols] -= self.JcT
+                    corr = h
+                else:
+                    A[:, :nv] += At @ M
+                    A[:, self.lam_cols] -= At @ self.JcT
+                    corr = At @ h
+            else:
+                A[:, self.tau_cols] = At
+        return A, corr
 
     def _is_constant(self, item) -> bool:
-        """Rows whose mapped matrix never changes (e.g. posture, joint limits; τ rows in full mode)."""
+        """Rows whose mapped matrix never changes (posture, joint limits, cones; τ rows in full mode)."""
         if not getattr(item, "constant_jacobian", False):
             return False
         return not (self.reduced and item.A_tau is not None)
@@ -138,6 +170,11 @@ class Formulation:
         self._single_constraint = self.constraints[0] if len(self.constraints) == 1 else None
         self._single_const = bool(self._cons_plan and self._cons_plan[0][2])
 
+    def update_contacts(self, rd) -> None:
+        """Stack the contact Jacobians of this tick (before the tasks are computed)."""
+        for c in self.contacts:
+            self.Jc[c.lam_slice] = c.jacobian(rd)
+
     def assemble(self, rd):
         """Compute every task and constraint at the state of ``rd``; return the QP data.
 
@@ -145,6 +182,8 @@ class Formulation:
         their precomputed ``w AᵀA`` and only a matrix–vector product to ``g`` per tick.
         """
         M, h = rd.M, rd.h
+        if self.nlam:
+            self.update_contacts(rd)
         H = self.H_const
         g = None
         for task, const, G in self._soft_plan:
@@ -165,8 +204,11 @@ class Formulation:
             g = np.zeros(self.n)
         A_eq, b_eq = self.A, self.b
         if not self.reduced:
-            A_eq[: self.nv, : self.nv] = M
-            np.negative(h, out=b_eq[: self.nv])
+            nv = self.nv
+            A_eq[:nv, :nv] = M
+            if self.nlam:
+                A_eq[:nv, self.lam_cols] = -self.JcT
+            np.negative(h, out=b_eq[:nv])
         for task, r, const in self._hard_plan:
             task.compute(rd)
             if const:
@@ -206,9 +248,15 @@ class Formulation:
     def extract(self, x: np.ndarray, rd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q̈, τ, λ) from the QP solution."""
         qdd = x[: self.nv].copy()
+        if self.nlam:
+            lam = x[self.lam_cols].copy()
+        else:
+            lam = self._no_lam
         if self.reduced:
             tau = rd.M @ qdd
             tau += rd.h
+            if self.nlam:
+                tau -= self.JcT @ lam
         else:
             tau = x[self.tau_cols].copy()
-        return qdd, tau, self._no_lam
+        return qdd, tau, lam

@@ -1,6 +1,7 @@
 """Task families, one per module: each writes rows of the QP over ``x = [q̈, τ, λ]``."""
 
 from .base import Constraint, Task
+from .contact import Contact, PointContact, SurfaceContact
 from .frame import FrameTask, OrientationTask, PositionTask
 from .limits import JointPositionLimit, JointVelocityLimit, TorqueLimit
 from .posture import PostureTask
@@ -8,6 +9,9 @@ from .posture import PostureTask
 __all__ = [
     "Task",
     "Constraint",
+    "Contact",
+    "PointContact",
+    "SurfaceContact",
     "FrameTask",
     "PositionTask",
     "OrientationTask",

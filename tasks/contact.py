@@ -1,0 +1,291 @@
+"""Contacts: the wrench variables λ of the QP, their friction cones and their motion.
+
+Sign convention (the same for every contact): ``λ`` is the wrench the **environment
+applies to the robot**, expressed in **world axes** at the contact frame's **origin**
+(``[force; torque about the origin]``), so the dynamics read
+
+    M q̈ + h = Sᵀ τ + Σ J_cᵀ λ_c ,    J_c = LOCAL_WORLD_ALIGNED frame Jacobian (3 or 6 rows).
+
+The force the robot applies to the environment is ``−λ``. With ``n`` the surface's outward
+normal (pointing from the surface towards the robot), the normal force the robot pushes
+with is ``f_n = n · λ`` (positive when pushing into the surface).
+
+:class:`PointContact` (3-D force) and :class:`SurfaceContact` (6-D wrench of a
+rectangular sole) carry:
+
+* a linearised friction pyramid ``|d_k · λ_t| ≤ μ cos(π/m) f_n`` over ``m`` facet directions
+  ``d_k`` of the tangent plane (an inner approximation of the cone);
+* unilateral normal bounds ``f_min ≤ f_n ≤ f_max``;
+* for a surface, centre-of-pressure bounds ``|τ_x| ≤ l_y f_n``, ``|τ_y| ≤ l_x f_n`` (sole axes);
+* optionally a rigid-contact acceleration constraint
+  ``J_c q̈ + J̇_c v = −K_P e − K_D J_c v`` (stabilisation towards the placement at activation);
+* switching on/off with a linear ramp of ``f_max`` over ``transition`` seconds (no force jump).
+
+A contact can instead be *pinned*: its λ is set every tick by the task that owns it
+(force and impedance tasks), without cone rows.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from .base import Constraint, Task, check_gain, check_vector
+
+__all__ = ["Contact", "PointContact", "SurfaceContact", "friction_pyramid", "tangent_basis"]
+
+
+def tangent_basis(normal: np.ndarray) -> np.ndarray:
+    """3 × 3 rotation whose columns are ``(t1, t2, n)`` for a unit normal ``n``."""
+    n = np.asarray(normal, dtype=float)
+    norm = np.linalg.norm(n)
+    if not (np.isfinite(norm) and norm > 1e-12):
+        raise ValueError(f"contact normal must be a non-zero finite 3-vector, got {normal!r}")
+    n = n / norm
+    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    t1 = np.cross(helper, n)
+    t1 /= np.linalg.norm(t1)
+    t2 = np.cross(n, t1)
+    return np.column_stack([t1, t2, n])
+
+
+def friction_pyramid(normal: np.ndarray, mu: float, facets: int = 4) -> np.ndarray:
+    """Rows ``G`` (facets × 3) with ``G f ≤ 0`` ⇔ ``f`` inside the inner pyramid of the cone.
+
+    Facet ``k`` has tangent direction ``d_k = cos θ_k t1 + sin θ_k t2`` (θ_k = 2πk/m) and
+    row ``d_k − μ cos(π/m) n``; the polygon of the ``m`` half-planes is inscribed in the circle
+    of radius ``μ f_n``, so every force it admits is inside the true cone.
+    """
+    if not (np.isfinite(mu) and mu >= 0):
+        raise ValueError(f"friction coefficient mu must be finite and >= 0, got {mu!r}")
+    if int(facets) != facets or facets < 3:
+        raise ValueError(f"a friction pyramid needs at least 3 facets, got {facets!r}")
+    R = tangent_basis(normal)
+    t1, t2, n = R[:, 0], R[:, 1], R[:, 2]
+    m = int(facets)
+    mu_in = mu * math.cos(math.pi / m)
+    rows = []
+    for k in range(m):
+        th = 2.0 * math.pi * k / m
+        rows.append(math.cos(th) * t1 + math.sin(th) * t2 - mu_in * n)
+    return np.array(rows)
+
+
+class Contact:
+    """Base class: owns ``dim`` columns of λ (assigned by the formulation as ``lam_slice``)."""
+
+    dim: int = 3
+    name: str = ""
+    frame: str = ""
+    pinned: bool = False
+
+    def __init__(self, frame: str, name: str | None = None) -> None:
+        self.frame = frame
+        self.name = name or f"{type(self).__name__}:{frame}"
+        self.frame_id = -1
+        self.lam_slice = slice(0, 0)
+
+    def bind(self, robot, dt: float) -> None:
+        self.frame_id = robot.frame_id(self.frame)
+        self.robot = robot
+        self.dt = float(dt)
+
+    def jacobian(self, rd) -> np.ndarray:
+        """``dim × nv`` Jacobian of the contact point (world axes, frame origin)."""
+        J = rd.frame_jacobian(self.frame_id)
+        return J[:3] if self.dim == 3 else J
+
+    # rows this contact adds to the stack (constraint on λ, optional motion task)
+    def items(self) -> list:
+        return []
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r}, frame={self.frame!r}, dim={self.dim})"
+
+
+class _ContactRows(Constraint):
+    """Friction pyramid, normal bounds (and CoP bounds) of one contact, on its λ block."""
+
+    def __init__(self, contact: "PointContact") -> None:
+        super().__init__(f"{contact.name}:cone")
+        self.contact = contact
+
+    def bind(self, robot, dt: float) -> None:
+        c = self.contact
+        G = c.cone_rows()
+        self.dim = G.shape[0]
+        self.lam_block = G
+        self.lam_blocks = [(c, G)]
+        self.constant_jacobian = True
+        self.lower = np.full(self.dim, -np.inf)
+        self.upper = np.zeros(self.dim)
+        self._normal_row = c.normal_row_index
+
+    def compute(self, rd) -> None:
+        c = self.contact
+        alpha = c.activation(rd.t)
+        lo, hi = self.lower, self.upper
+        i = self._normal_row
+        # −f_n ≤ −f_min·α  and  f_n ≤ α f_max  (rows i, i+1)
+        lo[i] = -np.inf
+        hi[i] = -c.f_min * alpha
+        hi[i + 1] = c.f_max * alpha
+
+
+class _ContactMotion(Task):
+    """Rigid-contact acceleration constraint ``J q̈ + J̇ v = −K_P e − K_D J v`` (hard)."""
+
+    def __init__(self, contact: "PointContact", kp, kd) -> None:
+        super().__init__(f"{contact.name}:motion", weight=1.0, hard=True)
+        self.contact = contact
+        self._kp, self._kd = kp, kd
+
+    def bind(self, robot, dt: float) -> None:
+        c = self.contact
+        self.dim = c.dim
+        self.kp = check_gain(f"{self.name} kp", self._kp, self.dim)
+        self.kd = 2.0 * np.sqrt(self.kp) if self._kd is None else check_gain(f"{self.name} kd", self._kd, self.dim)
+        self.error = np.zeros(self.dim)
+        self._ref: pin.SE3 | None = None
+
+    def compute(self, rd) -> None:
+        c = self.contact
+        fid = c.frame_id
+        oMf = rd.frame_placement(fid)
+        if self._ref is None:
+            self._ref = oMf.copy()  # hold the placement at the first tick the contact is used
+        J = c.jacobian(rd)
+        drift = rd.frame_drift(fid)
+        if self.dim == 3:
+            e = self._ref.translation - oMf.translation
+            drift = drift[:3]
+        else:
+            e = np.concatenate([self._ref.translation - oMf.translation, pin.log3(self._ref.rotation @ oMf.rotation.T)])
+        self.error = e
+        active = c.motion_active(rd.t)
+        if active:
+            self.A_qdd = J
+            self.b = self.kp * e - self.kd * (J @ rd.v) - drift
+        else:  # released: the rows become 0 = 0 (the QP keeps its size)
+            self.A_qdd = np.zeros_like(J)
+            self.b = np.zeros(self.dim)
+
+    def reset_reference(self) -> None:
+        self._ref = None
+
+
+class PointContact(Contact):
+    """A point contact: 3-D force λ (environment on robot) at ``frame``'s origin, world axes.
+
+    Args:
+        frame: contact frame name.
+        normal: outward surface normal ``n`` (world), the direction λ pushes the robot.
+        mu: friction coefficient; ``facets`` pyramid facets.
+        f_min, f_max: bounds on the normal force ``f_n = n · λ`` [N].
+        rigid: add the rigid-contact acceleration constraint (hard), with gains ``kp``, ``kd``.
+        transition: ramp duration [s] used by :meth:`activate` / :meth:`deactivate`.
+        active: whether the contact starts active.
+    """
+
+    dim = 3
+
+    def __init__(self, frame: str, normal=(0.0, 0.0, 1.0), *, mu: float = 0.5, facets: int = 4,
+                 f_min: float = 0.0, f_max: float = 1000.0, rigid: bool = True, kp: float = 0.0,
+                 kd: float | None = None, transition: float = 0.1, active: bool = True,
+                 name: str | None = None) -> None:
+        super().__init__(frame, name)
+        self.normal = check_vector(f"{self.name} normal", normal, 3)
+        self.basis = tangent_basis(self.normal)
+        friction_pyramid(self.normal, mu, facets)  # validates
+        self.mu, self.facets = float(mu), int(facets)
+        if not (np.isfinite(f_min) and np.isfinite(f_max) and 0 <= f_min <= f_max):
+            raise ValueError(f"{self.name}: need 0 <= f_min <= f_max (finite) [N], got f_min={f_min}, f_max={f_max}")
+        self.f_min, self.f_max = float(f_min), float(f_max)
+        if not (np.isfinite(transition) and transition >= 0):
+            raise ValueError(f"{self.name}: transition must be finite and >= 0 [s], got {transition!r}")
+        self.transition = float(transition)
+        self.rigid = bool(rigid)
+        self._kp, self._kd = kp, kd
+        # activation ramp: alpha(t) = clip(a0 + slope (t - t0), 0, 1)
+        self._ramp = (0.0, 1.0 if active else 0.0, 0.0)
+        self._rows = _ContactRows(self)
+        self._motion = _ContactMotion(self, kp, kd) if rigid else None
+
+    @property
+    def normal_row_index(self) -> int:
+        return self.facets
+
+    def cone_rows(self) -> np.ndarray:
+        n = self.basis[:, 2]
+        return np.vstack([friction_pyramid(n, self.mu, self.facets), -n, n])
+
+    def items(self) -> list:
+        return [self._rows] + ([self._motion] if self._motion is not None else [])
+
+    # --------------------------------------------------------------- switching
+    def activation(self, t: float) -> float:
+        """Ramp factor α(t) ∈ [0, 1] scaling the admissible normal force."""
+        t0, a0, slope = self._ramp
+        return min(1.0, max(0.0, a0 + slope * (t - t0)))
+
+    def motion_active(self, t: float) -> bool:
+        """The rigid motion constraint holds while α > 0 (until the force has ramped to zero)."""
+        return self.activation(t) > 0.0
+
+    def activate(self, t: float, duration: float | None = None) -> None:
+        """Start ramping the force bound up at time ``t`` [s] (over ``duration``, default ``transition``)."""
+        T = self.transition if duration is None else float(duration)
+        a = self.activation(t)
+        if self._motion is not None and a == 0.0:
+            self._motion.reset_reference()
+        self._ramp = (t, a, math.inf if T == 0 else 1.0 / T)
+
+    def deactivate(self, t: float, duration: float | None = None) -> None:
+        """Ramp the force bound down to zero from time ``t``; the motion rows are released at zero."""
+        T = self.transition if duration is None else float(duration)
+        a = self.activation(t)
+        self._ramp = (t, a, -math.inf if T == 0 else -1.0 / T)
+
+    def normal_force(self, lam: np.ndarray) -> float:
+        """``f_n = n · λ``: the normal force the robot pushes with [N]."""
+        return float(self.basis[:, 2] @ lam[:3])
+
+
+class SurfaceContact(PointContact):
+    """A rectangular sole: 6-D wrench λ = [f; τ] at the sole frame origin (world axes).
+
+    ``half_length`` (sole x) and ``half_width`` (sole y) [m] bound the centre of pressure:
+    ``|τ·y_s| ≤ half_length · f_n`` and ``|τ·x_s| ≤ half_width · f_n`` with ``x_s, y_s`` the sole
+    axes (taken at activation from the frame's placement; the sole normal is its z axis).
+    """
+
+    dim = 6
+
+    def __init__(self, frame: str, half_length: float, half_width: float, normal=(0.0, 0.0, 1.0), **kw) -> None:
+        super().__init__(frame, normal, **kw)
+        for label, val in (("half_length", half_length), ("half_width", half_width)):
+            if not (np.isfinite(val) and val > 0):
+                raise ValueError(f"{self.name}: {label} must be finite and > 0 [m], got {val!r}")
+        self.half_length, self.half_width = float(half_length), float(half_width)
+
+    def cone_rows(self) -> np.ndarray:
+        base = super().cone_rows()  # on the force part
+        t1, t2, n = self.basis[:, 0], self.basis[:, 1], self.basis[:, 2]
+        G = np.zeros((base.shape[0] + 4, 6))
+        G[: base.shape[0], :3] = base
+        r = base.shape[0]
+        # moment about t1 (sole x) ↔ CoP along t2;  moment about t2 ↔ CoP along t1
+        G[r, 3:] = t1
+        G[r, :3] = -self.half_width * n
+        G[r + 1, 3:] = -t1
+        G[r + 1, :3] = -self.half_width * n
+        G[r + 2, 3:] = t2
+        G[r + 2, :3] = -self.half_length * n
+        G[r + 3, 3:] = -t2
+        G[r + 3, :3] = -self.half_length * n
+        return G
+
+    def jacobian(self, rd) -> np.ndarray:
+        return rd.frame_jacobian(self.frame_id)
