@@ -146,6 +146,9 @@ class Controller:
         self._q_shape = (robot.nq,)
         self._v_shape = (robot.nv,)
         self._last_tau = np.zeros(robot.na)
+        self._last_qdd: np.ndarray | None = None
+        self._prev_v: np.ndarray | None = None
+        self._estimator = None
         self.rebuild()
 
     # ----------------------------------------------------------------- structure
@@ -189,6 +192,42 @@ class Controller:
             raise ValueError(f"v must have shape ({robot.nv},) for robot {robot.name!r}, got {v.shape}")
         return q, v
 
+    def _read_wrench(self, rd, sensors) -> None:
+        """Set ``rd.wrench`` (robot on environment, world axes at the tool frame origin).
+
+        ``sensors`` may hold ``"wrench"`` (already compensated) or the raw wrist readings
+        ``"ft_force"`` / ``"ft_torque"`` (sensor frame), compensated here for the payload
+        (:class:`~osc.sensing.WrenchEstimator`). A non-finite reading (sensor dropout) is not
+        used: the last valid wrench is kept and ``rd.wrench_stale`` counts the ticks since.
+        """
+        if "wrench" in sensors:
+            w = np.asarray(sensors["wrench"], dtype=float)
+            if w.shape != (6,):
+                raise ValueError(f"sensors['wrench'] must have shape (6,), got {w.shape}")
+        elif "ft_force" in sensors:
+            if self._estimator is None:
+                from .sensing import WrenchEstimator
+
+                self._estimator = WrenchEstimator(self.robot)
+            f = np.asarray(sensors["ft_force"], dtype=float)
+            m = np.asarray(sensors.get("ft_torque", np.zeros(3)), dtype=float)
+            if f.shape != (3,) or m.shape != (3,):
+                raise ValueError(f"sensors['ft_force'] and ['ft_torque'] must have shape (3,), got {f.shape}, {m.shape}")
+            if not (np.all(np.isfinite(f)) and np.all(np.isfinite(m))):
+                w = np.full(6, np.nan)
+            else:
+                qdd_est = None
+                if self._prev_v is not None:
+                    qdd_est = (rd.v - self._prev_v) / self.dt
+                w = self._estimator.estimate(rd, f, m, qdd_est)
+        else:
+            return
+        if np.all(np.isfinite(w)):
+            rd.wrench = w
+            rd.wrench_stale = 0
+        else:
+            rd.wrench_stale += 1
+
     @staticmethod
     def _raise_if_not_finite(q, v) -> None:
         bad = [f"q[{i}]={q[i]}" for i in np.flatnonzero(~np.isfinite(q))]
@@ -212,6 +251,8 @@ class Controller:
         rd.t = self._next_t if t is None else float(t)
         self._next_t = rd.t + self.dt
         rd.update(q, v, sensors)
+        if sensors is not None:
+            self._read_wrench(rd, sensors)
         h = rd.h
         # NaN/inf anywhere in q or v reaches h = C(q, v) v + g(q) (IEEE: NaN·0 = NaN), so one
         # test of h catches a bad state; the exact check that names the entries runs only then.
@@ -231,6 +272,8 @@ class Controller:
             qdd, tau, lam = self._safe_hold(rd)
         errors = {t.name: t.error for t in self.stack.tasks}
         self._last_tau = tau
+        self._last_qdd = qdd
+        self._prev_v = v
         t4 = _perf()
         return tau, StepResult(
             tau=tau,

@@ -70,6 +70,13 @@ class Simulation:
             mujoco.mj_step(self.model, self.data)
         mujoco.mj_forward(self.model, self.data)
 
+    def read_sensors(self) -> dict:
+        """What the robot's sensors report now: the raw wrist F/T reading (sensor frame)."""
+        if self.mj.ft_adr is None:
+            return {}
+        f, m = self.mj.read_ft(self.data)
+        return {"ft_force": f, "ft_torque": m}
+
     def surface_forces(self) -> np.ndarray:
         """Normal force on each compliant surface [N], positive pushing into it (MuJoCo contacts)."""
         return np.array([s.normal_force(self.model, self.data) for s in self.surfaces])
@@ -133,7 +140,8 @@ def run_closed_loop(
 
     Args:
         hook: ``hook(t, controller)`` before each tick (move references, switch tasks).
-        sensors: ``sensors(sim)`` → the ``sensors`` argument of ``controller.step``.
+        sensors: ``sensors(sim)`` → the ``sensors`` argument of ``controller.step``; default:
+            ``sim.read_sensors()`` (the wrist F/T reading) when the robot has a sensor.
         record: ``record(sim, result)`` → dict of extra per-tick values to log.
         progress: show a progress bar on stderr (tqdm).
     """
@@ -155,13 +163,15 @@ def run_closed_loop(
         from tqdm import tqdm
 
         bar = tqdm(total=n, file=sys.stderr, unit="tick", leave=False, mininterval=0.25)
+    if sensors is None and sim.mj.ft_adr is not None:
+        sensors = Simulation.read_sensors
     t_start = sim.time
     for k in range(n):
         t = sim.time - t_start
         q, v = sim.state()
         if hook is not None:
             hook(t, controller)
-        tau, res = controller.step(q, v, sensors(sim) if sensors is not None else None)
+        tau, res = controller.step(q, v, sensors(sim) if sensors is not None else None, t=t)
         log.t[k] = t
         log.q[k] = q
         log.v[k] = v

@@ -37,6 +37,11 @@ class RobotData:
         self.t = 0.0
         #: latest sensor readings passed to ``Controller.step`` (``None`` if none)
         self.sensors = None
+        #: wrench the robot applies to the environment ``[f; m]`` (world axes, moment about the
+        #: tool frame origin), from the wrist F/T sensor; ``None`` until a reading arrives
+        self.wrench: np.ndarray | None = None
+        #: ticks since the last valid wrench reading (0 = fresh)
+        self.wrench_stale = 0
         self.M = np.zeros((self.nv, self.nv))
         self.h = np.zeros(self.nv)
         #: viscous joint damping of the description (URDF ``<dynamics damping>``), also

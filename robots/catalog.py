@@ -19,7 +19,8 @@ def _panda(**kw) -> Robot:
     """Franka Emika Panda from example-robot-data: 7 arm joints, both finger joints welded shut.
 
     Tool frame ``panda_hand_tcp`` (between the fingertips, z along the fingers) is the
-    centre of a 1 cm contact sphere.
+    centre of a 1 cm contact sphere; the wrist F/T sensor sits at the flange ``panda_link8``
+    (the hand, 0.76 kg, is beyond it and is compensated).
     """
     _no_kwargs("panda", kw)
     urdf = read_example_robot_urdf("panda_description/urdf/panda.urdf")
@@ -30,6 +31,7 @@ def _panda(**kw) -> Robot:
         tool_frame="panda_hand_tcp",
         q_home=[0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398],
         contact_spheres=[ContactSphere("panda_hand_tcp", TOOL_RADIUS)],
+        ft_sensor_link="panda_link8",
         description="Franka Emika Panda (example-robot-data), fingers fixed",
     )
 
@@ -44,6 +46,7 @@ def _ur5(**kw) -> Robot:
         tool_frame="tool0",
         q_home=[0.0, -1.3, 1.6, -1.87, -1.57, 0.0],
         contact_spheres=[ContactSphere("tool0", TOOL_RADIUS)],
+        ft_sensor_link="tool0",
         description="Universal Robots UR5 (example-robot-data)",
     )
 
@@ -56,7 +59,8 @@ def _slider1d(mass: float = 1.0, **kw) -> Robot:
         slider1d_urdf(mass=mass),
         tool_frame="tool",
         q_home=[0.0],
-        contact_spheres=[ContactSphere("slider", 0.02)],
+        contact_spheres=[ContactSphere("tool", 0.02)],
+        ft_sensor_link="tool",
         description=f"1-DOF point mass m = {mass} kg on a prismatic joint along world x",
     )
 
@@ -69,7 +73,8 @@ def _cartesian2d(m1: float = 1.0, m2: float = 1.0, **kw) -> Robot:
         cartesian2d_urdf(m1=m1, m2=m2),
         tool_frame="tool",
         q_home=[0.0, 0.0],
-        contact_spheres=[ContactSphere("effector", 0.02)],
+        contact_spheres=[ContactSphere("tool", 0.02)],
+        ft_sensor_link="tool",
         description=f"2-DOF Cartesian robot, m1 = {m1} kg (x stage), m2 = {m2} kg (z carriage)",
     )
 

@@ -66,6 +66,16 @@ class MujocoRobot:
     dof_adr: np.ndarray
     actuator_ids: np.ndarray
     scene: list = field(default_factory=list)
+    ft_adr: tuple[int, int] | None = None
+
+    def read_ft(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """Raw wrist F/T reading: (force [N], torque [N·m]) the sensor link's parent exerts on the
+        payload beyond it, in the sensor frame. Use :class:`osc.sensing.WrenchEstimator` to get
+        the contact wrench."""
+        if self.ft_adr is None:
+            raise RuntimeError(f"robot {self.robot.name!r} has no force/torque sensor")
+        fa, ta = self.ft_adr
+        return data.sensordata[fa:fa + 3].copy(), data.sensordata[ta:ta + 3].copy()
 
     def make_data(self) -> mujoco.MjData:
         return mujoco.MjData(self.model)
@@ -109,6 +119,7 @@ class Robot:
         tool_frame: str,
         q_home: Sequence[float],
         contact_spheres: Sequence[ContactSphere] = (),
+        ft_sensor_link: str | None = None,
         description: str = "",
     ) -> None:
         self.name = name
@@ -141,6 +152,14 @@ class Robot:
         self.tool_frame = tool_frame
         self.frame_id(tool_frame)  # validates
         self.contact_spheres = tuple(contact_spheres)
+        #: link carrying the wrist force/torque sensor (MuJoCo site ``ft_site`` at its origin)
+        self.ft_sensor_link = ft_sensor_link
+        self.payload = None
+        if ft_sensor_link is not None:
+            from .payload import payload_beyond
+
+            self.frame_id(ft_sensor_link)
+            self.payload = payload_beyond(urdf, ft_sensor_link)
         self._mj_model: mujoco.MjModel | None = None
 
     # ------------------------------------------------------------------ frames
@@ -176,6 +195,12 @@ class Robot:
             act.gainprm[0] = 1.0
             act.ctrlrange = [-float(effort), float(effort)]
             act.ctrllimited = True
+        if self.ft_sensor_link is not None:
+            # a wrist F/T sensor: MuJoCo reports the force and torque the parent link exerts on
+            # everything beyond the site, in the site frame (= the sensor link frame)
+            spec.body(self.ft_sensor_link).add_site(name="ft_site", pos=[0.0, 0.0, 0.0], size=[0.005, 0, 0])
+            for kind, typ in (("force", mujoco.mjtSensor.mjSENS_FORCE), ("torque", mujoco.mjtSensor.mjSENS_TORQUE)):
+                spec.add_sensor(name=f"ft_{kind}", type=typ, objtype=mujoco.mjtObj.mjOBJ_SITE, objname="ft_site")
         for k, sph in enumerate(self.contact_spheres):
             body = spec.body(sph.body)
             if body is None:
@@ -220,6 +245,9 @@ class Robot:
         for obj in scene:
             if hasattr(obj, "resolve"):
                 obj.resolve(model)
+        ft_adr = None
+        if self.ft_sensor_link is not None:
+            ft_adr = (int(model.sensor("ft_force").adr[0]), int(model.sensor("ft_torque").adr[0]))
         return MujocoRobot(
             robot=self,
             model=model,
@@ -227,6 +255,7 @@ class Robot:
             dof_adr=np.array(dof_adr, dtype=int),
             actuator_ids=np.array(act_ids, dtype=int),
             scene=scene,
+            ft_adr=ft_adr,
         )
 
     @property
