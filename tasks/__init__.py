@@ -2,7 +2,10 @@
 
 from .base import Constraint, Task
 from .contact import Contact, PointContact, SurfaceContact
+from .force import ContactForceTask, ForceTask
 from .frame import FrameTask, OrientationTask, PositionTask
+from .hybrid import HybridTask
+from .impedance import ImpedanceTask, JointImpedanceTask, StiffnessTask
 from .limits import JointPositionLimit, JointVelocityLimit, TorqueLimit
 from .posture import PostureTask
 
@@ -16,6 +19,12 @@ __all__ = [
     "PositionTask",
     "OrientationTask",
     "PostureTask",
+    "ForceTask",
+    "ContactForceTask",
+    "HybridTask",
+    "ImpedanceTask",
+    "StiffnessTask",
+    "JointImpedanceTask",
     "JointPositionLimit",
     "JointVelocityLimit",
     "TorqueLimit",

@@ -185,6 +185,7 @@ class PointContact(Contact):
         mu: friction coefficient; ``facets`` pyramid facets.
         f_min, f_max: bounds on the normal force ``f_n = n · λ`` [N].
         rigid: add the rigid-contact acceleration constraint (hard), with gains ``kp``, ``kd``.
+        pinned: λ is fixed every tick by the task owning the contact (no cone, no motion rows).
         transition: ramp duration [s] used by :meth:`activate` / :meth:`deactivate`.
         active: whether the contact starts active.
     """
@@ -194,8 +195,9 @@ class PointContact(Contact):
     def __init__(self, frame: str, normal=(0.0, 0.0, 1.0), *, mu: float = 0.5, facets: int = 4,
                  f_min: float = 0.0, f_max: float = 1000.0, rigid: bool = True, kp: float = 0.0,
                  kd: float | None = None, transition: float = 0.1, active: bool = True,
-                 name: str | None = None) -> None:
+                 pinned: bool = False, name: str | None = None) -> None:
         super().__init__(frame, name)
+        self.pinned = bool(pinned)
         self.normal = check_vector(f"{self.name} normal", normal, 3)
         self.basis = tangent_basis(self.normal)
         friction_pyramid(self.normal, mu, facets)  # validates
@@ -222,6 +224,8 @@ class PointContact(Contact):
         return np.vstack([friction_pyramid(n, self.mu, self.facets), -n, n])
 
     def items(self) -> list:
+        if self.pinned:  # λ is set by the owning task's rows: no cone, no motion constraint
+            return []
         return [self._rows] + ([self._motion] if self._motion is not None else [])
 
     # --------------------------------------------------------------- switching

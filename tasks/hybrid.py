@@ -1,0 +1,130 @@
+"""Hybrid position/force control in a task frame (seed 000 / 001).
+
+In a task frame with rotation ``R`` (world), the axis ``force_axis`` is force-controlled
+(a :class:`~tasks.force.ForceTask` along ``R[:, force_axis]``, the direction the robot
+pushes) and the complementary axes are position-controlled:
+
+    S_m Rᵀ (J q̈ + J̇ v) = S_m Rᵀ (ẍ_r + K_P (x_r − x) + K_D (ẋ_r − ẋ))
+
+with ``S_m`` selecting the free axes (the selections are complementary: ``S_m + S_f = I``).
+Optionally the frame's orientation is held too (3 more rows, world axes). One line::
+
+    HybridTask("panda_hand_tcp", force_axis=2, rotation=R_table, f_d=10.0, kp=400.0)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .base import Task, check_gain, check_vector
+from .force import ForceTask
+
+__all__ = ["HybridTask", "selection_matrices"]
+
+
+def selection_matrices(force_axes, n: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """Complementary diagonal selections ``(S_f, S_m)`` with ``S_f + S_m = I``."""
+    S_f = np.zeros((n, n))
+    for a in force_axes:
+        if a not in range(n):
+            raise ValueError(f"force axis {a!r} is not in 0..{n - 1}")
+        S_f[a, a] = 1.0
+    return S_f, np.eye(n) - S_f
+
+
+class HybridTask(Task):
+    """Force along one task-frame axis, position along the others (and optional orientation)."""
+
+    def __init__(self, frame: str, *, force_axis: int = 2, rotation=None, f_d: float = 10.0,
+                 kp: float = 400.0, kd: float | None = None, orientation_kp: float | None = 400.0,
+                 orientation_kd: float | None = None, weight: float = 1.0, hard: bool = False,
+                 name: str | None = None, **force_options) -> None:
+        super().__init__(name or f"HybridTask:{frame}", weight, hard)
+        R = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
+        if R.shape != (3, 3) or np.abs(R.T @ R - np.eye(3)).max() > 1e-6:
+            raise ValueError(f"{self.name}: rotation must be a 3×3 rotation matrix")
+        self.frame = frame
+        self.R = R
+        self.S_f, self.S_m = selection_matrices([force_axis])
+        free = [i for i in range(3) if i != force_axis]
+        self.free_axes = R[:, free]  # 3 × 2
+        self.force = ForceTask(frame, direction=R[:, force_axis], f_d=f_d, name=f"{self.name}:force", **force_options)
+        self.contacts = self.force.contacts
+        self.kp = check_gain(f"{self.name} kp", kp, 2)
+        self.kd = 2.0 * np.sqrt(self.kp) if kd is None else check_gain(f"{self.name} kd", kd, 2)
+        self.hold_orientation = orientation_kp is not None
+        if self.hold_orientation:
+            self.kp_rot = check_gain(f"{self.name} orientation_kp", orientation_kp, 3)
+            self.kd_rot = 2.0 * np.sqrt(self.kp_rot) if orientation_kd is None else check_gain(
+                f"{self.name} orientation_kd", orientation_kd, 3)
+        self.n_motion = 2 + (3 if self.hold_orientation else 0)
+        self.dim = self.n_motion + self.force.dim
+        self._x_ref: np.ndarray | None = None
+        self._v_ref = np.zeros(3)
+        self._a_ref = np.zeros(3)
+        self._R_ref: np.ndarray | None = None
+
+    @property
+    def status(self) -> str:
+        return self.force.status
+
+    def set_reference(self, position, velocity=None, acceleration=None) -> None:
+        """Position reference (world) — only its free-axis components are used."""
+        self._x_ref = check_vector(f"{self.name} position", position, 3)
+        self._v_ref = np.zeros(3) if velocity is None else check_vector(f"{self.name} velocity", velocity, 3)
+        self._a_ref = np.zeros(3) if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 3)
+
+    def set_orientation_reference(self, rotation) -> None:
+        R = np.asarray(rotation, dtype=float)
+        if R.shape != (3, 3) or np.abs(R.T @ R - np.eye(3)).max() > 1e-6:
+            raise ValueError(f"{self.name}: orientation reference must be a rotation matrix")
+        self._R_ref = R.copy()
+
+    def set_force_reference(self, f_d: float, fdot: float = 0.0, fddot: float = 0.0) -> None:
+        self.force.set_force_reference(f_d, fdot, fddot)
+
+    def bind(self, robot, dt: float) -> None:
+        self.frame_id = robot.frame_id(self.frame)
+        self.force.bind(robot, dt)
+        data = robot.model.createData()
+        pin.framesForwardKinematics(robot.model, data, robot.q_home)
+        if self._x_ref is None:
+            self._x_ref = data.oMf[self.frame_id].translation.copy()
+        if self._R_ref is None:
+            self._R_ref = data.oMf[self.frame_id].rotation.copy()
+        self.A_qdd = np.zeros((self.dim, robot.nv))
+        B = np.zeros((self.dim, 3))
+        B[self.n_motion:] = self.force.lam_blocks[0][1]
+        self.lam_blocks = [(self.force.contact, B)]
+        self.error = np.zeros(self.n_motion + 1)
+
+    def compute(self, rd) -> None:
+        fid = self.frame_id
+        J6 = rd.frame_jacobian(fid)
+        drift = rd.frame_drift(fid)
+        oMf = rd.frame_placement(fid)
+        P = self.free_axes
+        J = J6[:3]
+        e = P.T @ (self._x_ref - oMf.translation)
+        edot = P.T @ (self._v_ref - J @ rd.v)
+        a = P.T @ self._a_ref + self.kp * e + self.kd * edot - P.T @ drift[:3]
+        A = self.A_qdd
+        A[:2] = P.T @ J
+        b = np.empty(self.dim)
+        b[:2] = a
+        r = 2
+        err = [e]
+        if self.hold_orientation:
+            e_r = pin.log3(self._R_ref @ oMf.rotation.T)
+            Jw = J6[3:]
+            A[2:5] = Jw
+            b[2:5] = self.kp_rot * e_r - self.kd_rot * (Jw @ rd.v) - drift[3:]
+            err.append(e_r)
+            r = 5
+        self.force.compute(rd)
+        A[r:] = self.force.A_qdd
+        b[r:] = self.force.b
+        err.append(self.force.error)
+        self.error = np.concatenate(err)
+        self.b = b
