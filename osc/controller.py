@@ -175,6 +175,11 @@ class Controller:
         self.solver.reset()
 
     @property
+    def needs_wrench(self) -> bool:
+        """Whether a task uses the measured wrench (``sensors`` must then carry the F/T reading)."""
+        return any(getattr(t, "uses_wrench", False) for t in self.stack.tasks)
+
+    @property
     def qp_size(self) -> dict:
         """Variables, equality rows, inequality rows and stacked cost rows of the QP."""
         return dict(self.formulation.sizes)

@@ -141,7 +141,8 @@ def run_closed_loop(
     Args:
         hook: ``hook(t, controller)`` before each tick (move references, switch tasks).
         sensors: ``sensors(sim)`` → the ``sensors`` argument of ``controller.step``; default:
-            ``sim.read_sensors()`` (the wrist F/T reading) when the robot has a sensor.
+            ``sim.read_sensors()`` (the wrist F/T reading) when the robot has a sensor and a
+            task uses the measured wrench (``controller.needs_wrench``).
         record: ``record(sim, result)`` → dict of extra per-tick values to log.
         progress: show a progress bar on stderr (tqdm).
     """
@@ -153,7 +154,7 @@ def run_closed_loop(
     log = Log(
         t=np.zeros(n), q=np.zeros((n, robot.nq)), v=np.zeros((n, robot.nv)),
         tau=np.zeros((n, robot.na)), qdd=np.zeros((n, robot.nv)),
-        task_errors={name: np.zeros((n, controller.task(name).dim)) for name in task_names},
+        task_errors={},
         surface_force=np.zeros((n, len(sim.surfaces))), solved=np.zeros(n, dtype=bool),
         iterations=np.zeros(n, dtype=int), t_model=np.zeros(n), t_assembly=np.zeros(n),
         t_solve=np.zeros(n), t_total=np.zeros(n),
@@ -163,7 +164,7 @@ def run_closed_loop(
         from tqdm import tqdm
 
         bar = tqdm(total=n, file=sys.stderr, unit="tick", leave=False, mininterval=0.25)
-    if sensors is None and sim.mj.ft_adr is not None:
+    if sensors is None and sim.mj.ft_adr is not None and getattr(controller, "needs_wrench", False):
         sensors = Simulation.read_sensors
     t_start = sim.time
     for k in range(n):
@@ -177,6 +178,9 @@ def run_closed_loop(
         log.v[k] = v
         log.tau[k] = tau
         log.qdd[k] = res.qdd
+        if k == 0:  # an error's size is the task's own (not always its number of rows)
+            for name in task_names:
+                log.task_errors[name] = np.zeros((n,) + np.shape(res.task_errors[name]))
         for name in task_names:
             log.task_errors[name][k] = res.task_errors[name]
         log.solved[k] = res.solved

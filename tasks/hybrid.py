@@ -10,6 +10,8 @@ with ``S_m`` selecting the free axes (the selections are complementary: ``S_m + 
 Optionally the frame's orientation is held too (3 more rows, world axes). One line::
 
     HybridTask("panda_hand_tcp", force_axis=2, rotation=R_table, f_d=10.0, kp=400.0)
+
+``force_options`` go to the :class:`~tasks.force.ForceTask` (law, gains, speed limit, …).
 """
 
 from __future__ import annotations
@@ -36,10 +38,12 @@ def selection_matrices(force_axes, n: int = 3) -> tuple[np.ndarray, np.ndarray]:
 class HybridTask(Task):
     """Force along one task-frame axis, position along the others (and optional orientation)."""
 
+    uses_wrench = True
+
     def __init__(self, frame: str, *, force_axis: int = 2, rotation=None, f_d: float = 10.0,
                  kp: float = 400.0, kd: float | None = None, orientation_kp: float | None = 400.0,
                  orientation_kd: float | None = None, weight: float = 1.0, hard: bool = False,
-                 name: str | None = None, **force_options) -> None:
+                 name: str | None = None, force_options: dict | None = None) -> None:
         super().__init__(name or f"HybridTask:{frame}", weight, hard)
         R = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
         if R.shape != (3, 3) or np.abs(R.T @ R - np.eye(3)).max() > 1e-6:
@@ -49,7 +53,8 @@ class HybridTask(Task):
         self.S_f, self.S_m = selection_matrices([force_axis])
         free = [i for i in range(3) if i != force_axis]
         self.free_axes = R[:, free]  # 3 × 2
-        self.force = ForceTask(frame, direction=R[:, force_axis], f_d=f_d, name=f"{self.name}:force", **force_options)
+        self.force = ForceTask(frame, direction=R[:, force_axis], f_d=f_d, name=f"{self.name}:force",
+                               **(force_options or {}))
         self.contacts = self.force.contacts
         self.kp = check_gain(f"{self.name} kp", kp, 2)
         self.kd = 2.0 * np.sqrt(self.kp) if kd is None else check_gain(f"{self.name} kd", kd, 2)

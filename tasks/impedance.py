@@ -83,6 +83,7 @@ class ImpedanceTask(Task):
         self.damping_ratio = zeta
         self.inertia = None if inertia is None else check_gain(f"{self.name} inertia", inertia, k, positive=True)
         self.shaping = self.inertia is not None
+        self.uses_wrench = self.shaping
         self.contacts = [PointContact(frame, pinned=True, rigid=False, name=f"{self.name}:wrench")] if self.shaping else []
         self.dim = k + (3 if self.shaping else 0)
         self.error = np.zeros(k)

@@ -78,7 +78,7 @@ class Metric:
         if self.mode == "le":
             return f"≤ {self.expected:.4g}"
         if self.mode == "rel":
-            return f"{self.expected:.4g} ± {100 * self.tolerance:.3g} %"
+            return f"{self.expected:.6g} ± {100 * self.tolerance:.3g} %"
         if self.expected == 0.0:
             return f"≤ {self.tolerance:.4g}"
         return f"{self.expected:.4g} ± {self.tolerance:.3g}"
@@ -129,10 +129,10 @@ class ScenarioResult:
         }
 
     def table(self) -> str:
-        rows = [f"{'metric':<20} {'measured':>12} {'expected':>22} {'unit':<6} {'':<4}"]
+        rows = [f"{'metric':<20} {'measured':>12} {'expected':>24} {'unit':<6} {'':<4}"]
         for name, m in self.metrics.items():
             rows.append(
-                f"{name:<20} {m.measured:>12.5g} {m.criterion():>22} {m.unit:<6} {'PASS' if m.passed else 'FAIL'}"
+                f"{name:<20} {m.measured:>12.6g} {m.criterion():>24} {m.unit:<6} {'PASS' if m.passed else 'FAIL'}"
             )
         rows.append(f"{'=> ' + ('PASS' if self.passed else 'FAIL'):<20}")
         return "\n".join(rows)

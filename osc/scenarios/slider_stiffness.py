@@ -1,0 +1,61 @@
+"""``slider-stiffness``: seed 001's stiffness control of a 1-DOF robot against a wall.
+
+The slider (mass ``m``) runs a :class:`~tasks.StiffnessTask` (PD + gravity compensation)
+towards ``x_d`` inside a wall of stiffness ``k_e`` at ``x_e``. Seed 001 predicts
+
+    x̄ = (k_p x_d + k_e x_e) / (k_p + k_e),     f̄ = k_p k_e (x_d − x_e) / (k_p + k_e)
+
+Measured: the tool position (MuJoCo body) and the wall's contact force (MuJoCo contacts),
+averaged over the last ``average`` seconds; each within 1 % of the prediction.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import robots
+import tasks
+from osc.controller import Controller
+from osc.harness import Simulation
+
+from .base import Metric, Param, Scenario, Setup, register
+from .common import tool_recorder
+
+
+@register
+class SliderStiffness(Scenario):
+    name = "slider-stiffness"
+    description = "seed 001: 1-DOF stiffness control against a wall, steady-state x and f vs closed form"
+    default_duration = 4.0
+    params = {
+        "m": Param(1.0, "kg", "slider mass"),
+        "k_p": Param(100.0, "N/m", "controller stiffness"),
+        "k_v": Param(20.0, "N·s/m", "controller damping"),
+        "k_e": Param(1000.0, "N/m", "wall stiffness"),
+        "x_e": Param(0.1, "m", "wall rest position"),
+        "x_d": Param(0.15, "m", "desired position (inside the wall)"),
+        "x_0": Param(0.0, "m", "start position"),
+        "average": Param(0.5, "s", "steady state = mean over the last `average` seconds"),
+        "dt": Param(1e-3, "s", "control period"),
+    }
+
+    def setup(self, p: dict, duration: float) -> Setup:
+        robot = robots.load("slider1d", mass=p["m"])
+        wall = robots.wall(p["x_e"], stiffness=p["k_e"])
+        task = tasks.StiffnessTask(robot.tool_frame, p["k_p"], damping=p["k_v"], axes=(0,))
+        task.set_reference([p["x_d"], 0.0, 0.0])
+        ctrl = Controller(robot, [task, tasks.TorqueLimit()], dt=p["dt"])
+        sim = Simulation(robot, [wall], dt=p["dt"], q0=[p["x_0"]])
+        return Setup(robot, ctrl, sim, None, tool_recorder(robot.tool_frame), context={"wall": wall})
+
+    def evaluate(self, st: Setup, log, p: dict) -> dict:
+        mask = log.t >= log.t[-1] - p["average"]
+        x = float(np.mean(log.extra["tool_pos"][mask, 0]))
+        f = float(np.mean(log.surface_force[mask, 0]))
+        kp, ke, xd, xe = p["k_p"], p["k_e"], p["x_d"], p["x_e"]
+        x_pred = (kp * xd + ke * xe) / (kp + ke)
+        f_pred = kp * ke * (xd - xe) / (kp + ke)
+        return {
+            "x_ss": Metric(x, x_pred, 0.01, "rel", "m"),
+            "f_ss": Metric(f, f_pred, 0.01, "rel", "N"),
+        }
