@@ -14,9 +14,11 @@ Laws (``law=``):
     so ``τ = Jᵀ F_cmd d + h − (motion damping)``: the seed's ``τ = g + Jᵀ(F_d + K_P e + K_I ∫e)``
     with the rest of the dynamics compensated. The integral is clamped to ``±integral_limit``
     (anti-windup) and frozen while the speed limit acts.
+    The integral only runs while the force is felt (≥ ``contact_threshold``).
     *Runaway protection* (the seed's "if nothing to push against, robot accelerates"): when the
-    speed along ``d`` exceeds ``speed_limit`` the row becomes a velocity regulator
-    ``d·ẍ = k_speed (v_max − d·ẋ)`` with ``λ·d = −f`` (only the force really measured); if the
+    speed along ``d`` exceeds 90 % of ``speed_limit`` the row becomes a velocity regulator
+    ``d·ẍ = k_speed (0.9 v_max − d·ẋ)`` with ``λ·d = −f`` (only the force really measured),
+    until the speed drops below 70 % of the limit; if the
     tool then travels ``search_distance`` along ``d`` without feeling ``contact_threshold`` of
     force, the task stops (holds its position, commands no force) and reports
     ``status == "no_contact"`` until :meth:`reset`.
@@ -183,15 +185,17 @@ class ForceTask(Task):
             self._hold = x.copy()
             self.integral = 0.0
             return -20.0 * vel, f
+        v_reg = 0.9 * self.speed_limit  # regulate 10 % below the limit, so the limit itself holds
         if self._limited:
-            self._limited = vel > 0.8 * self.speed_limit
+            self._limited = vel > 0.7 * self.speed_limit
         else:
-            self._limited = vel > self.speed_limit
+            self._limited = vel > v_reg
         self.status = "contact" if touching else "searching"
         if self._limited:  # runaway protection: regulate the speed, assume only the measured force
             self.command = f
-            return self.k_speed * (self.speed_limit - vel), f
-        self.integral += e_f * dt
+            return self.k_speed * (v_reg - vel), f
+        if touching:  # no integration while searching: nothing to wind up against
+            self.integral += e_f * dt
         lim = self.integral_limit
         if self.integral > lim:
             self.integral = lim
