@@ -272,6 +272,8 @@ class Controller:
         fallback = None
         if sol.solved and math.isfinite(sol.x @ sol.x):
             qdd, tau, lam = form.extract(sol.x, rd)
+            for c in self.contacts:
+                c.last_lambda = lam[c.lam_slice]
         else:
             fallback = f"QP not solved (status {sol.status})" if not sol.solved else "QP solution is not finite"
             qdd, tau, lam = self._safe_hold(rd)

@@ -19,7 +19,8 @@ rectangular sole) carry:
 * for a surface, centre-of-pressure bounds ``|τ_x| ≤ l_y f_n``, ``|τ_y| ≤ l_x f_n`` (sole axes);
 * optionally a rigid-contact acceleration constraint
   ``J_c q̈ + J̇_c v = −K_P e − K_D J_c v`` (stabilisation towards the placement at activation);
-* switching on/off with a linear ramp of ``f_max`` over ``transition`` seconds (no force jump).
+* switching on/off with a linear ramp of the normal-force bound over ``transition`` seconds,
+  from the force of the last tick down to zero (or from zero up), so the force has no jump.
 
 A contact can instead be *pinned*: its λ is set every tick by the task that owns it
 (force and impedance tasks), without cone rows.
@@ -128,10 +129,10 @@ class _ContactRows(Constraint):
         alpha = c.activation(rd.t)
         lo, hi = self.lower, self.upper
         i = self._normal_row
-        # −f_n ≤ −f_min·α  and  f_n ≤ α f_max  (rows i, i+1)
+        # −f_n ≤ −f_min·α  and  f_n ≤ α f_ramp  (rows i, i+1); f_ramp = f_max once fully active
         lo[i] = -np.inf
         hi[i] = -c.f_min * alpha
-        hi[i + 1] = c.f_max * alpha
+        hi[i + 1] = (c.f_max if alpha >= 1.0 else c.ramp_force) * alpha
 
 
 class _ContactMotion(Task):
@@ -212,6 +213,10 @@ class PointContact(Contact):
         self._kp, self._kd = kp, kd
         # activation ramp: alpha(t) = clip(a0 + slope (t - t0), 0, 1)
         self._ramp = (0.0, 1.0 if active else 0.0, 0.0)
+        #: normal force the ramp scales: the force at the start of a deactivation, ``f_max`` otherwise
+        self.ramp_force = self.f_max
+        #: λ of this contact at the last solved tick (set by the controller)
+        self.last_lambda = np.zeros(self.dim)
         self._rows = _ContactRows(self)
         self._motion = _ContactMotion(self, kp, kd) if rigid else None
 
@@ -238,18 +243,26 @@ class PointContact(Contact):
         """The rigid motion constraint holds while α > 0 (until the force has ramped to zero)."""
         return self.activation(t) > 0.0
 
-    def activate(self, t: float, duration: float | None = None) -> None:
-        """Start ramping the force bound up at time ``t`` [s] (over ``duration``, default ``transition``)."""
+    def activate(self, t: float, duration: float | None = None, force: float | None = None) -> None:
+        """Start ramping the force bound up at time ``t`` [s] (over ``duration``, default ``transition``).
+
+        The bound grows from 0 to ``force`` (default ``f_max``), so the normal force changes by at
+        most ``force · Δt / duration`` per tick; once fully active the bound is ``f_max``.
+        """
         T = self.transition if duration is None else float(duration)
         a = self.activation(t)
+        self.ramp_force = self.f_max if force is None else min(self.f_max, max(0.0, float(force)))
         if self._motion is not None and a == 0.0:
             self._motion.reset_reference()
         self._ramp = (t, a, math.inf if T == 0 else 1.0 / T)
 
     def deactivate(self, t: float, duration: float | None = None) -> None:
-        """Ramp the force bound down to zero from time ``t``; the motion rows are released at zero."""
+        """Ramp the force bound down to zero from time ``t``, starting at the normal force of the
+        last solved tick (so the force decreases linearly, no jump); the motion rows are released
+        when it reaches zero."""
         T = self.transition if duration is None else float(duration)
         a = self.activation(t)
+        self.ramp_force = min(self.f_max, max(self.normal_force(self.last_lambda), 0.0)) / max(a, 1e-12)
         self._ramp = (t, a, -math.inf if T == 0 else -1.0 / T)
 
     def normal_force(self, lam: np.ndarray) -> float:

@@ -16,7 +16,8 @@ Laws (``law=``):
     (anti-windup) and frozen while the speed limit acts.
     The integral only runs while the force is felt (≥ ``contact_threshold``).
     *Runaway protection* (the seed's "if nothing to push against, robot accelerates"): when the
-    speed along ``d`` exceeds 90 % of ``speed_limit`` the row becomes a velocity regulator
+    speed along ``d`` expected two ticks ahead (measured speed plus twice its last change)
+    exceeds 90 % of ``speed_limit`` the row becomes a velocity regulator
     ``d·ẍ = k_speed (0.9 v_max − d·ẋ)`` with ``λ·d = −f`` (only the force really measured),
     until the speed drops below 70 % of the limit; if the
     tool then travels ``search_distance`` along ``d`` without feeling ``contact_threshold`` of
@@ -118,6 +119,7 @@ class ForceTask(Task):
         self._search_start: float | None = None
         self._hold: np.ndarray | None = None
         self._f_prev: float | None = None
+        self._vel_prev: float | None = None
         self.command = 0.0
         self.force = 0.0
 
@@ -186,10 +188,14 @@ class ForceTask(Task):
             self.integral = 0.0
             return -20.0 * vel, f
         v_reg = 0.9 * self.speed_limit  # regulate 10 % below the limit, so the limit itself holds
+        # speed expected two ticks ahead (one of sensing, one of actuation) at the current acceleration
+        acc = 0.0 if self._vel_prev is None else (vel - self._vel_prev) / dt
+        self._vel_prev = vel
+        v_ahead = vel + 2.0 * dt * max(acc, 0.0)
         if self._limited:
-            self._limited = vel > 0.7 * self.speed_limit
+            self._limited = v_ahead > 0.7 * self.speed_limit
         else:
-            self._limited = vel > v_reg
+            self._limited = v_ahead > v_reg
         self.status = "contact" if touching else "searching"
         if self._limited:  # runaway protection: regulate the speed, assume only the measured force
             self.command = f
