@@ -47,7 +47,7 @@ def test_estimated_wrench_matches_applied_force(moving):
         got.append(None if ctrl.rd.wrench is None else ctrl.rd.wrench.copy())
         return {}
 
-    run_closed_loop(sim, ctrl, 1.0, hook=hook, record=record)
+    run_closed_loop(sim, ctrl, 1.0, hook=hook, record=record, sensors=Simulation.read_sensors)
     est = np.array(got[200:])
     # body COM of the massless tcp body is its origin: the applied wrench acts there
     assert sim.model.body_ipos[body.id] == pytest.approx(np.zeros(3))
