@@ -2,8 +2,9 @@
 
 1. The scenario runs in MuJoCo for ``warmup + ticks`` control ticks; ``(t, q, v)`` of every
    tick is recorded.
-2. A *fresh* controller of the same scenario replays these states: each timed tick is
-   ``hook(t)`` (push the tick's precomputed references) + ``controller.step(q, v)``, timed
+2. A *fresh* controller of the same scenario replays these states (and the recorded sensor
+   readings, if its tasks use them): each timed tick is ``hook(t)`` (push the tick's
+   references) + ``controller.step(q, v, sensors, t)``, timed
    with ``perf_counter_ns``; the first ``warmup`` ticks are not counted.
 3. Reported: median, p90, p99, max [µs] of the full tick and of its phases — model update
    (pinocchio pass and input checks), task assembly, QP solve, and the rest (extraction,
@@ -88,7 +89,18 @@ def bench_scenario(name: str, ticks: int = 2000, warmup: int = 100, overrides: d
     n = warmup + ticks
     duration = n * dt
     st = sc.setup(params, duration)
-    log = run_closed_loop(st.sim, st.controller, duration, hook=st.hook, sensors=st.sensors)
+    readings = []
+    read = st.sensors
+    if read is None and st.controller.needs_wrench:
+        read = type(st.sim).read_sensors
+
+    def sensors(sim):
+        r = read(sim)
+        readings.append(r)
+        return r
+
+    log = run_closed_loop(st.sim, st.controller, duration, hook=st.hook,
+                          sensors=sensors if read is not None else None)
     # fresh controller, same scenario, replayed on the recorded states
     st2 = sc.setup(params, duration)
     ctrl, hook = st2.controller, st2.hook
@@ -102,10 +114,11 @@ def bench_scenario(name: str, ticks: int = 2000, warmup: int = 100, overrides: d
     step = ctrl.step
     for k in range(n):
         q, v, t = log.q[k], log.v[k], log.t[k]
+        reading = readings[k] if readings else None
         t0 = perf()
         if hook is not None:
             hook(t, ctrl)
-        _, res = step(q, v)
+        _, res = step(q, v, reading, t)
         t1 = perf()
         total[k] = (t1 - t0) * 1e-9
         model[k] = res.t_model

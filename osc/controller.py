@@ -40,6 +40,8 @@ from .solvers import make_solver
 __all__ = ["Controller", "StepResult"]
 
 _perf = time.perf_counter
+_ZERO3 = np.zeros(3)
+_ZERO3.flags.writeable = False
 
 
 class StepResult(NamedTuple):
@@ -205,26 +207,31 @@ class Controller:
         (:class:`~osc.sensing.WrenchEstimator`). A non-finite reading (sensor dropout) is not
         used: the last valid wrench is kept and ``rd.wrench_stale`` counts the ticks since.
         """
-        if "wrench" in sensors:
-            w = np.asarray(sensors["wrench"], dtype=float)
-            if w.shape != (6,):
-                raise ValueError(f"sensors['wrench'] must have shape (6,), got {w.shape}")
-        elif "ft_force" in sensors:
+        if "ft_force" in sensors:
             if self._estimator is None:
                 from .sensing import WrenchEstimator
 
                 self._estimator = WrenchEstimator(self.robot)
-            f = np.asarray(sensors["ft_force"], dtype=float)
-            m = np.asarray(sensors.get("ft_torque", np.zeros(3)), dtype=float)
-            if f.shape != (3,) or m.shape != (3,):
-                raise ValueError(f"sensors['ft_force'] and ['ft_torque'] must have shape (3,), got {f.shape}, {m.shape}")
-            if not (np.all(np.isfinite(f)) and np.all(np.isfinite(m))):
-                w = np.full(6, np.nan)
-            else:
-                qdd_est = None
-                if self._prev_v is not None:
-                    qdd_est = (rd.v - self._prev_v) / self.dt
-                w = self._estimator.estimate(rd, f, m, qdd_est)
+            f = sensors["ft_force"]
+            m = sensors["ft_torque"] if "ft_torque" in sensors else _ZERO3
+            if type(f) is not np.ndarray or type(m) is not np.ndarray or f.shape != (3,) or m.shape != (3,):
+                f, m = np.asarray(f, dtype=float), np.asarray(m, dtype=float)
+                if f.shape != (3,) or m.shape != (3,):
+                    raise ValueError(f"sensors['ft_force'] and ['ft_torque'] must have shape (3,), got {f.shape}, {m.shape}")
+            if not math.isfinite(f @ f + m @ m):
+                rd.wrench_stale += 1
+                return
+            qdd_est = None
+            if self._prev_v is not None:
+                qdd_est = rd.v - self._prev_v
+                qdd_est *= 1.0 / self.dt
+            rd.wrench = self._estimator.estimate(rd, f, m, qdd_est)
+            rd.wrench_stale = 0
+            return
+        if "wrench" in sensors:
+            w = np.asarray(sensors["wrench"], dtype=float)
+            if w.shape != (6,):
+                raise ValueError(f"sensors['wrench'] must have shape (6,), got {w.shape}")
         else:
             return
         if np.all(np.isfinite(w)):

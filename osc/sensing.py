@@ -26,48 +26,61 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["WrenchEstimator"]
+__all__ = ["WrenchEstimator", "cross3"]
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two 3-vectors (``numpy.cross`` costs ~25 µs per call; this ~1 µs)."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0))
 
 
 class WrenchEstimator:
-    """Payload-compensated wrench the robot applies to the environment, at ``tool_frame``."""
+    """Payload-compensated wrench the robot applies to the environment, at ``tool_frame``.
+
+    Computed with pinocchio's spatial algebra in the sensor frame ``s`` (``Y`` the payload's
+    spatial inertia, ``v``, ``a`` the frame's spatial velocity and acceleration, ``a_g`` gravity)::
+
+        w_s = F_sensor − Y (a − a_g) − v ×* (Y v)
+
+    then moved to world axes at the tool frame origin.
+    """
 
     def __init__(self, robot, tool_frame: str | None = None) -> None:
         if robot.ft_sensor_link is None:
             raise ValueError(f"robot {robot.name!r} has no force/torque sensor (ft_sensor_link)")
         self.robot = robot
+        self.model = robot.model
         self.sensor_id = robot.frame_id(robot.ft_sensor_link)
         self.tool_id = robot.frame_id(tool_frame or robot.tool_frame)
         p = robot.payload
         self.mass = p.mass
-        self.com = p.com
-        self.inertia = p.inertia
+        self.Y = pin.Inertia(p.mass, p.com, p.inertia)
         self.gravity = np.array(robot.model.gravity.linear)
 
     def estimate(self, rd, force: np.ndarray, torque: np.ndarray, qdd_est: np.ndarray | None) -> np.ndarray:
         """6-vector ``[f; m]``: world axes, moment about the tool frame origin."""
-        oMs = rd.frame_placement(self.sensor_id)
-        R = oMs.rotation
-        s = oMs.translation
-        f = R @ force
-        m_s = R @ torque
+        model, data, fid = self.model, rd.data, self.sensor_id
+        oMs = rd.frame_placement(fid)
+        w = pin.Force(force, torque)
         if self.mass > 0.0:
-            r = R @ self.com
-            w = rd.frame_velocity(self.sensor_id)[3:]
-            acc = rd.frame_drift(self.sensor_id).copy()
+            v = pin.getFrameVelocity(model, data, fid, _LOCAL)
+            a = pin.getFrameAcceleration(model, data, fid, _LOCAL)  # spatial, at q̈ = 0
             if qdd_est is not None:
-                acc += rd.frame_jacobian(self.sensor_id) @ qdd_est
-            a_s, alpha = acc[:3], acc[3:]
-            a_c = a_s + np.cross(alpha, r) + np.cross(w, np.cross(w, r))
-            Ic = R @ self.inertia @ R.T
-            mg = self.mass * self.gravity
-            f = f + mg - self.mass * a_c
-            m_s = m_s + np.cross(r, mg) - Ic @ alpha - np.cross(w, Ic @ w) - np.cross(r, self.mass * a_c)
+                J = pin.getFrameJacobian(model, data, fid, _LOCAL)
+                a = a + pin.Motion(J @ qdd_est)
+            a_g = pin.Motion(oMs.rotation.T @ self.gravity, _ZERO3)
+            Y = self.Y
+            w = w - Y * (a - a_g) - v.cross(Y * v)
+        # to world axes about the tool origin: the frame (I, p_tool) sees oMs as (I, -p) * oMs
         p = rd.frame_placement(self.tool_id).translation
-        out = np.empty(6)
-        out[:3] = f
-        out[3:] = m_s + np.cross(s - p, f)
-        return out
+        return pin.SE3(_EYE3, -p).act(oMs.act(w)).vector
+
+
+_LOCAL = pin.ReferenceFrame.LOCAL
+_ZERO3 = np.zeros(3)
+_EYE3 = np.eye(3)
 
 
 def wrench_in_frame(wrench_world: np.ndarray, R: np.ndarray) -> np.ndarray:
