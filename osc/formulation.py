@@ -89,6 +89,7 @@ class Formulation:
         self.m_dyn = m_dyn
         self._no_lam = np.zeros(0)
         self._no_lam.flags.writeable = False
+        self._buffers: dict[int, np.ndarray] = {}
         self.Jc = np.zeros((self.nlam, nv))  # stacked contact Jacobians of the current tick
         self.JcT = self.Jc.T
         self.reg = float(regularization) * np.eye(self.n)
@@ -111,25 +112,31 @@ class Formulation:
                 return M, h
             return (At @ M if Aq is None else Aq + At @ M), At @ h  # b_reduced = b − A_τ h
         nv = self.nv
-        A = np.zeros((item.dim, self.n))
+        # one buffer per item, reused every tick: an item sets the same blocks at every tick,
+        # so the columns it never writes stay zero
+        A = self._buffers.get(id(item))
+        if A is None:
+            A = self._buffers[id(item)] = np.zeros((item.dim, self.n))
         corr = None
+        if item.tau_identity and self.reduced:  # τ rows alone: [M, −J_cᵀ], rhs correction h
+            A[:, :nv] = M
+            np.negative(self.JcT, out=A[:, self.lam_cols])
+            return A, h
         if Aq is not None:
             A[:, :nv] = Aq
         if blocks:
             off = self.lam_off
             for contact, B in blocks:
                 s = contact.lam_slice
-                A[:, off + s.start: off + s.stop] += B
+                A[:, off + s.start: off + s.stop] = B
         if At is not None:
             if self.reduced:  # τ = M q̈ + h − J_cᵀ λ
-                if item.tau_identity:
-                    A[:, :nv] += M
-                    A[:, self.lam_cols] -= self.JcT
-                    corr = h
+                if Aq is None:
+                    A[:, :nv] = At @ M
                 else:
                     A[:, :nv] += At @ M
-                    A[:, self.lam_cols] -= At @ self.JcT
-                    corr = At @ h
+                A[:, self.lam_cols] -= At @ self.JcT
+                corr = At @ h
             else:
                 A[:, self.tau_cols] = At
         return A, corr

@@ -80,6 +80,7 @@ class ForceTask(Task):
             raise ValueError(f"{self.name}: direction must be non-zero, got {direction!r}")
         self.frame = frame
         self.d = d / nrm
+        self._d6 = np.concatenate([self.d, np.zeros(3)])  # picks the linear part of a twist
         self.law = law
         self.kp_f = _nonneg(f"{self.name} kp", kp)
         self.ki_f = _nonneg(f"{self.name} ki", ki)
@@ -134,19 +135,23 @@ class ForceTask(Task):
 
     # ---------------------------------------------------------------- rows
     def compute(self, rd) -> None:
-        if rd.wrench is None:
+        fid = self.frame_id
+        J6 = rd.frame_jacobian(fid)
+        self.compute_from(rd, J6, J6 @ rd.v, rd.frame_placement(fid).translation, rd.frame_drift(fid))
+
+    def compute_from(self, rd, J6, twist, x, drift6) -> None:
+        """Rows from this tick's frame quantities (shared with a :class:`~tasks.HybridTask`)."""
+        w = rd.wrench
+        if w is None:
             raise ValueError(f"{self.name}: force control needs the measured wrench (pass the F/T sensors to step)")
-        fid, d = self.frame_id, self.d
-        J = rd.frame_jacobian(fid)[:3]
-        Jd = d @ J
-        vel = float(Jd @ rd.v)
-        x = rd.frame_placement(fid).translation
-        f_vec = rd.wrench[:3]
+        d = self.d
+        d6 = self._d6
+        vel = float(d6 @ twist)
+        f_vec = w[:3]
         f = float(d @ f_vec)
         self.force = f
         e_f = self.f_d - f
-        self.error = np.array([e_f])
-        ff = f  # force along d the inverse dynamics assumes (λ·d = −ff)
+        self.error = np.array((e_f,))
         if self.law == "explicit":
             a, ff = self._explicit(rd, x, vel, f, e_f)
         else:
@@ -159,15 +164,14 @@ class ForceTask(Task):
             a = (self.fddot_d + self.kvf * edot + self.kpf * e_f) / self.k_e
             ff = f if self.law == "fe" else self.f_d
             self.command = ff
-        drift = float(d @ rd.frame_drift(fid)[:3])
-        self.A_qdd[0] = Jd
+        self.A_qdd[0] = d6 @ J6
         b = np.empty(4)
-        b[0] = a - drift
-        # λ (environment on robot): −ff along d, minus the measured tangential force
-        lam = -ff * d
+        b[0] = a - float(d6 @ drift6)
+        # λ (environment on robot): −ff along d, and the measured tangential force fed forward
         if self.compensate_tangential:
-            lam -= f_vec - f * d
-        b[1:] = lam
+            b[1:] = (f - ff) * d - f_vec
+        else:
+            b[1:] = -ff * d
         self.b = b
 
     def _explicit(self, rd, x, vel, f, e_f):

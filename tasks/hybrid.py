@@ -79,6 +79,9 @@ class HybridTask(Task):
         self._x_ref = check_vector(f"{self.name} position", position, 3)
         self._v_ref = np.zeros(3) if velocity is None else check_vector(f"{self.name} velocity", velocity, 3)
         self._a_ref = np.zeros(3) if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 3)
+        if hasattr(self, "_v6_ref"):
+            self._v6_ref[:3] = self._v_ref
+            self._a6_ref[:3] = self._a_ref
 
     def set_orientation_reference(self, rotation) -> None:
         R = np.asarray(rotation, dtype=float)
@@ -92,12 +95,32 @@ class HybridTask(Task):
     def bind(self, robot, dt: float) -> None:
         self.frame_id = robot.frame_id(self.frame)
         self.force.bind(robot, dt)
+        m = self.n_motion
+        P = np.zeros((m, 6))
+        P[:2, :3] = self.free_axes.T
+        if self.hold_orientation:
+            P[2:5, 3:] = np.eye(3)
+        self._P = P
+        self._e6 = np.zeros(6)
+        self._kp_m = np.concatenate([self.kp, self.kp_rot]) if self.hold_orientation else self.kp.copy()
+        # K_D per world row, applied before the projection: the free axes share one gain per axis
+        # in the task frame, so K_D on the linear rows is R diag(kd) Rᵀ restricted to the plane
+        self._kd6 = np.ones(6)
+        if not np.allclose(self.kd, self.kd[0]):
+            raise ValueError(f"{self.name}: the two free axes must share one kd (got {self.kd})")
+        self._kd6[:3] = self.kd[0]
+        if self.hold_orientation:
+            self._kd6[3:] = self.kd_rot
+        self._v6_ref = np.zeros(6)
+        self._a6_ref = np.zeros(6)
         data = robot.model.createData()
         pin.framesForwardKinematics(robot.model, data, robot.q_home)
         if self._x_ref is None:
             self._x_ref = data.oMf[self.frame_id].translation.copy()
         if self._R_ref is None:
             self._R_ref = data.oMf[self.frame_id].rotation.copy()
+        self._v6_ref[:3] = self._v_ref
+        self._a6_ref[:3] = self._a_ref
         self.A_qdd = np.zeros((self.dim, robot.nv))
         B = np.zeros((self.dim, 3))
         B[self.n_motion:] = self.force.lam_blocks[0][1]
@@ -109,27 +132,23 @@ class HybridTask(Task):
         J6 = rd.frame_jacobian(fid)
         drift = rd.frame_drift(fid)
         oMf = rd.frame_placement(fid)
-        P = self.free_axes
-        J = J6[:3]
-        e = P.T @ (self._x_ref - oMf.translation)
-        edot = P.T @ (self._v_ref - J @ rd.v)
-        a = P.T @ self._a_ref + self.kp * e + self.kd * edot - P.T @ drift[:3]
-        A = self.A_qdd
-        A[:2] = P.T @ J
-        b = np.empty(self.dim)
-        b[:2] = a
-        r = 2
-        err = [e]
+        twist = J6 @ rd.v
+        P = self._P  # free axes (2 linear rows) and, if held, the 3 angular rows
+        e6 = self._e6
+        e6[:3] = self._x_ref - oMf.translation
         if self.hold_orientation:
-            e_r = pin.log3(self._R_ref @ oMf.rotation.T)
-            Jw = J6[3:]
-            A[2:5] = Jw
-            b[2:5] = self.kp_rot * e_r - self.kd_rot * (Jw @ rd.v) - drift[3:]
-            err.append(e_r)
-            r = 5
-        self.force.compute(rd)
-        A[r:] = self.force.A_qdd
-        b[r:] = self.force.b
-        err.append(self.force.error)
-        self.error = np.concatenate(err)
+            e6[3:] = pin.log3(self._R_ref @ oMf.rotation.T)
+        e = P @ e6
+        m = self.n_motion
+        A = self.A_qdd
+        A[:m] = P @ J6
+        b = np.empty(self.dim)
+        # b = P a_r + K_P e + K_D P (v_r − J v) − P J̇ v
+        bm = self._kp_m * e
+        bm += P @ (self._kd6 * (self._v6_ref - twist) + self._a6_ref - drift)
+        b[:m] = bm
+        self.force.compute_from(rd, J6, twist, oMf.translation, drift)
+        A[m:] = self.force.A_qdd
+        b[m:] = self.force.b
+        self.error = np.concatenate((e, self.force.error))
         self.b = b
