@@ -40,6 +40,17 @@ def _start(robot, x: float, y: float, z: float):
     return pose, solve_posture(robot, robot.tool_frame, pose)
 
 
+def _pressing_controller(robot, p: dict, pose, q0, name: str, kp: float = 400.0):
+    """Hybrid task pushing down (force along −z, position in x–y, orientation held) + posture + τ limits."""
+    task = tasks.HybridTask(robot.tool_frame, force_axis=2, rotation=DOWN, f_d=p["f_d"], kp=kp,
+                            force_options=_force_options(p), name=name)
+    task.set_reference(pose.translation)
+    task.set_orientation_reference(DOWN)
+    ctrl = Controller(robot, [task, tasks.PostureTask(kp=10.0, weight=1e-3, reference=q0), tasks.TorqueLimit()],
+                      dt=p["dt"])
+    return task, ctrl
+
+
 def _force_options(p: dict) -> dict:
     return {"law": "explicit", "kp": p["force_kp"], "ki": p["force_ki"], "damping": p["force_damping"],
             "speed_limit": p["speed_limit"], "search_distance": p["search_distance"],
@@ -83,11 +94,7 @@ class PandaWipe(Scenario):
         pose, q0 = _start(robot, p["x"], p["y"], p["table_z"] + p["gap"])
         table = robots.table(p["table_z"], center=(p["x"] - p["radius"], p["y"]), stiffness=p["k_e"],
                              friction=p["friction"], size=(0.3, 0.3))
-        task = tasks.HybridTask(robot.tool_frame, force_axis=2, rotation=DOWN, f_d=p["f_d"], kp=p["kp"],
-                                force_options=_force_options(p), name="wipe")
-        task.set_orientation_reference(DOWN)
-        ctrl = Controller(robot, [task, tasks.PostureTask(kp=10.0, weight=1e-3, reference=q0), tasks.TorqueLimit()],
-                          dt=p["dt"])
+        task, ctrl = _pressing_controller(robot, p, pose, q0, "wipe", kp=p["kp"])
         w = 2.0 * math.pi * p["frequency"]
         r = p["radius"]
         c = pose.translation - np.array([r, 0.0, 0.0])
@@ -147,12 +154,7 @@ class PandaPushFree(Scenario):
     def setup(self, p: dict, duration: float) -> Setup:
         robot = robots.load("panda")
         pose, q0 = _start(robot, 0.5, 0.0, p["table_z"] + p["gap"])
-        task = tasks.HybridTask(robot.tool_frame, force_axis=2, rotation=DOWN, f_d=p["f_d"], kp=400.0,
-                                force_options=_force_options(p), name="push")
-        task.set_reference(pose.translation)
-        task.set_orientation_reference(DOWN)
-        ctrl = Controller(robot, [task, tasks.PostureTask(kp=10.0, weight=1e-3, reference=q0), tasks.TorqueLimit()],
-                          dt=p["dt"])
+        task, ctrl = _pressing_controller(robot, p, pose, q0, "push")
         sim = Simulation(robot, [], dt=p["dt"], q0=q0)
 
         def record(sim_, res):
@@ -185,12 +187,7 @@ class PandaForcePI(Scenario):
         robot = robots.load("panda")
         pose, q0 = _start(robot, 0.5, 0.0, p["table_z"] + p["gap"])
         surface = robots.table(p["table_z"], center=(0.5, 0.0), stiffness=p["k_e"], size=(0.2, 0.2))
-        task = tasks.HybridTask(robot.tool_frame, force_axis=2, rotation=DOWN, f_d=p["f_d"], kp=400.0,
-                                force_options=_force_options(p), name="press")
-        task.set_reference(pose.translation)
-        task.set_orientation_reference(DOWN)
-        ctrl = Controller(robot, [task, tasks.PostureTask(kp=10.0, weight=1e-3, reference=q0), tasks.TorqueLimit()],
-                          dt=p["dt"])
+        task, ctrl = _pressing_controller(robot, p, pose, q0, "press")
         sim = Simulation(robot, [surface], dt=p["dt"], q0=q0)
         return Setup(robot, ctrl, sim, None, tool_recorder(robot.tool_frame), context={"task": task})
 
