@@ -47,10 +47,13 @@ class Simulation:
         self.model = self.mj.model
         self.data = self.mj.make_data()
         self.surfaces = [s for s in self.mj.scene if hasattr(s, "normal_force")]
+        self._friction_surfaces = [s for s in self.surfaces if getattr(s, "applies_friction", False)]
+        self._xfrc_friction = np.zeros((self.model.nbody, 6))
         self.reset(q0, v0)
 
     def reset(self, q0=None, v0=None) -> None:
         mujoco.mj_resetData(self.model, self.data)
+        self._xfrc_friction = np.zeros((self.model.nbody, 6))
         q0 = self.robot.q_home if q0 is None else np.asarray(q0, dtype=float)
         self.mj.set_state(self.data, q0, v0)
 
@@ -67,8 +70,21 @@ class Simulation:
         step behind)."""
         self.mj.set_torque(self.data, tau)
         for _ in range(self.substeps):
+            if self._friction_surfaces:
+                self._apply_friction()
             mujoco.mj_step(self.model, self.data)
         mujoco.mj_forward(self.model, self.data)
+
+    def _apply_friction(self) -> None:
+        """Scene-side Coulomb friction (see :class:`robots.scene.CompliantSurface`), replacing the
+        previous step's contribution to ``xfrc_applied`` (other users of it are left untouched)."""
+        d = self.data
+        d.xfrc_applied -= self._xfrc_friction
+        total = np.zeros((self.model.nbody, 6))
+        for s in self._friction_surfaces:
+            total += s.friction_wrenches(self.model, d)
+        self._xfrc_friction = total
+        d.xfrc_applied += total
 
     def read_sensors(self) -> dict:
         """What the robot's sensors report now: the raw wrist F/T reading (sensor frame)."""

@@ -88,6 +88,13 @@ class CompliantSurface:
         damping: environment damping ``d_e`` along ``n`` [N·s/m], ≥ 0.
         size: half-extents of the face in its own x and y [m].
         friction: Coulomb friction coefficient of the face; 0 gives a frictionless contact.
+        friction_model: ``"coulomb"`` (default): MuJoCo's contact stays frictionless and the
+            simulation applies ``F_t = −μ N v_t / max(|v_t|, v_ε)`` at the contact point every
+            physics step (:meth:`friction_wrenches`), because MuJoCo's frictional contacts make the
+            normal force chatter while sliding (contacts appear and disappear every few steps,
+            measured on MuJoCo 4.0.1; cf. google-deepmind/mujoco#1768); ``"mujoco"``: MuJoCo's
+            own frictional contact (condim 3).
+        friction_eps: ``v_ε`` [m/s], below which the friction is viscous (regularised Coulomb).
         tool_radius: radius of the robot's contact sphere [m]; ``None`` takes the robot's first.
         mass: plate mass [kg]; ``None`` picks ``max(0.005, k_e (4 Δt)², 4 d_e Δt)`` for the
             simulation step ``Δt``, which keeps the plate's own spring mode (ω Δt ≤ 1/4) and its
@@ -104,6 +111,8 @@ class CompliantSurface:
     damping: float = 0.0
     size: tuple[float, float] = (0.3, 0.3)
     friction: float = 0.0
+    friction_model: str = "coulomb"
+    friction_eps: float = 1e-3
     tool_radius: float | None = None
     mass: float | None = None
     spin: float = 0.0
@@ -124,6 +133,10 @@ class CompliantSurface:
             raise ValueError(f"CompliantSurface damping must be finite and >= 0 [N·s/m], got {self.damping!r}")
         if not (np.isfinite(self.friction) and self.friction >= 0):
             raise ValueError(f"CompliantSurface friction must be >= 0, got {self.friction!r}")
+        if self.friction_model not in ("coulomb", "mujoco"):
+            raise ValueError(f"CompliantSurface friction_model must be 'coulomb' or 'mujoco', got {self.friction_model!r}")
+        if not (np.isfinite(self.friction_eps) and self.friction_eps > 0):
+            raise ValueError(f"CompliantSurface friction_eps must be > 0 [m/s], got {self.friction_eps!r}")
         n = np.asarray(self.normal, dtype=float)
         self.unit_normal = n / np.linalg.norm(n) if np.linalg.norm(n) > 0 else n
         quat_from_normal(n)  # validates
@@ -164,7 +177,7 @@ class CompliantSurface:
         geom.solref = [2.0 * float(spec.option.timestep), 1.0]
         geom.solimp = [self.contact_impedance, self.contact_impedance, 0.001, 0.5, 2.0]
         geom.priority = 1
-        if self.friction > 0:
+        if self.friction > 0 and self.friction_model == "mujoco":
             geom.condim = 3
             geom.friction = [float(self.friction), 0.005, 0.0001]
         else:
@@ -176,6 +189,42 @@ class CompliantSurface:
         self.joint_qpos_adr = int(model.jnt_qposadr[jid])
         self.joint_dof_adr = int(model.jnt_dofadr[jid])
         self.geom_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{self.name}_face")
+
+    @property
+    def applies_friction(self) -> bool:
+        return self.friction > 0 and self.friction_model == "coulomb"
+
+    def friction_wrenches(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+        """Coulomb friction on the robot bodies touching the face, as ``xfrc_applied`` rows
+        (nbody × 6: force at the body COM and torque, world axes), so that the robot's own force
+        sensors feel it as they would a contact force."""
+        out = np.zeros((model.nbody, 6))
+        buf = np.zeros(6)
+        vel = np.zeros(6)
+        n = self.unit_normal
+        for i in range(data.ncon):
+            con = data.contact[i]
+            if con.geom1 == self.geom_id:
+                other = con.geom2
+            elif con.geom2 == self.geom_id:
+                other = con.geom1
+            else:
+                continue
+            mujoco.mj_contactForce(model, data, i, buf)
+            N = buf[0]
+            if N <= 0.0:
+                continue
+            body = int(model.geom_bodyid[other])
+            p = con.pos
+            mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, body, vel, 0)
+            w, v = vel[:3], vel[3:]
+            v_p = v + np.cross(w, p - data.xpos[body])
+            v_t = v_p - (v_p @ n) * n
+            speed = float(np.linalg.norm(v_t))
+            F = -self.friction * N * v_t / max(speed, self.friction_eps)
+            out[body, :3] += F
+            out[body, 3:] += np.cross(p - data.xipos[body], F)
+        return out
 
     # ----------------------------------------------------------- measurements
     def penetration(self, tool_position: np.ndarray) -> float:

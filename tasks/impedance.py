@@ -170,7 +170,11 @@ class StiffnessTask(ImpedanceTask):
 
 
 class JointImpedanceTask(Task):
-    """Joint-space impedance with feedforward dynamics (seed 002): ``M ë + K_D ė + K_P e = Jᵀ F``."""
+    """Joint-space impedance with feedforward dynamics (seed 002): ``M ë + K_D ė + K_P e = Jᵀ F``.
+
+    ``damping`` defaults to ``2 √K_P`` (critical for unit inertia); give it for the joint
+    inertias you have (``2 ζ √(K_P M_ii)``).
+    """
 
     def __init__(self, *, stiffness=50.0, damping=None, weight: float = 1.0, hard: bool = False,
                  reference=None, name: str = "joint_impedance") -> None:

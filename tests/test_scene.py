@@ -74,3 +74,32 @@ def test_bad_surface_parameters():
         robots.CompliantSurface(position=(0, 0, 0), normal=(0, 0, 0), stiffness=1e3)
     with pytest.raises(ValueError, match="damping"):
         robots.table(0.2, stiffness=1e3, damping=float("nan"))
+
+
+def test_coulomb_friction_model_opposes_sliding_and_keeps_the_contact():
+    """The scene's friction: |F_t| = μ N against the sliding direction, steady normal force."""
+    import osc
+    import tasks
+    from osc.harness import Simulation, run_closed_loop
+
+    r = robots.load("cartesian2d")
+    mu = 0.3
+    table = robots.table(0.0, center=(0.0, 0.0), stiffness=5000.0, friction=mu, size=(2.0, 2.0))
+    task = tasks.StiffnessTask("tool", [200.0, 200.0], damping=[40.0, 40.0], axes=(0, 2))
+    ctrl = osc.Controller(r, [task])
+    q0 = np.zeros(2)
+    q0[r.joint_index("q2")] = 0.005
+    sim = Simulation(r, [table], q0=q0)
+
+    def hook(t, _c):  # slide along +x at 0.2 m/s while pressing 10 N
+        task.set_reference([0.2 * t, 0.0, -0.05], [0.2, 0.0, 0.0])
+
+    log = run_closed_loop(sim, ctrl, 1.0, hook=hook)
+    f = log.surface_force[300:, 0]
+    assert f.min() > 0                                            # never lost
+    assert np.max(np.abs(np.diff(f))) < 0.2                       # no chatter (MuJoCo friction: jumps of ~10 N)
+    ix = sim.model.body("tool").id
+    Fx = sim._xfrc_friction[ix, 0]
+    assert Fx == pytest.approx(-mu * f[-1], rel=0.02)             # opposes the +x motion, μN
+    frictionless = robots.table(0.0, stiffness=5000.0, friction=0.3, friction_model="mujoco")
+    assert not frictionless.applies_friction

@@ -5,7 +5,8 @@ compliant surface (a table of stiffness ``k_e`` at height ``table_z``), sensing 
 through the flange F/T sensor (hand weight and inertia compensated, :mod:`osc.sensing`).
 
 * ``panda-wipe``: :class:`~tasks.HybridTask` — explicit PI force control of 10 N along the
-  table normal, position control of a circle on the table, orientation held.
+  table normal, position control of a circle on the table, orientation held; Coulomb friction
+  μ = 0.2 on the table (felt by the wrist sensor and fed forward by the force task).
   [force_rms] < 0.5 N after contact has settled, [track_rms] < 2 mm in the plane,
   [contact_lost_ticks] = 0, [max_torque_ratio] ≤ 1.
 * ``panda-push-free``: a :class:`~tasks.ForceTask` pushing down with nothing below: the
@@ -77,7 +78,7 @@ class PandaWipe(Scenario):
     default_duration = 5.0
     params = dict(_COMMON, **{
         "k_e": Param(5000.0, "N/m", "table stiffness"),
-        "friction": Param(0.0, "", "tool–table friction coefficient (see the issue notes: > 0 is not yet stable)"),
+        "friction": Param(0.2, "", "tool–table Coulomb friction coefficient (applied by the scene, see robots.scene)"),
         "compensate_tangential": Param(True, "", "feed the measured tangential (friction) force forward"),
         "radius": Param(0.1, "m", "circle radius"),
         "frequency": Param(0.5, "Hz", "circle frequency"),
