@@ -316,11 +316,11 @@ class Controller:
     # ----------------------------------------------------------------- status
     def status(self) -> str:
         """One line per task: its error norm and mode (like PlaCo's ``dump_status``)."""
-        lines = [f"{'task':<32} {'mode':<14} {'|error|':>12}"]
+        lines = [f"{'task':<32} {'mode':<14} {'|error|':>12}  status"]
         for t in self.stack.tasks:
             mode = "hard" if t.hard else f"soft w={t.weight:g}"
             err = float(np.linalg.norm(t.error)) if np.size(t.error) else 0.0
-            lines.append(f"{t.name:<32} {mode:<14} {err:12.3e}")
+            lines.append(f"{t.name:<32} {mode:<14} {err:12.3e}  {getattr(t, 'status', '')}".rstrip())
         for c in self.stack.constraints:
             lines.append(f"{c.name:<32} {'constraint':<14} {'':>12}")
         return "\n".join(lines)
