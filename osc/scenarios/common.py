@@ -5,7 +5,24 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["tool_recorder", "orientation_errors", "timing_info"]
+__all__ = ["tool_recorder", "orientation_errors", "timing_info", "reference_hook"]
+
+
+def reference_hook(reference, duration: float, dt: float, apply):
+    """Tabulate ``reference(t) -> (p, v, a)`` for every tick once (the planner's job, not the
+    controller's) and return ``(hook, P)``: ``hook(t, ctrl)`` calls ``apply(p, v, a)`` with the
+    tick's row; ``P`` holds the positions, for the metrics."""
+    n = int(round(duration / dt)) + 1
+    P, V, A = (np.array(x) for x in zip(*(reference(k * dt) for k in range(n))))
+    last = n - 1
+
+    def hook(t, _ctrl):
+        k = int(t / dt + 0.5)
+        if k > last:
+            k = last
+        apply(P[k], V[k], A[k])
+
+    return hook, P
 
 
 def tool_recorder(body: str):

@@ -31,7 +31,7 @@ from osc.harness import Simulation
 from robots.ik import solve_posture
 
 from .base import Metric, Param, Scenario, Setup, register, rms
-from .common import tool_recorder
+from .common import reference_hook, tool_recorder
 
 DOWN = np.diag([1.0, -1.0, -1.0])  # tool z axis pointing down; also the hybrid task frame
 
@@ -124,17 +124,7 @@ class PandaWipe(Scenario):
             acc = r * thdd * np.array([-sn, co, 0.0]) - r * thd * thd * np.array([co, sn, 0.0])
             return pos, vel, acc
 
-        # references for every tick, computed once (the planner's job, not the controller's)
-        dt = p["dt"]
-        n = int(round(duration / dt)) + 1
-        P, V, A = (np.array(x) for x in zip(*(ref(k * dt) for k in range(n))))
-        last = n - 1
-
-        def hook(t, _ctrl):
-            k = int(t / dt + 0.5)
-            if k > last:
-                k = last
-            task.set_reference(P[k], V[k], A[k])
+        hook, _ = reference_hook(ref, duration, p["dt"], task.set_reference)
 
         sim = Simulation(robot, [table], dt=p["dt"], q0=q0)
         return Setup(robot, ctrl, sim, hook, tool_recorder(robot.tool_frame), context={"ref": ref, "task": task})

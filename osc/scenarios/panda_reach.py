@@ -26,7 +26,7 @@ from osc.harness import Simulation
 from robots.ik import solve_posture
 
 from .base import Metric, Param, Scenario, Setup, register, rms
-from .common import orientation_errors, tool_recorder
+from .common import orientation_errors, reference_hook, tool_recorder
 
 
 def circle_reference(t: float, p0: np.ndarray, radius: float, omega: float):
@@ -72,19 +72,9 @@ class PandaReach(Scenario):
         ee.set_reference(start)
         omega = 2.0 * np.pi * p["frequency"]
         p0 = start.translation.copy()
-        # references for every tick, computed once (the planner's job, not the controller's)
-        n = int(round(duration / p["dt"])) + 1
-        refs = [circle_reference(k * p["dt"], p0, p["radius"], omega) for k in range(n)]
-        P, V, A = (np.array([r[i] for r in refs]) for i in range(3))
         dt = p["dt"]
-
-        last = n - 1
-
-        def hook(t, _ctrl):
-            k = int(t / dt + 0.5)
-            if k > last:
-                k = last
-            ee.set_position_reference(P[k], V[k], A[k])
+        hook, P = reference_hook(lambda t: circle_reference(t, p0, p["radius"], omega), duration, dt,
+                                 ee.set_position_reference)
 
         sim = Simulation(robot, [robots.Ground()], dt=dt, substeps=p["substeps"], q0=q0)
         return Setup(robot, ctrl, sim, hook, tool_recorder(frame),
