@@ -26,14 +26,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["WrenchEstimator", "cross3"]
-
-
-def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of two 3-vectors (``numpy.cross`` costs ~25 µs per call; this ~1 µs)."""
-    a0, a1, a2 = a.tolist()
-    b0, b1, b2 = b.tolist()
-    return np.array((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0))
+__all__ = ["WrenchEstimator", "wrench_in_frame"]
 
 
 class WrenchEstimator:
@@ -90,6 +83,3 @@ def wrench_in_frame(wrench_world: np.ndarray, R: np.ndarray) -> np.ndarray:
     out[3:] = R.T @ wrench_world[3:]
     return out
 
-
-__all__.append("wrench_in_frame")
-_ = pin  # pinocchio types appear in the docstrings
