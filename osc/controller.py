@@ -147,8 +147,6 @@ class Controller:
         self._next_t = 0.0
         self._q_shape = (robot.nq,)
         self._v_shape = (robot.nv,)
-        self._last_tau = np.zeros(robot.na)
-        self._last_qdd: np.ndarray | None = None
         self._prev_v: np.ndarray | None = None
         self._estimator = None
         self.rebuild()
@@ -285,8 +283,6 @@ class Controller:
             fallback = f"QP not solved (status {sol.status})" if not sol.solved else "QP solution is not finite"
             qdd, tau, lam = self._safe_hold(rd)
         errors = {t.name: t.error for t in self.stack.tasks}
-        self._last_tau = tau
-        self._last_qdd = qdd
         self._prev_v = v
         t4 = _perf()
         return tau, StepResult(

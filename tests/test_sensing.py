@@ -1,6 +1,5 @@
 """Wrist F/T sensing: the payload-compensated wrench equals the known external wrench."""
 
-import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -9,8 +8,7 @@ import osc
 import robots
 import tasks
 from osc.harness import Simulation, run_closed_loop
-from osc.sensing import WrenchEstimator, wrench_in_frame
-from osc.robot_data import RobotData
+from osc.sensing import wrench_in_frame
 
 
 def test_payload_of_the_panda_hand():
