@@ -63,7 +63,6 @@ class Formulation:
         self.nlam = off
         self.lam_off = nv if self.reduced else nv + na
         self.n = self.lam_off + self.nlam
-        self.q_cols = slice(0, nv)
         self.tau_cols = slice(nv, nv + na)  # full mode only
         self.lam_cols = slice(self.lam_off, self.n)
         self.soft = [t for t in tasks if not t.hard]

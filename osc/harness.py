@@ -21,7 +21,6 @@ from typing import Callable
 
 import mujoco
 import numpy as np
-import pinocchio as pin
 
 __all__ = ["Simulation", "Log", "run_closed_loop"]
 
@@ -218,15 +217,3 @@ def run_closed_loop(
     if bar is not None:
         bar.close()
     return log
-
-
-def frame_positions(robot, q_log: np.ndarray, frame: str) -> np.ndarray:
-    """World positions of ``frame`` for each configuration row of ``q_log`` (pinocchio FK)."""
-    model = robot.model
-    data = model.createData()
-    fid = robot.frame_id(frame)
-    out = np.zeros((len(q_log), 3))
-    for k, q in enumerate(q_log):
-        pin.framesForwardKinematics(model, data, q)
-        out[k] = data.oMf[fid].translation
-    return out

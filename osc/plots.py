@@ -15,7 +15,6 @@ def plot_log(result, path: str) -> str:
     import matplotlib.pyplot as plt
 
     log = result.log
-    robot_tau_max = None
     panels = ["errors", "tau"]
     if log.surface_force.size and log.surface_force.shape[1]:
         panels.append("force")
@@ -31,8 +30,6 @@ def plot_log(result, path: str) -> str:
         elif panel == "tau":
             ax.plot(log.t, log.tau, lw=0.8)
             ax.set_ylabel("τ [N·m or N]")
-            if robot_tau_max is not None:  # pragma: no cover
-                ax.axhline(robot_tau_max, color="k", ls=":")
         elif panel == "force":
             ax.plot(log.t, log.surface_force, lw=0.8)
             ax.set_ylabel("surface force [N]")

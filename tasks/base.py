@@ -113,7 +113,6 @@ class Task(_Rows):
         if not (math.isfinite(value) and value > 0):
             raise ValueError(f"task {self.name!r}: weight must be finite and > 0, got {value!r}")
         self._weight = value
-        self.sqrt_weight = math.sqrt(value)
 
     def configure(self, mode: str, weight: float | None = None) -> "Task":
         """PlaCo-style switch: ``configure("hard")`` or ``configure("soft", 10.0)``.

@@ -117,7 +117,6 @@ class _ContactRows(Constraint):
         c = self.contact
         G = c.cone_rows()
         self.dim = G.shape[0]
-        self.lam_block = G
         self.lam_blocks = [(c, G)]
         self.constant_jacobian = True
         self.lower = np.full(self.dim, -np.inf)

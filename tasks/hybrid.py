@@ -51,8 +51,7 @@ class HybridTask(Task):
         self.frame = frame
         self.R = R
         self.S_f, self.S_m = selection_matrices([force_axis])
-        free = [i for i in range(3) if i != force_axis]
-        self.free_axes = R[:, free]  # 3 × 2
+        self.free_axes = R[:, np.flatnonzero(np.diag(self.S_m))]  # 3 × 2: the position-controlled axes
         self.force = ForceTask(frame, direction=R[:, force_axis], f_d=f_d, name=f"{self.name}:force",
                                **(force_options or {}))
         self.contacts = self.force.contacts
@@ -103,8 +102,8 @@ class HybridTask(Task):
         self._P = P
         self._e6 = np.zeros(6)
         self._kp_m = np.concatenate([self.kp, self.kp_rot]) if self.hold_orientation else self.kp.copy()
-        # K_D per world row, applied before the projection: the free axes share one gain per axis
-        # in the task frame, so K_D on the linear rows is R diag(kd) Rᵀ restricted to the plane
+        # K_D per world row, applied before the projection onto the free axes: exact only when
+        # both free axes share one gain, which is therefore required
         self._kd6 = np.ones(6)
         if not np.allclose(self.kd, self.kd[0]):
             raise ValueError(f"{self.name}: the two free axes must share one kd (got {self.kd})")
