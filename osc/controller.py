@@ -301,7 +301,9 @@ class Controller:
         )
 
     def _safe_hold(self, rd):
-        tau = rd.h - rd.M @ (self.HOLD_DAMPING * rd.v)
+        # the actuated rows of h − M K v (all rows for a fixed base)
+        nu = self.robot.nv - self.robot.na
+        tau = rd.h[nu:] - rd.M[nu:] @ (self.HOLD_DAMPING * rd.v)
         np.clip(tau, -self._tau_max, self._tau_max, out=tau)
         return np.zeros(self.robot.nv), tau, np.zeros(self.formulation.nlam)
 

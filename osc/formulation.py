@@ -1,16 +1,20 @@
 """The QP of one control tick, over ``x = [q̈, τ, λ]``.
 
-Physics (fixed base, fully actuated, ``S = I``; λ = wrenches of the environment on the
-robot, world axes at each contact frame origin, see :mod:`tasks.contact`)::
+Physics (λ = wrenches of the environment on the robot, world axes at each contact frame
+origin, see :mod:`tasks.contact`)::
 
-    M(q) q̈ + h(q, v) = Sᵀ τ + J_cᵀ λ
+    M(q) q̈ + h(q, v) = Sᵀ τ + J_cᵀ λ ,   S = [0  I]  (na × nv)
 
-Two formulations give the same solution:
+A fixed-base robot is fully actuated (``S = I``); a floating-base robot has ``n_u = 6``
+unactuated base rows first (``v = [base twist (6), joints (na)]``), split as ``M = [M_u; M_a]``,
+``h = [h_u; h_a]``, ``J_c = [J_u  J_a]``. Two formulations give the same solution:
 
 ``"reduced"`` (default)
-    τ is eliminated with the dynamics, ``τ = M q̈ + h − J_cᵀ λ``, and the QP is solved over
-    ``y = [q̈, λ]``: a task row ``A_q q̈ + A_τ τ + A_λ λ ≈ b`` becomes
-    ``(A_q + A_τ M) q̈ + (A_λ − A_τ J_cᵀ) λ ≈ b − A_τ h``. Smaller QP, no equality rows.
+    τ is eliminated with the actuated rows of the dynamics, ``τ = M_a q̈ + h_a − J_aᵀ λ``, and
+    the QP is solved over ``y = [q̈, λ]``: a task row ``A_q q̈ + A_τ τ + A_λ λ ≈ b`` becomes
+    ``(A_q + A_τ M_a) q̈ + (A_λ − A_τ J_aᵀ) λ ≈ b − A_τ h_a``. The unactuated rows stay as
+    equalities (the Newton–Euler equations of the base), ``M_u q̈ − J_uᵀ λ = −h_u``: none for a
+    fixed base, six for a floating base. Smaller QP.
 ``"full"``
     x is kept whole and the dynamics is an equality constraint
     ``[M  −Sᵀ  −J_cᵀ] x = −h``.
@@ -55,6 +59,9 @@ class Formulation:
         self.nv, self.na = robot.nv, robot.na
         self.reduced = mode == "reduced"
         nv, na = self.nv, self.na
+        #: unactuated (base) rows of the dynamics, first in v: 0 (fixed base) or 6 (free flyer)
+        self.nu = nv - na
+        self.floating = self.nu > 0
         self.contacts = list(contacts)
         off = 0
         for c in self.contacts:
@@ -79,7 +86,7 @@ class Formulation:
         self.soft_rows, m_cost = layout(self.soft)
         self.hard_rows, m_hard = layout(self.hard)
         self.cons_rows, m_in = layout(self.constraints)
-        m_dyn = 0 if self.reduced else nv
+        m_dyn = self.nu if self.reduced else nv
         self.A = np.zeros((m_dyn + m_hard, self.n))
         self.b = np.zeros(m_dyn + m_hard)
         self.C = np.zeros((m_in, self.n))
@@ -95,9 +102,16 @@ class Formulation:
         self.sizes = {"variables": self.n, "equalities": m_dyn + m_hard, "inequalities": m_in,
                       "cost_rows": m_cost, "contact_wrench": self.nlam}
         if not self.reduced:
-            # S = I for fixed-base robots: the dynamics rows are [M  −I  −J_cᵀ] x = −h
-            self.A[:nv, nv:nv + na] = -np.eye(na)
+            # the dynamics rows are [M  −Sᵀ  −J_cᵀ] x = −h
+            self.A[:nv, nv:nv + na] = -np.asarray(robot.selection).T
         self.prepare()
+
+    def _actuated(self, M: np.ndarray, h: np.ndarray):
+        """(M_a, h_a, J_aᵀ): the actuated rows of the dynamics (views; the whole arrays for a fixed base)."""
+        if not self.floating:
+            return M, h, self.JcT
+        nu = self.nu
+        return M[nu:], h[nu:], self.JcT[nu:]
 
     # ------------------------------------------------------------------ rows
     def _mapped(self, item, M: np.ndarray, h: np.ndarray):
@@ -107,9 +121,11 @@ class Formulation:
         if self.reduced and self.nlam == 0:  # the fast path: columns are q̈ only
             if At is None:
                 return Aq, None
-            if item.tau_identity:  # rows on τ alone: τ = M q̈ + h
+            if self.floating:
+                M, h = M[self.nu:], h[self.nu:]
+            if item.tau_identity:  # rows on τ alone: τ = M_a q̈ + h_a
                 return M, h
-            return (At @ M if Aq is None else Aq + At @ M), At @ h  # b_reduced = b − A_τ h
+            return (At @ M if Aq is None else Aq + At @ M), At @ h  # b_reduced = b − A_τ h_a
         nv = self.nv
         # one buffer per item, reused every tick: an item sets the same blocks at every tick,
         # so the columns it never writes stay zero
@@ -117,9 +133,11 @@ class Formulation:
         if A is None:
             A = self._buffers[id(item)] = np.zeros((item.dim, self.n))
         corr = None
-        if item.tau_identity and self.reduced:  # τ rows alone: [M, −J_cᵀ], rhs correction h
+        if self.reduced and At is not None:
+            M, h, JaT = self._actuated(M, h)
+        if item.tau_identity and self.reduced:  # τ rows alone: [M_a, −J_aᵀ], rhs correction h_a
             A[:, :nv] = M
-            np.negative(self.JcT, out=A[:, self.lam_cols])
+            np.negative(JaT, out=A[:, self.lam_cols])
             return A, h
         if Aq is not None:
             A[:, :nv] = Aq
@@ -129,12 +147,12 @@ class Formulation:
                 s = contact.lam_slice
                 A[:, off + s.start: off + s.stop] = B
         if At is not None:
-            if self.reduced:  # τ = M q̈ + h − J_cᵀ λ
+            if self.reduced:  # τ = M_a q̈ + h_a − J_aᵀ λ
                 if Aq is None:
                     A[:, :nv] = At @ M
                 else:
                     A[:, :nv] += At @ M
-                A[:, self.lam_cols] -= At @ self.JcT
+                A[:, self.lam_cols] -= At @ JaT
                 corr = At @ h
             else:
                 A[:, self.tau_cols] = At
@@ -209,12 +227,12 @@ class Formulation:
         if g is None:
             g = np.zeros(self.n)
         A_eq, b_eq = self.A, self.b
-        if not self.reduced:
-            nv = self.nv
-            A_eq[:nv, :nv] = M
+        if self.m_dyn:  # dynamics rows: all of them (full) or the unactuated base rows (reduced)
+            k = self.m_dyn
+            A_eq[:k, :self.nv] = M[:k]
             if self.nlam:
-                A_eq[:nv, self.lam_cols] = -self.JcT
-            np.negative(h, out=b_eq[:nv])
+                np.negative(self.JcT[:k], out=A_eq[:k, self.lam_cols])
+            np.negative(h[:k], out=b_eq[:k])
         for task, r, const in self._hard_plan:
             task.compute(rd)
             if const:
@@ -259,10 +277,11 @@ class Formulation:
         else:
             lam = self._no_lam
         if self.reduced:
-            tau = rd.M @ qdd
-            tau += rd.h
+            M, h, JaT = self._actuated(rd.M, rd.h)
+            tau = M @ qdd
+            tau += h
             if self.nlam:
-                tau -= self.JcT @ lam
+                tau -= JaT @ lam
         else:
             tau = x[self.tau_cols].copy()
         return qdd, tau, lam

@@ -48,6 +48,9 @@ class RobotData:
         #: simulated by MuJoCo; it is part of ``h`` so that inverse dynamics cancels it
         self.damping = np.array(self.model.damping, dtype=float)
         self._has_damping = bool(np.any(self.damping != 0.0))
+        self._tick = 0
+        self._com_tick = self._momentum_tick = -1
+        self.mass = float(sum(inertia.mass for inertia in self.model.inertias))
 
     def update(self, q: np.ndarray, v: np.ndarray, sensors=None) -> None:
         """The one pinocchio pass of the tick."""
@@ -58,6 +61,45 @@ class RobotData:
         pin.computeAllTerms(model, data, q, v)
         self.M = data.M  # computeAllTerms fills the full symmetric matrix (pinocchio ≥ 3)
         self.h = data.nle + self.damping * v if self._has_damping else data.nle
+        self._tick += 1
+
+    # ------------------------------------------------------------- centre of mass, momentum
+    # computeAllTerms already holds c, ċ, J_com, the centroidal momentum matrix A_G and the
+    # zero-q̈ accelerations of every body; the drifts below reuse them (no second pass).
+    def com(self) -> np.ndarray:
+        """Centre of mass ``c`` [m], world frame."""
+        return self.data.com[0]
+
+    def com_velocity(self) -> np.ndarray:
+        """``ċ = J_com v`` [m/s]."""
+        return self.data.vcom[0]
+
+    def com_jacobian(self) -> np.ndarray:
+        """3 × nv ``J_com`` with ``ċ = J_com v``."""
+        return self.data.Jcom
+
+    def com_drift(self) -> np.ndarray:
+        """``J̇_com v``: CoM acceleration at ``q̈ = 0`` [m/s²] (computed once per tick)."""
+        if self._com_tick != self._tick:
+            pin.centerOfMass(self.model, self.data, pin.KinematicLevel.ACCELERATION, False)
+            self._com_tick = self._tick
+        return self.data.acom[0]
+
+    def centroidal_matrix(self) -> np.ndarray:
+        """6 × nv centroidal momentum matrix ``A_G``: ``h_G = A_G v = [m ċ; k_G]`` (linear; angular
+        about the CoM), world axes."""
+        return self.data.Ag
+
+    def centroidal_momentum(self) -> np.ndarray:
+        """``h_G = [m ċ; k_G]`` (6)."""
+        return self.data.hg.vector
+
+    def centroidal_drift(self) -> np.ndarray:
+        """``Ȧ_G v``: rate of centroidal momentum at ``q̈ = 0`` (6, computed once per tick)."""
+        if self._momentum_tick != self._tick:
+            self._dhg = pin.computeCentroidalMomentumTimeVariation(self.model, self.data).vector
+            self._momentum_tick = self._tick
+        return self._dhg
 
     # ------------------------------------------------------------- frames
     def frame_placement(self, frame_id: int) -> pin.SE3:

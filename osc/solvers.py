@@ -46,6 +46,8 @@ class ProxQPSolver:
         self._qp = None
         self._dims: tuple[int, int, int] | None = None
         self._solved_status = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+        #: solves that failed warm-started and were retried from scratch
+        self.cold_retries = 0
 
     def reset(self) -> None:
         """Forget the QP object (next solve re-initialises)."""
@@ -91,6 +93,20 @@ class ProxQPSolver:
         res = qp.results
         info = res.info
         ok = info.status == self._solved_status
+        if not ok and self.warm_start:
+            # A warm start from a far-away previous solution can end in a false "primal infeasible"
+            # (seen on Talos: daqp and a cold ProxSuite solve the same QP to 1e-13); retry once cold.
+            first = info.status.name
+            s = qp.settings
+            s.initial_guess = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
+            qp.solve()
+            s.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            res = qp.results
+            info = res.info
+            ok = info.status == self._solved_status
+            self.cold_retries += 1
+            if not ok:
+                return QPSolution(None, False, f"{first}, cold retry {info.status.name}", info.iter)
         return QPSolution(res.x if ok else None, ok, info.status.name, info.iter)
 
 

@@ -6,9 +6,12 @@ from typing import Callable
 
 import numpy as np
 
+import pinocchio as pin
+
 from .descriptions import cartesian2d_urdf, slider1d_urdf
-from .robot import ContactSphere, Robot
-from .urdf import lock_joints, read_example_robot_urdf, strip_geometry
+from .robot import ContactSphere, Foot, Robot
+from .urdf import (add_frame, example_robot_data_dir, lock_joints, read_example_robot_urdf, strip_geometry,
+                   strip_joint_friction)
 
 __all__ = ["load", "available"]
 
@@ -79,11 +82,134 @@ def _cartesian2d(m1: float = 1.0, m2: float = 1.0, **kw) -> Robot:
     )
 
 
+# ---------------------------------------------------------------- floating base
+SOLE_SPHERE_RADIUS = 0.005  # [m] the four corner spheres of a sole in MuJoCo
+
+
+def _sole_spheres(feet) -> list[ContactSphere]:
+    """MuJoCo contact geometry matching the controller's contact model: four spheres at the
+    corners of each sole rectangle, their lowest points on the sole plane (sole frame z = 0),
+    so the sole's centre-of-pressure polygon is exactly the support of the simulated contacts;
+    one sphere centred on each point foot's frame."""
+    out = []
+    for f in feet:
+        if f.kind == "surface":
+            r = SOLE_SPHERE_RADIUS
+            for sx in (1.0, -1.0):
+                for sy in (1.0, -1.0):
+                    out.append(ContactSphere(f.body or f.frame, r, (sx * f.half_length, sy * f.half_width, r)))
+        else:
+            out.append(ContactSphere(f.body or f.frame, f.radius))
+    return out
+
+
+def _standing(urdf: str, joints: dict[str, float], feet, base_rpy=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """q of the robot standing on the ground z = 0: the joint angles ``joints`` (others zero),
+    the base at x = y = 0 and at the height that puts the lowest foot on the ground (a sole
+    frame on z = 0, a point foot's sphere touching it)."""
+    model = pin.buildModelFromXML(urdf, pin.JointModelFreeFlyer())
+    q = pin.neutral(model)
+    q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(np.array(base_rpy))).coeffs()
+    for name, value in joints.items():
+        if not model.existJointName(name):
+            raise KeyError(f"standing pose names unknown joint {name!r}")
+        q[model.idx_qs[model.getJointId(name)]] = value
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    clearance = [data.oMf[model.getFrameId(f.frame)].translation[2] - (f.radius if f.kind == "point" else 0.0)
+                 for f in feet]
+    q[2] = -min(clearance)
+    return q
+
+
+def _srdf_pose(urdf: str, srdf: str, name: str) -> dict[str, float]:
+    """Joint values of the SRDF ``group_state`` ``name`` (example-robot-data)."""
+    import os
+
+    model = pin.buildModelFromXML(urdf, pin.JointModelFreeFlyer())
+    pin.loadReferenceConfigurations(model, os.path.join(example_robot_data_dir(), srdf), False)
+    q = model.referenceConfigurations[name]
+    return {model.names[j]: float(q[model.idx_qs[j]]) for j in range(2, model.njoints)}
+
+
+TALOS_FOOT = (0.10, 0.065)  # [m] half length, half width of Talos' sole (TSID's talos configuration)
+
+
+def _talos(**kw) -> Robot:
+    """PAL Talos (example-robot-data ``talos_reduced.urdf``, 32 joints + free flyer, 90.3 kg).
+
+    Feet: the sole frames ``leg_left_sole_fix_joint`` / ``leg_right_sole_fix_joint`` (the
+    frames TSID and the peers' benchmark use), 0.20 × 0.13 m soles; start posture: the SRDF
+    ``half_sitting``. The URDF's Coulomb joint friction (1 N·m) is removed from the description
+    (the controller's dynamics model has no dry friction); its viscous damping is kept.
+    """
+    _no_kwargs("talos", kw)
+    urdf = strip_joint_friction(strip_geometry(read_example_robot_urdf("talos_data/robots/talos_reduced.urdf")))
+    lx, ly = TALOS_FOOT
+    feet = [Foot("leg_left_sole_fix_joint", "surface", lx, ly, body="left_sole_link"),
+            Foot("leg_right_sole_fix_joint", "surface", lx, ly, body="right_sole_link")]
+    q_home = _standing(urdf, _srdf_pose(urdf, "talos_data/srdf/talos.srdf", "half_sitting"), feet)
+    return Robot("talos", urdf, tool_frame="arm_left_7_link", q_home=q_home, feet=feet,
+                 contact_spheres=_sole_spheres(feet), floating_base=True,
+                 description="PAL Talos (example-robot-data talos_reduced), free flyer, 32 joints")
+
+
+G1_FOOT = (0.085, 0.025)  # [m] half length, half width: the rectangle of the description's four sole spheres
+
+
+def _g1(**kw) -> Robot:
+    """Unitree G1 (example-robot-data ``g1_29dof_rev_1_0.urdf``, 29 joints + free flyer, 33.3 kg).
+
+    Sole frames ``left_sole`` / ``right_sole`` are added below the ankle roll links, at the
+    centre of the rectangle spanned by the description's four sole collision spheres
+    (x ∈ [−0.05, 0.12] m, |y| ≤ 0.025 m, z = −0.035 m in the ankle frame). Hand contact frames
+    ``left_hand_contact`` / ``right_hand_contact`` (2 cm spheres) sit 8 cm ahead of the wrist on
+    the rubber hands; the wrist F/T sensor is at ``left_wrist_yaw_link``. Start posture: knees
+    bent 0.4 rad, feet flat.
+    """
+    _no_kwargs("g1", kw)
+    urdf = strip_geometry(read_example_robot_urdf("g1_description/urdf/g1_29dof_rev_1_0.urdf"))
+    for side in ("left", "right"):
+        urdf = add_frame(urdf, f"{side}_sole", f"{side}_ankle_roll_link", (0.035, 0.0, -0.035))
+        urdf = add_frame(urdf, f"{side}_hand_contact", f"{side}_rubber_hand", (0.08, 0.0, 0.0))
+    lx, ly = G1_FOOT
+    feet = [Foot("left_sole", "surface", lx, ly), Foot("right_sole", "surface", lx, ly)]
+    pose = {}
+    for side, roll in (("left", 0.2), ("right", -0.2)):
+        pose.update({f"{side}_hip_pitch_joint": -0.2, f"{side}_knee_joint": 0.4, f"{side}_ankle_pitch_joint": -0.2,
+                     f"{side}_shoulder_roll_joint": roll, f"{side}_elbow_joint": 0.9})
+    q_home = _standing(urdf, pose, feet)
+    hands = [ContactSphere("left_hand_contact", 0.02), ContactSphere("right_hand_contact", 0.02)]
+    return Robot("g1", urdf, tool_frame="left_hand_contact", q_home=q_home, feet=feet,
+                 contact_spheres=_sole_spheres(feet) + hands, ft_sensor_link="left_wrist_yaw_link",
+                 floating_base=True, description="Unitree G1 29-DoF (example-robot-data), free flyer")
+
+
+GO2_FOOT_RADIUS = 0.022  # [m]
+
+
+def _go2(**kw) -> Robot:
+    """Unitree Go2 quadruped (example-robot-data ``go2.urdf``, 12 joints + free flyer, 16.1 kg).
+
+    Point feet ``FL_foot``, ``FR_foot``, ``RL_foot``, ``RR_foot`` (the frame is the centre of a
+    2.2 cm sphere); start posture: the SRDF ``standing``.
+    """
+    _no_kwargs("go2", kw)
+    urdf = strip_geometry(read_example_robot_urdf("go2_description/urdf/go2.urdf"))
+    feet = [Foot(f"{leg}_foot", "point", radius=GO2_FOOT_RADIUS) for leg in ("FL", "FR", "RL", "RR")]
+    q_home = _standing(urdf, _srdf_pose(urdf, "go2_description/srdf/go2.srdf", "standing"), feet)
+    return Robot("go2", urdf, tool_frame="FL_foot", q_home=q_home, feet=feet, contact_spheres=_sole_spheres(feet),
+                 floating_base=True, description="Unitree Go2 (example-robot-data), free flyer, point feet")
+
+
 _CATALOG: dict[str, Callable[..., Robot]] = {
     "panda": _panda,
     "ur5": _ur5,
     "slider1d": _slider1d,
     "cartesian2d": _cartesian2d,
+    "talos": _talos,
+    "g1": _g1,
+    "go2": _go2,
 }
 
 

@@ -5,10 +5,24 @@ builds MuJoCo models from the *same* text with :class:`mujoco.MjSpec`, adding on
 (motor) actuator per actuated joint (``ctrl`` = joint torque [N·m] or force [N], range =
 the URDF effort limit), the robot's contact geometry and, on request, a scene.
 
-State vectors: for the fixed-base robots of this module pinocchio's ``q``/``v`` and
-MuJoCo's robot ``qpos``/``qvel`` entries are the same numbers in the same joint order;
-:class:`MujocoRobot` keeps the addresses, so MuJoCo models with extra joints (a spring
-plate of a scene) map correctly.
+State vectors: for fixed-base robots pinocchio's ``q``/``v`` and MuJoCo's robot
+``qpos``/``qvel`` entries are the same numbers in the same joint order; :class:`MujocoRobot`
+keeps the addresses, so MuJoCo models with extra joints (a spring plate of a scene) map
+correctly.
+
+Floating-base robots (``floating_base=True``) get pinocchio's ``JointModelFreeFlyer`` and a
+MuJoCo free joint on the root link. The two conventions differ and :class:`MujocoRobot`
+converts between them:
+
+==========================  ======================================  ==========================================
+                            pinocchio ``q`` / ``v``                 MuJoCo ``qpos`` / ``qvel``
+==========================  ======================================  ==========================================
+base position               ``q[0:3]`` world                        ``qpos[0:3]`` world
+base orientation            ``q[3:7]`` quaternion ``(x, y, z, w)``  ``qpos[3:7]`` quaternion ``(w, x, y, z)``
+base linear velocity        ``v[0:3]`` **base frame** (``Rᵀ ṗ``)    ``qvel[0:3]`` **world frame** (``ṗ``)
+base angular velocity       ``v[3:6]`` base frame                   ``qvel[3:6]`` base frame
+joints                      ``q[7:]``, ``v[6:]``                    same order, same values
+==========================  ======================================  ==========================================
 """
 
 from __future__ import annotations
@@ -23,7 +37,7 @@ import pinocchio as pin
 
 from .urdf import add_mujoco_compiler_block
 
-__all__ = ["Robot", "MujocoRobot", "ContactSphere", "close_matches_message"]
+__all__ = ["Robot", "MujocoRobot", "ContactSphere", "Foot", "close_matches_message"]
 
 
 def close_matches_message(kind: str, name: str, candidates: Iterable[str]) -> str:
@@ -46,6 +60,30 @@ class ContactSphere:
     body: str
     radius: float
     pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Foot:
+    """A foot of a floating-base robot, as the controller's contact model sees it.
+
+    ``kind="surface"``: a rectangular sole, ``frame`` at the centre of its bottom face (z = outward
+    normal when flat), half extents ``half_length`` (frame x) × ``half_width`` (frame y) [m], for
+    a :class:`tasks.SurfaceContact`; in MuJoCo four spheres at its corners. ``kind="point"``: a
+    point foot, ``frame`` at the centre of a sphere of ``radius`` [m], for a
+    :class:`tasks.PointContact`. ``body`` is the MuJoCo body carrying the frame (default
+    ``frame``).
+    """
+
+    frame: str
+    kind: str = "surface"
+    half_length: float = 0.0
+    half_width: float = 0.0
+    radius: float = 0.0
+    body: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("surface", "point"):
+            raise ValueError(f"foot kind must be 'surface' or 'point', got {self.kind!r}")
 
 
 @dataclass
@@ -81,13 +119,30 @@ class MujocoRobot:
         return mujoco.MjData(self.model)
 
     def get_state(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
-        """(q, v) in pinocchio's convention, read from MuJoCo ``data``."""
-        return data.qpos[self.qpos_adr].copy(), data.qvel[self.dof_adr].copy()
+        """(q, v) in pinocchio's convention, read from MuJoCo ``data`` (see the module table)."""
+        q = data.qpos[self.qpos_adr]  # fancy indexing: new arrays
+        v = data.qvel[self.dof_adr]
+        if self.robot.floating_base:
+            w, x, y, z = q[3:7]
+            q[3:7] = (x, y, z, w)
+            # world-frame linear velocity → base frame: v_lin = Rᵀ ṗ
+            R = np.empty(9)
+            mujoco.mju_quat2Mat(R, data.qpos[self.qpos_adr[3:7]])
+            v[0:3] = R.reshape(3, 3).T @ v[0:3]
+        return q, v
 
     def set_state(self, data: mujoco.MjData, q: np.ndarray, v: np.ndarray | None = None) -> None:
         """Write pinocchio ``q`` (and ``v``, default zero) into MuJoCo ``data`` and run ``mj_forward``."""
+        q = np.array(q, dtype=float)
+        v = np.zeros(len(self.dof_adr)) if v is None else np.array(v, dtype=float)
+        if self.robot.floating_base:
+            x, y, z, w = q[3:7] / np.linalg.norm(q[3:7])
+            q[3:7] = (w, x, y, z)
+            R = np.empty(9)
+            mujoco.mju_quat2Mat(R, q[3:7])
+            v[0:3] = R.reshape(3, 3) @ v[0:3]
         data.qpos[self.qpos_adr] = q
-        data.qvel[self.dof_adr] = 0.0 if v is None else v
+        data.qvel[self.dof_adr] = v
         mujoco.mj_forward(self.model, data)
 
     def set_torque(self, data: mujoco.MjData, tau: np.ndarray) -> None:
@@ -121,36 +176,55 @@ class Robot:
         contact_spheres: Sequence[ContactSphere] = (),
         ft_sensor_link: str | None = None,
         description: str = "",
+        floating_base: bool = False,
+        feet: Sequence[Foot] = (),
     ) -> None:
         self.name = name
         self.description = description
         self.urdf = urdf
-        self.model: pin.Model = pin.buildModelFromXML(urdf)
+        self.floating_base = bool(floating_base)
+        if self.floating_base:
+            self.model: pin.Model = pin.buildModelFromXML(urdf, pin.JointModelFreeFlyer())
+        else:
+            self.model = pin.buildModelFromXML(urdf)
         model = self.model
-        if model.joints[1].shortname() == "JointModelFreeFlyer":  # pragma: no cover - issue 4
-            raise NotImplementedError("floating-base robots are not supported yet")
         self.nq, self.nv = model.nq, model.nv
-        self.joint_names: list[str] = [model.names[i] for i in range(1, model.njoints)]
-        for i in range(1, model.njoints):
+        first = 2 if self.floating_base else 1
+        #: the moving 1-DoF joints (the free flyer ``root_joint`` excluded), pinocchio order
+        self.joint_names: list[str] = [model.names[i] for i in range(first, model.njoints)]
+        for i in range(first, model.njoints):
             if model.joints[i].nq != 1 or model.joints[i].nv != 1:
                 raise NotImplementedError(
                     f"joint {model.names[i]!r} of type {model.joints[i].shortname()} is not supported "
-                    "(only 1-DoF revolute and prismatic joints for fixed-base robots)"
+                    "(only 1-DoF revolute and prismatic joints below the root)"
                 )
+        #: entries of ``q`` / ``v`` that belong to the free-flyer base (7 / 6, or 0 / 0)
+        self.nq_base, self.nv_base = (7, 6) if self.floating_base else (0, 0)
+        #: slices of the joint entries in ``q`` and ``v``
+        self.q_joints = slice(self.nq_base, self.nq)
+        self.v_joints = slice(self.nv_base, self.nv)
         self.actuated_joints = list(self.joint_names)
         self.na = len(self.actuated_joints)
-        self.selection = np.eye(self.na, self.nv)
-        self.effort_limit = np.array(model.effortLimit, dtype=float).copy()
-        self.velocity_limit = np.array(model.velocityLimit, dtype=float).copy()
-        self.q_lower = np.array(model.lowerPositionLimit, dtype=float).copy()
-        self.q_upper = np.array(model.upperPositionLimit, dtype=float).copy()
+        self.selection = np.zeros((self.na, self.nv))
+        self.selection[:, self.v_joints] = np.eye(self.na)
+        self.effort_limit = np.array(model.effortLimit, dtype=float)[self.v_joints].copy()
+        self.velocity_limit = np.array(model.velocityLimit, dtype=float)[self.v_joints].copy()
+        #: joint position limits (one per joint, base excluded)
+        self.q_lower = np.array(model.lowerPositionLimit, dtype=float)[self.q_joints].copy()
+        self.q_upper = np.array(model.upperPositionLimit, dtype=float)[self.q_joints].copy()
         if np.any(self.effort_limit <= 0):
             raise ValueError(f"robot {name!r}: every actuated joint needs a positive URDF effort limit, got {self.effort_limit}")
         self.q_home = np.asarray(q_home, dtype=float).copy()
         if self.q_home.shape != (self.nq,):
             raise ValueError(f"robot {name!r}: q_home has shape {self.q_home.shape}, expected ({self.nq},)")
+        if self.floating_base:
+            self.q_home[3:7] /= np.linalg.norm(self.q_home[3:7])
         self.tool_frame = tool_frame
         self.frame_id(tool_frame)  # validates
+        #: feet of a floating-base robot (contact frames and their geometry)
+        self.feet = tuple(feet)
+        for foot in self.feet:
+            self.frame_id(foot.frame)
         self.contact_spheres = tuple(contact_spheres)
         #: link carrying the wrist force/torque sensor (MuJoCo site ``ft_site`` at its origin)
         self.ft_sensor_link = ft_sensor_link
@@ -175,10 +249,16 @@ class Robot:
         return self.model.getFrameId(name)
 
     def joint_index(self, name: str) -> int:
-        """Index of joint ``name`` in ``v`` (and ``q``) of this fixed-base robot."""
+        """Index of joint ``name`` among the joints (= its index in ``q[q_joints]``, ``v[v_joints]``,
+        ``τ``; for a fixed-base robot also in ``q`` and ``v``)."""
         if name not in self.joint_names:
             raise KeyError(close_matches_message("joint", name, self.joint_names))
         return self.joint_names.index(name)
+
+    @property
+    def mass(self) -> float:
+        """Total mass [kg]."""
+        return float(sum(inertia.mass for inertia in self.model.inertias))
 
     # ------------------------------------------------------------------ MuJoCo
     def mujoco_spec(self) -> mujoco.MjSpec:
@@ -189,6 +269,8 @@ class Robot:
         spec = mujoco.MjSpec.from_string(add_mujoco_compiler_block(self.urdf))
         spec.option.timestep = 5e-4
         spec.modelname = self.name
+        if self.floating_base:
+            spec.worldbody.first_body().add_freejoint(name="root_joint")
         for jname, effort in zip(self.actuated_joints, self.effort_limit):
             act = spec.add_actuator(name=f"{jname}_motor", target=jname, trntype=mujoco.mjtTrn.mjTRN_JOINT)
             # A pure torque source: force = gain * ctrl with gain 1, no bias.
@@ -232,6 +314,10 @@ class Robot:
 
     def _bind(self, model: mujoco.MjModel, scene: list) -> MujocoRobot:
         qpos_adr, dof_adr, act_ids = [], [], []
+        if self.floating_base:
+            jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "root_joint")
+            qpos_adr += list(range(model.jnt_qposadr[jid], model.jnt_qposadr[jid] + 7))
+            dof_adr += list(range(model.jnt_dofadr[jid], model.jnt_dofadr[jid] + 6))
         for jname in self.joint_names:
             jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, jname)
             if jid < 0:
@@ -240,8 +326,10 @@ class Robot:
             dof_adr.append(model.jnt_dofadr[jid])
         for jname in self.actuated_joints:
             act_ids.append(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{jname}_motor"))
-        if np.any(np.diff(dof_adr) <= 0):  # pragma: no cover - defensive
-            raise RuntimeError("MuJoCo and pinocchio joint orders differ")
+        # MuJoCo may order the joints differently from pinocchio (Talos: its URDF parser visits
+        # the tree in another order); the address vectors map every entry, only repeats are wrong
+        if len(set(dof_adr)) != len(dof_adr):  # pragma: no cover - defensive
+            raise RuntimeError("two pinocchio joints map to the same MuJoCo dof")
         for obj in scene:
             if hasattr(obj, "resolve"):
                 obj.resolve(model)
@@ -266,10 +354,15 @@ class Robot:
         return self._mj_model
 
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
-        """Uniform sample inside the joint limits (finite limits only)."""
+        """Uniform sample inside the joint limits (clipped to ±π); a floating base gets a position
+        in [−1, 1]³ m and a uniformly random unit quaternion."""
         lo = np.maximum(self.q_lower, -np.pi)
         hi = np.minimum(self.q_upper, np.pi)
-        return rng.uniform(lo, hi)
+        joints = rng.uniform(lo, hi)
+        if not self.floating_base:
+            return joints
+        quat = rng.normal(size=4)
+        return np.concatenate([rng.uniform(-1.0, 1.0, 3), quat / np.linalg.norm(quat), joints])
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, na={self.na}, tool_frame={self.tool_frame!r})"

@@ -61,10 +61,19 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 @dataclass
 class Ground:
-    """A horizontal plane at ``z = height`` (visual reference; robots here are fixed-base)."""
+    """A horizontal plane at ``z = height``: the floor the floating-base robots stand on.
+
+    ``friction`` is MuJoCo's sliding friction coefficient of the floor (the controllers' cones
+    use a smaller μ, so whether their forces stay inside them is a measurement, not a given);
+    ``solref`` = (time constant [s], damping ratio) of MuJoCo's contact, stiff by default
+    (2 ms: sub-millimetre penetration under a 90 kg robot) so it is close to the controller's
+    rigid-contact model.
+    """
 
     height: float = 0.0
     name: str = "ground"
+    friction: float = 1.0
+    solref: tuple = (0.002, 1.0)
 
     def add_to(self, spec: mujoco.MjSpec, robot) -> "Ground":
         spec.worldbody.add_geom(
@@ -73,8 +82,13 @@ class Ground:
             size=[5.0, 5.0, 0.1],
             pos=[0.0, 0.0, self.height],
             rgba=[0.8, 0.85, 0.8, 1.0],
+            friction=[float(self.friction), 0.005, 0.0001],
+            solref=[float(x) for x in self.solref],
         )
         return self
+
+    def resolve(self, model: mujoco.MjModel) -> None:
+        self.geom_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, self.name)
 
 
 @dataclass

@@ -17,6 +17,8 @@ __all__ = [
     "strip_geometry",
     "lock_joints",
     "add_mujoco_compiler_block",
+    "add_frame",
+    "strip_joint_friction",
 ]
 
 
@@ -94,3 +96,34 @@ def add_mujoco_compiler_block(urdf: str) -> str:
     if idx < 0:
         raise ValueError("URDF text has no closing </robot> tag")
     return urdf[:idx] + block + urdf[idx:]
+
+
+def add_frame(urdf: str, name: str, parent: str, xyz=(0.0, 0.0, 0.0)) -> str:
+    """Add a massless link ``name`` fixed to link ``parent`` at ``xyz`` (parent axes) [m].
+
+    Used for contact frames a description lacks (a sole centre, a hand contact point); both
+    pinocchio and MuJoCo (``fusestatic=false``) see it as a frame / body.
+    """
+    if f'<link name="{parent}"' not in urdf:
+        raise ValueError(f"parent link {parent!r} is not in the URDF")
+    if f'<link name="{name}"' in urdf:
+        raise ValueError(f"link {name!r} already exists in the URDF")
+    x, y, z = (float(c) for c in xyz)
+    block = (
+        f'<link name="{name}"/>'
+        f'<joint name="{name}_joint" type="fixed"><parent link="{parent}"/><child link="{name}"/>'
+        f'<origin xyz="{x!r} {y!r} {z!r}" rpy="0 0 0"/></joint>'
+    )
+    idx = urdf.rfind("</robot>")
+    if idx < 0:
+        raise ValueError("URDF text has no closing </robot> tag")
+    return urdf[:idx] + block + urdf[idx:]
+
+
+def strip_joint_friction(urdf: str) -> str:
+    """Remove the ``friction`` attribute of every ``<dynamics>`` tag (Coulomb joint friction).
+
+    MuJoCo would simulate it as ``frictionloss`` while the controller's model ``h(q, v)`` has
+    no dry friction; the viscous ``damping`` is kept (both models have it).
+    """
+    return re.sub(r'(<dynamics\b[^>]*?)\s+friction="[^"]*"', r"\1", urdf)

@@ -1,11 +1,13 @@
 """Task families, one per module: each writes rows of the QP over ``x = [q̈, τ, λ]``."""
 
 from .base import Constraint, Task
+from .com import CoMTask
 from .contact import Contact, PointContact, SurfaceContact
 from .force import ContactForceTask, ForceTask
 from .frame import FrameTask, OrientationTask, PositionTask
 from .hybrid import HybridTask
 from .impedance import ImpedanceTask, JointImpedanceTask, StiffnessTask
+from .momentum import MomentumTask
 from .limits import JointPositionLimit, JointVelocityLimit, TorqueLimit
 from .posture import PostureTask
 
@@ -19,6 +21,8 @@ __all__ = [
     "PositionTask",
     "OrientationTask",
     "PostureTask",
+    "CoMTask",
+    "MomentumTask",
     "ForceTask",
     "ContactForceTask",
     "HybridTask",

@@ -272,35 +272,62 @@ class PointContact(Contact):
 class SurfaceContact(PointContact):
     """A rectangular sole: 6-D wrench λ = [f; τ] at the sole frame origin (world axes).
 
-    ``half_length`` (sole x) and ``half_width`` (sole y) [m] bound the centre of pressure:
-    ``|τ·y_s| ≤ half_length · f_n`` and ``|τ·x_s| ≤ half_width · f_n`` with ``x_s, y_s`` the sole
-    axes (taken at activation from the frame's placement; the sole normal is its z axis).
+    ``half_length`` (along the sole's x axis ``x_s``) and ``half_width`` (along ``y_s``) [m]
+    bound the centre of pressure and the yaw moment::
+
+        |τ · y_s| ≤ half_length · f_n     (CoP along x_s)
+        |τ · x_s| ≤ half_width  · f_n     (CoP along y_s)
+        |τ · n|   ≤ μ · min(half_length, half_width) · f_n   (yaw; a conservative bound)
+
+    with ``n`` the surface normal and ``x_s`` the sole frame's x axis at the robot's ``q_home``
+    projected on the surface (``y_s = n × x_s``), unless ``sole_x`` gives it (world).
+    The friction pyramid acts on the force part.
     """
 
     dim = 6
 
-    def __init__(self, frame: str, half_length: float, half_width: float, normal=(0.0, 0.0, 1.0), **kw) -> None:
+    def __init__(self, frame: str, half_length: float, half_width: float, normal=(0.0, 0.0, 1.0), *,
+                 sole_x=None, **kw) -> None:
         super().__init__(frame, normal, **kw)
         for label, val in (("half_length", half_length), ("half_width", half_width)):
             if not (np.isfinite(val) and val > 0):
-                raise ValueError(f"{self.name}: {label} must be finite and > 0 [m], got {val!r}")
+                raise ValueError(f"{self.name}: half_length and half_width must be finite and > 0 [m], "
+                                 f"got {label}={val!r}")
         self.half_length, self.half_width = float(half_length), float(half_width)
+        self._sole_x_in = None if sole_x is None else check_vector(f"{self.name} sole_x", sole_x, 3)
+        if sole_x is not None:
+            self._set_sole_axes(self._sole_x_in)
+
+    def bind(self, robot, dt: float) -> None:
+        super().bind(robot, dt)
+        if self._sole_x_in is None:
+            data = robot.model.createData()
+            pin.framesForwardKinematics(robot.model, data, robot.q_home)
+            self._set_sole_axes(data.oMf[self.frame_id].rotation[:, 0])
+
+    def _set_sole_axes(self, x: np.ndarray) -> None:
+        n = self.basis[:, 2]
+        x = x - (x @ n) * n
+        norm = np.linalg.norm(x)
+        if norm < 1e-6:
+            raise ValueError(f"{self.name}: the sole x axis is parallel to the contact normal {n}")
+        x = x / norm
+        y = np.array([n[1] * x[2] - n[2] * x[1], n[2] * x[0] - n[0] * x[2], n[0] * x[1] - n[1] * x[0]])
+        self.basis = np.column_stack([x, y, n])
 
     def cone_rows(self) -> np.ndarray:
-        base = super().cone_rows()  # on the force part
-        t1, t2, n = self.basis[:, 0], self.basis[:, 1], self.basis[:, 2]
-        G = np.zeros((base.shape[0] + 4, 6))
-        G[: base.shape[0], :3] = base
+        base = super().cone_rows()  # friction pyramid and normal bounds on the force part
+        xs, ys, n = self.basis[:, 0], self.basis[:, 1], self.basis[:, 2]
         r = base.shape[0]
-        # moment about t1 (sole x) ↔ CoP along t2;  moment about t2 ↔ CoP along t1
-        G[r, 3:] = t1
-        G[r, :3] = -self.half_width * n
-        G[r + 1, 3:] = -t1
-        G[r + 1, :3] = -self.half_width * n
-        G[r + 2, 3:] = t2
-        G[r + 2, :3] = -self.half_length * n
-        G[r + 3, 3:] = -t2
-        G[r + 3, :3] = -self.half_length * n
+        G = np.zeros((r + 6, 6))
+        G[:r, :3] = base
+        yaw = self.mu * min(self.half_length, self.half_width)
+        # ±τ·y_s ≤ half_length f_n (CoP along x_s); ±τ·x_s ≤ half_width f_n; ±τ·n ≤ yaw f_n
+        for k, (axis, arm) in enumerate(((ys, self.half_length), (xs, self.half_width), (n, yaw))):
+            G[r + 2 * k, 3:] = axis
+            G[r + 2 * k + 1, 3:] = -axis
+            G[r + 2 * k, :3] = -arm * n
+            G[r + 2 * k + 1, :3] = -arm * n
         return G
 
     def jacobian(self, rd) -> np.ndarray:

@@ -43,7 +43,7 @@ import math
 
 import numpy as np
 
-from .base import Task, check_vector
+from .base import Task, check_vector, check_gain
 from .contact import PointContact
 
 __all__ = ["ForceTask", "ContactForceTask", "FORCE_LAWS"]
@@ -219,22 +219,29 @@ class ForceTask(Task):
 class ContactForceTask(Task):
     """Track a reference for a (free) contact's wrench λ (environment on robot, world axes).
 
-    ``weight · ‖λ − λ_ref‖²``: the regularisation / force reference of whole-body stacks.
+    ``weight · ‖S (λ − λ_ref)‖²`` with ``S = diag(scale)`` (default: identity): the regularisation /
+    force reference of whole-body stacks. ``scale`` makes the components comparable: for a
+    sole, ``[1, 1, 1, 1/l_y, 1/l_x, 1/l]`` prices a moment as the corner forces that would
+    produce it, so the cost prefers a centred CoP (TSID's corner-force regularisation does the
+    same implicitly).
     """
 
-    def __init__(self, contact, reference=None, weight: float = 1e-3, name: str | None = None) -> None:
+    def __init__(self, contact, reference=None, weight: float = 1e-3, name: str | None = None, scale=None) -> None:
         super().__init__(name or f"force_ref:{contact.name}", weight, False)
         self.contact = contact
         self.dim = contact.dim
-        self.b = np.zeros(self.dim) if reference is None else check_vector(f"{self.name} reference", reference, self.dim)
+        self.scale = np.ones(self.dim) if scale is None else check_gain(f"{self.name} scale", scale, self.dim,
+                                                                         positive=True)
+        self.set_reference(np.zeros(self.dim) if reference is None else reference)
         self.error = np.zeros(self.dim)
         self.constant_jacobian = True
 
     def set_reference(self, wrench) -> None:
-        self.b = check_vector(f"{self.name} reference", wrench, self.dim)
+        self.reference = check_vector(f"{self.name} reference", wrench, self.dim)
+        self.b = self.scale * self.reference
 
     def bind(self, robot, dt: float) -> None:
-        self.lam_blocks = [(self.contact, np.eye(self.dim))]
+        self.lam_blocks = [(self.contact, np.diag(self.scale))]
 
     def compute(self, rd) -> None:
         pass

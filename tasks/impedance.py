@@ -183,6 +183,10 @@ class JointImpedanceTask(Task):
         self.dim = 0
 
     def bind(self, robot, dt: float) -> None:
+        if robot.floating_base:
+            raise NotImplementedError(
+                f"{self.name}: JointImpedanceTask is for fixed-base robots (robot {robot.name!r} has a floating "
+                "base); use PostureTask for the joints and CoM / frame tasks for the base")
         self.robot = robot
         self.dim = robot.nv
         self.kp = check_gain(f"{self.name} stiffness", self._k_in, self.dim)

@@ -40,8 +40,9 @@ class JointPositionLimit(Constraint):
         self.margin = float(margin)
 
     def bind(self, robot, dt: float) -> None:
-        self.dim = robot.nv
-        self.A_qdd = np.eye(robot.nv)
+        self.dim = robot.na  # the joints (a floating base has no limits)
+        self.A_qdd = np.array(robot.selection, dtype=float)
+        self._qj, self._vj = robot.q_joints, robot.v_joints
         self.q_min = robot.q_lower + self.margin
         self.q_max = robot.q_upper - self.margin
         if np.any(self.q_min > self.q_max):
@@ -50,7 +51,7 @@ class JointPositionLimit(Constraint):
     def compute(self, rd) -> None:
         T = self.horizon
         k = 2.0 / (T * T)
-        drift = rd.q + rd.v * T
+        drift = rd.q[self._qj] + rd.v[self._vj] * T
         self.lower = k * (self.q_min - drift)
         self.upper = k * (self.q_max - drift)
 
@@ -66,15 +67,17 @@ class JointVelocityLimit(Constraint):
         self.scale = _positive(f"{name} scale", scale)
 
     def bind(self, robot, dt: float) -> None:
-        self.dim = robot.nv
-        self.A_qdd = np.eye(robot.nv)
-        self.v_max = self.scale * check_gain(f"{self.name} v_max", robot.velocity_limit, robot.nv, positive=True)
+        self.dim = robot.na
+        self.A_qdd = np.array(robot.selection, dtype=float)
+        self._vj = robot.v_joints
+        self.v_max = self.scale * check_gain(f"{self.name} v_max", robot.velocity_limit, robot.na, positive=True)
         self.T = self.horizon if self.horizon is not None else 10.0 * dt
 
     def compute(self, rd) -> None:
         inv = 1.0 / self.T
-        self.lower = (-self.v_max - rd.v) * inv
-        self.upper = (self.v_max - rd.v) * inv
+        v = rd.v[self._vj]
+        self.lower = (-self.v_max - v) * inv
+        self.upper = (self.v_max - v) * inv
 
 
 class TorqueLimit(Constraint):

@@ -1,8 +1,9 @@
 """Joint posture task.
 
-For the actuated joints (all joints of a fixed-base robot)::
+For the joints (all of ``q`` for a fixed-base robot; ``q[7:]``, ``v[6:]`` below a floating
+base, whose pose is left to other tasks)::
 
-    q̈ = q̈_r + K_P (q_r − q) + K_D (q̇_r − q̇)
+    q̈_j = q̈_r + K_P (q_r − q_j) + K_D (q̇_r − q̇_j)
 
 With a small weight below a frame task it shapes the redundancy (the "null space") of a
 7-DoF arm; as the only task it is a joint-space PD with inverse dynamics.
@@ -41,10 +42,12 @@ class PostureTask(Task):
         self.robot = robot
         self.dim = robot.na
         self.A_qdd = np.array(robot.selection, dtype=float)
+        self._floating = robot.floating_base
+        self._qj, self._vj = robot.q_joints, robot.v_joints
         self.set_gains(self._kp_in, self._kd_in)
-        self.q_ref = robot.q_home.copy()
-        self.v_ref = np.zeros(robot.nv)
-        self.a_ref = np.zeros(robot.nv)
+        self.q_ref = robot.q_home[robot.q_joints].copy()
+        self.v_ref = np.zeros(robot.na)
+        self.a_ref = np.zeros(robot.na)
         self._update_offset()
         if self._ref_in is not None:
             self.set_reference(self._ref_in)
@@ -60,20 +63,31 @@ class PostureTask(Task):
         self._update_offset()
 
     def set_reference(self, q, v=None, a=None) -> None:
-        """Reference configuration (inside the joint limits), velocity and acceleration."""
+        """Reference joint configuration (inside the joint limits), velocity and acceleration.
+
+        ``q`` is a whole configuration (``nq``, base part ignored) or the joints alone (``na``);
+        ``v``, ``a`` likewise (``nv`` or ``na``)."""
         if self.dim == 0:
             self._ref_in = q
             return
         robot = self.robot
-        q = check_vector(f"{self.name} reference q", q, robot.nq)
+        na = robot.na
+
+        def joints(label, value, full, part):
+            arr = np.asarray(value, dtype=float)
+            size = na if arr.shape == (na,) else full
+            arr = check_vector(f"{self.name} reference {label}", value, size)
+            return arr if size == na else arr[part].copy()
+
+        q = joints("q", q, robot.nq, robot.q_joints)
         out = (q < robot.q_lower - 1e-9) | (q > robot.q_upper + 1e-9)
         if np.any(out):
             bad = [f"{robot.joint_names[i]}={q[i]:.4g} not in [{robot.q_lower[i]:.4g}, {robot.q_upper[i]:.4g}]"
                    for i in np.flatnonzero(out)]
             raise ValueError(f"{self.name}: reference outside the joint limits: {'; '.join(bad)}")
         self.q_ref = q
-        self.v_ref = np.zeros(robot.nv) if v is None else check_vector(f"{self.name} reference v", v, robot.nv)
-        self.a_ref = np.zeros(robot.nv) if a is None else check_vector(f"{self.name} reference a", a, robot.nv)
+        self.v_ref = np.zeros(na) if v is None else joints("v", v, robot.nv, robot.v_joints)
+        self.a_ref = np.zeros(na) if a is None else joints("a", a, robot.nv, robot.v_joints)
         self._update_offset()
 
     def _update_offset(self) -> None:
@@ -82,9 +96,14 @@ class PostureTask(Task):
             self._offset = self.a_ref + self.kd * self.v_ref
 
     def compute(self, rd) -> None:
-        e = self.q_ref - rd.q
+        if self._floating:
+            e = self.q_ref - rd.q[self._qj]
+            v = rd.v[self._vj]
+        else:
+            e = self.q_ref - rd.q
+            v = rd.v
         self.error = e
         b = self.kp * e
         b += self._offset
-        b -= self.kd * rd.v
+        b -= self.kd * v
         self.b = b

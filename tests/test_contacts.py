@@ -112,13 +112,25 @@ def test_contact_ramp_has_no_force_jump():
 
 
 def test_surface_contact_cop_rows():
-    c = tasks.SurfaceContact("panda_hand_tcp", half_length=0.1, half_width=0.05, mu=0.3)
+    """CoP bounds along the sole's own axes: |τ_y| ≤ l_x f_n, |τ_x| ≤ l_y f_n, |τ_z| ≤ μ min(l) f_n."""
+    c = tasks.SurfaceContact("panda_hand_tcp", half_length=0.1, half_width=0.05, mu=0.3, sole_x=(1.0, 0.0, 0.0))
     G = c.cone_rows()
-    assert G.shape == (4 + 2 + 4, 6)
-    # a pure normal force with the CoP at the centre is admitted; a moment beyond the sole is not
-    w_ok = np.array([0, 0, 100.0, 0, 0, 0])
+    assert G.shape == (4 + 2 + 6, 6)
     upper = np.zeros(G.shape[0])
     upper[4], upper[5] = 0.0, 1000.0
-    assert np.all(G @ w_ok <= upper + 1e-9)
-    w_bad = np.array([0, 0, 100.0, 0, 20.0, 0])       # CoP 0.2 m off along x: |τ_y| > l_x f_n
-    assert np.any(G @ w_bad > upper + 1e-9)
+
+    def admitted(w):
+        return bool(np.all(G @ np.asarray(w, dtype=float) <= upper + 1e-9))
+
+    # the CoP p of a wrench with normal force f_n satisfies τ = p × f: τ_y = −p_x f_n, τ_x = p_y f_n
+    assert admitted([0, 0, 100.0, 0, 0, 0])
+    assert admitted([0, 0, 100.0, 0, -9.0, 0])        # CoP 9 cm ahead (inside l_x = 10 cm)
+    assert not admitted([0, 0, 100.0, 0, -11.0, 0])   # 11 cm ahead
+    assert admitted([0, 0, 100.0, 4.0, 0, 0])         # CoP 4 cm sideways (inside l_y = 5 cm)
+    assert not admitted([0, 0, 100.0, 6.0, 0, 0])     # 6 cm sideways
+    assert admitted([0, 0, 100.0, 0, 0, 1.4])         # yaw 1.4 N·m < 0.3 · 0.05 · 100
+    assert not admitted([0, 0, 100.0, 0, 0, 1.6])
+    # a sole turned 90° about z swaps the two bounds
+    turned = tasks.SurfaceContact("panda_hand_tcp", half_length=0.1, half_width=0.05, mu=0.3, sole_x=(0.0, 1.0, 0.0))
+    G = turned.cone_rows()
+    assert bool(np.all(G @ np.array([0, 0, 100.0, 9.0, 0, 0]) <= upper + 1e-9))

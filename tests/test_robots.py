@@ -112,3 +112,84 @@ def test_scenes_do_not_leak_between_models():
     plain = r.build_mujoco()
     assert with_wall.model.njnt == plain.model.njnt + 1
     assert r.mj_model.njnt == 1
+
+
+# ---------------------------------------------------------------- floating base
+FLOATING = ["talos", "g1", "go2"]
+
+
+@pytest.fixture(scope="module", params=FLOATING)
+def floating(request):
+    return robots.load(request.param)
+
+
+def _velocity_map(q):
+    """T with v_mujoco = T v_pinocchio (free-flyer linear velocity: base frame → world)."""
+    T = np.eye(len(q) - 1)
+    T[:3, :3] = pin.Quaternion(q[3:7]).toRotationMatrix()
+    return T
+
+
+def test_floating_state_round_trip(floating):
+    """pinocchio (x, y, z, w) quaternion / base-frame velocity ↔ MuJoCo (w, x, y, z) / world velocity."""
+    mj = floating.build_mujoco()
+    data = mj.make_data()
+    rng = np.random.default_rng(1)
+    q = floating.random_configuration(rng)
+    v = rng.normal(size=floating.nv)
+    mj.set_state(data, q, v)
+    a = mj.qpos_adr
+    np.testing.assert_allclose(data.qpos[a[3:7]], [q[6], q[3], q[4], q[5]])
+    np.testing.assert_allclose(data.qvel[mj.dof_adr[:3]], _velocity_map(q)[:3, :3] @ v[:3], atol=1e-14)
+    q2, v2 = mj.get_state(data)
+    np.testing.assert_allclose(q2, q, atol=1e-14)
+    np.testing.assert_allclose(v2, v, atol=1e-13)
+
+
+def test_floating_dynamics_agree_with_mujoco(floating):
+    """M_pin = Tᵀ M_mj T, and forward dynamics (aba vs mj_forward) agree at random states."""
+    mj = floating.build_mujoco()
+    data = mj.make_data()
+    pdata = floating.model.createData()
+    rng = np.random.default_rng(7)
+    M_mj = np.zeros((mj.model.nv, mj.model.nv))
+    idx = mj.dof_adr
+    worst_M = worst_a = 0.0
+    for _ in range(10):
+        q = floating.random_configuration(rng)
+        q[2] += 10.0  # far above anything
+        v = rng.normal(size=floating.nv)
+        tau = np.clip(rng.normal(size=floating.na), -floating.effort_limit, floating.effort_limit)
+        mj.set_state(data, q, v)
+        mj.set_torque(data, tau)
+        mujoco.mj_forward(mj.model, data)
+        assert data.ncon == 0 and data.nefc == 0
+        mujoco.mj_fullM(mj.model, data, M_mj)
+        T = _velocity_map(q)
+        M = pin.crba(floating.model, pdata, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        worst_M = max(worst_M, np.abs(T.T @ M_mj[np.ix_(idx, idx)] @ T - M).max())
+        a = pin.aba(floating.model, pdata, q, v, floating.selection.T @ tau - floating.model.damping * v)
+        # MuJoCo's linear acceleration is d/dt of the world-frame velocity: R (a_lin + ω × v_lin)
+        a_mj = data.qacc[idx].copy()
+        a_lin = a[:3] + np.array(pin.skew(v[3:6]) @ v[:3])
+        a_mj[:3] = T[:3, :3].T @ a_mj[:3]
+        worst_a = max(worst_a, np.abs(a_mj - np.concatenate([a_lin, a[3:]])).max())
+    assert worst_M < 1e-8
+    assert worst_a < 1e-6
+
+
+def test_floating_robots_stand_on_their_feet(floating):
+    """At q_home the feet touch the ground z = 0 (soles flat), and the actuators are the joints."""
+    assert floating.floating_base and floating.nv == floating.na + 6 and floating.nq == floating.nv + 1
+    data = floating.model.createData()
+    pin.framesForwardKinematics(floating.model, data, floating.q_home)
+    for foot in floating.feet:
+        M = data.oMf[floating.frame_id(foot.frame)]
+        z = M.translation[2] - (foot.radius if foot.kind == "point" else 0.0)
+        assert abs(z) < 1e-3
+        if foot.kind == "surface":
+            assert M.rotation[2, 2] > 0.999
+    m = floating.mj_model
+    assert m.nu == floating.na
+    assert m.jnt_type[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "root_joint")] == mujoco.mjtJoint.mjJNT_FREE

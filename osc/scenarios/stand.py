@@ -1,0 +1,128 @@
+"""``talos-stand``, ``g1-stand``, ``go2-stand``: standing on all feet while the CoM sways.
+
+The robot starts at rest in its standing posture (``robot.q_home``, feet on the floor) and
+runs the balance stack of :mod:`.whole_body`; the CoM reference sways sideways,
+``c_r(t) = c_0 + [0, A sin ωt, 0]`` (ω = 2π·frequency, with its velocity and acceleration as
+feedforward). The defaults follow the peers' S3 numbers (``../shared/peers/common.py``: μ = 0.3,
+f ∈ [5, 1000] N, contact K_P = 10, CoM K_P = 10 weight 1, posture K_P = 10, A = 3 cm at 0.5 Hz)
+except for three weights: posture 1e-3 instead of 0.1 and a base-orientation task (weight 1)
+— with S3's posture weight the posture fights the sway and the CoM lags by ~8 mm (PlaCo
+reports 9.7 mm on S3) — and a force regularisation of 1e-9 on moment-scaled wrenches (S3's
+1e-5 trades CoM tracking for an even force share). ``s3`` is S3 exactly, for benchmarks.
+
+The run starts at rest in equilibrium: the robot is lowered into MuJoCo's soft floor until the
+floor carries its weight (:func:`.whole_body.resting_start`, ~0.6 mm for Talos).
+
+Metrics (MuJoCo's own measurements): ``com_rms`` [m] (MuJoCo's CoM vs the reference, all
+three axes, after ``settle``); from the first tick at which the floor carries 95 % of the
+weight (the model starts at zero penetration; that takes ~2 ms) to the end: ``foot_slip`` [m]
+(largest horizontal displacement of a foot body), ``friction_ok`` (largest ``‖f_t‖/f_n`` of any
+single robot–floor contact point, ≤ the controller's μ); ``max_torque_ratio`` (max
+|τ_i| / effort_i over the run).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import robots
+from osc.controller import Controller
+from osc.harness import Simulation
+
+from .base import Metric, Param, Scenario, Setup, register, rms
+from .common import reference_hook
+from .whole_body import balance_stack, contact_recorder, resting_start, slip, supported_from
+
+
+def sway(amplitude: float, omega: float, c0: np.ndarray, axis: int = 1):
+    def ref(t):
+        e = np.zeros(3)
+        e[axis] = 1.0
+        s, c = np.sin(omega * t), np.cos(omega * t)
+        return c0 + amplitude * s * e, amplitude * omega * c * e, -amplitude * omega**2 * s * e
+
+    return ref
+
+
+def balance_params(**overrides) -> dict:
+    p = {
+        "amplitude": Param(0.03, "m", "CoM sway amplitude (sideways, world y)"),
+        "frequency": Param(0.5, "Hz", "CoM sway frequency"),
+        "mu": Param(0.3, "", "friction coefficient of the controller's contact cones"),
+        "floor_friction": Param(1.0, "", "MuJoCo's friction coefficient of the floor"),
+        "f_min": Param(5.0, "N", "minimum normal force per contact"),
+        "f_max": Param(1000.0, "N", "maximum normal force per contact"),
+        "kp_contact": Param(10.0, "1/s^2", "rigid-contact stabilisation gain"),
+        "kp_com": Param(10.0, "1/s^2", "CoM task stiffness"),
+        "w_com": Param(1.0, "", "CoM task weight"),
+        "kp_posture": Param(10.0, "1/s^2", "posture task stiffness"),
+        "w_posture": Param(1e-3, "", "posture task weight"),
+        "w_force": Param(1e-9, "", "contact force regularisation weight (towards an even share, centred CoPs)"),
+        "w_base": Param(1.0, "", "base orientation task weight (0: no task)"),
+        "kp_base": Param(10.0, "1/s^2", "base orientation task stiffness"),
+        "settle": Param(0.5, "s", "metrics ignore the first `settle` seconds"),
+        "formulation": Param("reduced", "", "QP formulation", ("reduced", "full")),
+        "solver": Param("proxsuite", "", "proxsuite or a qpsolvers backend name"),
+        "dt": Param(1e-3, "s", "control period"),
+        "substeps": Param(2, "", "MuJoCo steps per control tick"),
+    }
+    for k, v in overrides.items():
+        p[k] = Param(v, p[k].unit, p[k].help, p[k].choices)
+    return p
+
+
+class _Stand(Scenario):
+    robot_name = ""
+    default_duration = 3.0
+
+    def setup(self, p: dict, duration: float) -> Setup:
+        robot = robots.load(self.robot_name)
+        contacts, com, posture, forces, stack = balance_stack(robot, p)
+        ctrl = Controller(robot, stack, dt=p["dt"], formulation=p["formulation"], solver=p["solver"])
+        dt = p["dt"]
+        hook, C = reference_hook(sway(p["amplitude"], 2 * np.pi * p["frequency"], com.c_ref.copy()), duration, dt,
+                                 com.set_reference)
+        sim = Simulation(robot, [robots.Ground(friction=p["floor_friction"])], dt=dt, substeps=p["substeps"])
+        resting_start(sim)
+        return Setup(robot, ctrl, sim, hook, contact_recorder(sim), context={"C": C, "dt": dt})
+
+    def evaluate(self, st: Setup, log, p: dict) -> dict:
+        return balance_metrics(st, log, p)
+
+
+def balance_metrics(st: Setup, log, p: dict) -> dict:
+    k = np.minimum(np.round(log.t / st.context["dt"]).astype(int), len(st.context["C"]) - 1)
+    mask = log.after(p["settle"])
+    com_err = st.context["C"][k][mask] - log.extra["com"][mask]
+    k0 = supported_from(log.extra["foot_force"], st.robot.mass * 9.81)
+    return {
+        "com_rms": Metric(rms(com_err), 0.0, 5e-3, "abs", "m"),
+        "foot_slip": Metric(slip(log.extra["feet_pos"][k0:]), 0.0, 1e-3, "abs", "m"),
+        "friction_ok": Metric(float(np.max(log.extra["friction_ratio"][k0:], initial=np.inf if k0 >= len(log.t) else 0.0)),
+                              p["mu"], 0.0, "le", ""),
+        "max_torque_ratio": Metric(float(np.max(np.abs(log.tau) / st.robot.effort_limit)), 1.0, 0.0, "le", ""),
+    }
+
+
+@register
+class TalosStand(_Stand):
+    name = "talos-stand"
+    description = "Talos on two 6-D sole contacts, CoM sways ±3 cm sideways at 0.5 Hz (the peers' S3 stack)"
+    robot_name = "talos"
+    params = balance_params()
+
+
+@register
+class G1Stand(_Stand):
+    name = "g1-stand"
+    description = "Unitree G1 on two 6-D sole contacts, CoM sways ±3 cm sideways at 0.5 Hz"
+    robot_name = "g1"
+    params = balance_params()
+
+
+@register
+class Go2Stand(_Stand):
+    name = "go2-stand"
+    description = "Unitree Go2 on four point feet, body (CoM) sways ±3 cm sideways at 0.5 Hz"
+    robot_name = "go2"
+    params = balance_params(f_min=1.0, w_posture=0.1)

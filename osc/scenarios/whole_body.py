@@ -1,0 +1,185 @@
+"""Helpers shared by the floating-base scenarios: the balance stack and MuJoCo's contact forces.
+
+The balance stack (the same tasks as the peers' S3 benchmark, ``../shared/peers``):
+
+* one contact per foot of the robot (:attr:`robots.Robot.feet`): a :class:`~tasks.SurfaceContact`
+  for a sole (friction pyramid, CoP and yaw bounds), a :class:`~tasks.PointContact` for a point
+  foot, rigid (hard acceleration rows with a PD towards the placement at activation);
+* a :class:`~tasks.ContactForceTask` per contact, weight ``w_force``, towards an even share
+  of the weight with the moments scaled by the sole size (a regulariser: it picks one wrench
+  distribution among the many that balance — the one with centred CoPs);
+* :class:`~tasks.CoMTask` (moving reference), :class:`~tasks.PostureTask` on the joints,
+  :class:`~tasks.TorqueLimit`; optionally (``w_base > 0``) an :class:`~tasks.OrientationTask`
+  keeping the root link upright.
+
+What MuJoCo measures (:func:`contact_recorder`): for every foot, the sum of the forces of its
+contact geoms on the robot (world axes) and the largest ratio ``‖f_t‖ / f_n`` over all the
+robot's ground contacts at that instant — the friction-cone check is against the
+*controller's* μ, smaller than the floor's MuJoCo friction, so it can fail.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+import tasks
+
+__all__ = ["foot_contacts", "balance_stack", "contact_recorder", "foot_geoms", "slip", "supported_from",
+           "resting_start"]
+
+
+def foot_contacts(robot, *, mu: float, f_min: float, f_max: float, kp: float, transition: float = 0.1):
+    """One rigid contact per foot (world normal +z)."""
+    out = []
+    for foot in robot.feet:
+        kw = dict(mu=mu, f_min=f_min, f_max=f_max, kp=kp, transition=transition, name=f"contact:{foot.frame}")
+        if foot.kind == "surface":
+            out.append(tasks.SurfaceContact(foot.frame, foot.half_length, foot.half_width, **kw))
+        else:
+            out.append(tasks.PointContact(foot.frame, **kw))
+    return out
+
+
+def balance_stack(robot, p: dict):
+    """(contacts, com task, posture task, force tasks, stack) from the scenario parameters
+    ``mu, f_min, f_max, kp_contact, kp_com, w_com, kp_posture, w_posture, w_force``."""
+    contacts = foot_contacts(robot, mu=p["mu"], f_min=p["f_min"], f_max=p["f_max"], kp=p["kp_contact"])
+    share = robot.mass * 9.81 / len(contacts)
+    forces = []
+    for c in contacts:
+        ref = np.zeros(c.dim)
+        ref[2] = share
+        scale = None
+        if c.dim == 6:  # moments priced as the corner forces that make them: a centred CoP is cheapest
+            scale = [1.0, 1.0, 1.0, 1.0 / c.half_width, 1.0 / c.half_length, 1.0 / min(c.half_width, c.half_length)]
+        forces.append(tasks.ContactForceTask(c, reference=ref, weight=p["w_force"], scale=scale))
+    com = tasks.CoMTask(kp=p["kp_com"], weight=p["w_com"])
+    posture = tasks.PostureTask(kp=p["kp_posture"], weight=p["w_posture"])
+    stack = [*contacts, *forces, com, posture, tasks.TorqueLimit()]
+    if p.get("w_base", 0.0) > 0:  # keep the base (pelvis) orientation of the start posture
+        base = robot.model.frames[2].name  # the root link, first frame after universe and root_joint
+        stack.append(tasks.OrientationTask(base, kp=p["kp_base"], weight=p["w_base"], name="base_orientation"))
+    return contacts, com, posture, forces, stack
+
+
+def foot_geoms(sim) -> list[np.ndarray]:
+    """MuJoCo geom ids of each foot's contact spheres (in ``robot.feet`` order)."""
+    robot, model = sim.robot, sim.model
+    out = []
+    for foot in robot.feet:
+        body = foot.body or foot.frame
+        ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"contact_sphere_{k}")
+               for k, s in enumerate(robot.contact_spheres) if s.body == body]
+        out.append(np.array(ids, dtype=int))
+    return out
+
+
+def contact_recorder(sim, extra=None):
+    """``record`` callback: per-foot MuJoCo contact force on the robot (world, N), the largest
+    ``‖f_t‖/f_n`` of any robot–floor contact, the CoM (MuJoCo's subtree COM of the root body)
+    and the positions of the foot bodies; ``extra(sim, res)`` may add entries."""
+    geoms = foot_geoms(sim)
+    owner = {}
+    for i, ids in enumerate(geoms):
+        for g in ids:
+            owner[int(g)] = i
+    nfeet = len(geoms)
+    root = sim.model.jnt_bodyid[mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_JOINT, "root_joint")]
+    feet_bodies = [sim.data.body(f.body or f.frame).id for f in sim.robot.feet]
+    f6 = np.zeros(6)
+
+    def record(s, res):
+        d, m = s.data, s.model
+        F = np.zeros((nfeet, 3))
+        ratio = 0.0
+        for i in range(d.ncon):
+            con = d.contact[i]
+            foot = owner.get(int(con.geom1), owner.get(int(con.geom2)))
+            if foot is None:
+                continue
+            mujoco.mj_contactForce(m, d, i, f6)
+            fn = f6[0]
+            if fn > 1e-9:
+                ratio = max(ratio, float(np.hypot(f6[1], f6[2]) / fn))
+            fw = con.frame.reshape(3, 3).T @ f6[:3]  # contact frame rows: normal, tangent 1, tangent 2
+            if fw[2] < 0:  # the force on the robot pushes it up
+                fw = -fw
+            F[foot] += fw
+        out = {"foot_force": F, "friction_ratio": ratio, "com": d.subtree_com[root].copy(),
+               "feet_pos": d.xpos[feet_bodies].copy()}
+        if extra is not None:
+            out.update(extra(s, res))
+        return out
+
+    return record
+
+
+def slip(feet_pos: np.ndarray, mask: np.ndarray | None = None) -> float:
+    """Largest horizontal displacement [m] of any foot body from its position at the first tick of
+    ``mask`` (sinking into MuJoCo's soft floor is not slip)."""
+    P = feet_pos if mask is None else feet_pos[mask]
+    return float(np.max(np.linalg.norm(P[..., :2] - P[0, :, :2], axis=-1)))
+
+
+def supported_from(foot_force: np.ndarray, weight: float, fraction: float = 0.95) -> int:
+    """First tick at which MuJoCo's floor carries ``fraction`` of the robot's weight.
+
+    The models start at zero penetration, so MuJoCo's soft contacts need a few milliseconds to
+    build up the weight; contact metrics (friction, slip) start there."""
+    total = foot_force[:, :, 2].sum(axis=1)
+    ok = np.flatnonzero(total >= fraction * weight)
+    return int(ok[0]) if ok.size else len(total)
+
+
+def static_torque(robot, q: np.ndarray) -> np.ndarray:
+    """Joint torques holding ``robot`` at rest at ``q`` on all its feet: the minimum-norm feet
+    wrenches ``λ`` balancing the base rows (``J_uᵀ λ = g_u``), then ``τ = (g − J_cᵀ λ)_a``."""
+    m = robot.model
+    d = m.createData()
+    pin.computeJointJacobians(m, d, q)
+    pin.updateFramePlacements(m, d)
+    g = pin.computeGeneralizedGravity(m, d, q)
+    J = np.vstack([pin.getFrameJacobian(m, d, robot.frame_id(f.frame), pin.LOCAL_WORLD_ALIGNED)[:6 if f.kind == "surface" else 3]
+                   for f in robot.feet])
+    nu = robot.nv_base
+    lam = np.linalg.lstsq(J[:, :nu].T, g[:nu], rcond=None)[0]
+    return (g - J.T @ lam)[nu:]
+
+
+def resting_start(sim, q: np.ndarray | None = None) -> np.ndarray:
+    """``q`` (default ``robot.q_home``) lowered into MuJoCo's soft floor until the floor carries the
+    robot's weight under the static torques (:func:`static_torque`), so a run starts at rest in
+    equilibrium instead of dropping onto zero-penetration contacts (bisection on the base
+    height, to 1 µm). ``sim`` is reset to it."""
+    robot, mj, d = sim.robot, sim.mj, sim.data
+    q = (robot.q_home if q is None else np.asarray(q, dtype=float)).copy()
+    tau = static_torque(robot, q)
+    weight = robot.mass * 9.81
+    geoms = {int(g) for ids in foot_geoms(sim) for g in ids}
+    f6 = np.zeros(6)
+
+    def floor_force(delta: float) -> float:
+        qq = q.copy()
+        qq[2] -= delta
+        mj.set_state(d, qq)
+        mj.set_torque(d, tau)
+        mujoco.mj_forward(sim.model, d)
+        total = 0.0
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if int(c.geom1) in geoms or int(c.geom2) in geoms:
+                mujoco.mj_contactForce(sim.model, d, i, f6)
+                total += f6[0]
+        return total
+
+    lo, hi = 0.0, 5e-3
+    if floor_force(hi) < weight:
+        raise RuntimeError(f"{robot.name}: the floor does not carry the weight even 5 mm deep")
+    while hi - lo > 1e-6:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if floor_force(mid) < weight else (lo, mid)
+    q[2] -= hi
+    sim.reset(q)
+    return q
