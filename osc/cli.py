@@ -34,7 +34,7 @@ def _validate(args) -> int:
         print(f"{'parameter':<16} {'default':>12} {'unit':<8} description")
         for key, p in sc.params.items():
             choices = f" (one of {', '.join(map(str, p.choices))})" if p.choices else ""
-            print(f"{key:<16} {str(p.default):>12} {p.unit:<8} {p.help}{choices}")
+            print(f"{key:<16} {p.default!s:>12} {p.unit:<8} {p.help}{choices}")
         print(f"{'--duration':<16} {sc.default_duration:>12} {'s':<8} simulated time")
         return 0
     try:
@@ -84,17 +84,33 @@ def main(argv: list[str] | None = None) -> int:
     v.add_argument("--plot", metavar="PATH", help="write a PNG plot of the key signals")
     v.add_argument("--log", metavar="PATH", help="write the per-tick log (.npz)")
     v.add_argument("--no-progress", action="store_true", help="no progress bar")
-    b = sub.add_parser("bench", help="time the controller tick of a scenario (see benchmarks/)")
-    b.add_argument("name", help="scenario name")
-    b.add_argument("--ticks", type=int, default=2000)
+    b = sub.add_parser("bench", help="time the controller tick of a scenario (see benchmarks/)",
+                       description="Time a scenario's controller tick by tick on states recorded from its own "
+                                   "MuJoCo closed loop (pinned to one core); or compare QP solvers on its "
+                                   "recorded QPs (--solvers); or sweep robots/tasks/contacts (--scaling).")
+    b.add_argument("name", nargs="?", help="scenario name (osc validate --list), e.g. s1, s2, panda-reach")
+    b.add_argument("--ticks", type=int, default=2000, help="timed ticks (default 2000)")
+    b.add_argument("--warmup", type=int, default=100, help="untimed ticks first (default 100)")
+    b.add_argument("--repeat", type=int, default=1, help="replay N times, report the lowest-median run")
     b.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario parameter")
-    b.add_argument("--json", metavar="PATH")
+    b.add_argument("--json", metavar="PATH", help="write the result as JSON")
+    b.add_argument("--plot", metavar="PATH", help="histogram PNG of the tick times (scaling plot with --scaling)")
+    b.add_argument("--compare", metavar="BASELINE.json", help="print the ratios to a stored --json result")
+    b.add_argument("--solvers", action="store_true", help="compare QP solvers on the scenario's recorded QPs")
+    b.add_argument("--eps", type=float, default=1e-7, help="--solvers: common absolute tolerance (default 1e-7)")
+    b.add_argument("--scaling", action="store_true", help="per-tick time against DoF and number of tasks/contacts")
+    b.add_argument("--core", type=int, default=None, help="CPU core to pin to (default: the last allowed)")
+    b.add_argument("--no-pin", action="store_true", help="do not pin the process to one core")
     args = parser.parse_args(argv)
     if args.command == "validate":
         return _validate(args)
     from .bench import run_bench
 
-    return run_bench(args)
+    try:
+        return run_bench(args)
+    except (KeyError, ValueError) as exc:
+        print(f"osc bench: {exc.args[0] if exc.args else exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover
