@@ -14,10 +14,17 @@ Each :meth:`Controller.step`:
 4. solves the QP (ProxSuite, kept alive and warm-started);
 5. returns ``τ`` and a :class:`StepResult`.
 
-Failure policy: if the solver does not report success, or returns non-finite values, the
-controller returns the *safe hold* torque ``τ = clip(h(q, v) − M(q) K_hold v, −τ_max, τ_max)``
-(gravity and Coriolis compensation plus joint damping ``K_hold`` = 20 1/s, inside the
-URDF effort limits), sets ``result.fallback`` to the reason and ``result.solved = False``.
+Failure policy (:mod:`osc.safety`): a tick's QP solution is used only if the solver
+reports success, it is finite and its constraint residual is at most ``residual_tol``.
+Otherwise the controller (1) re-solves once the *relaxed* problem (hard tasks and joint
+limits as exact-penalty slacks; dynamics, contact cones and torque limits kept hard) and,
+if that fails too, (2) returns the *safe hold* torque ``τ = clip(h(q, v) − M(q) K_hold v,
+−τ_max, τ_max)`` (gravity and Coriolis compensation plus joint damping ``K_hold`` = 20 1/s).
+A stale wrist F/T reading (longer than ``wrench_timeout``) for a task that uses it goes to
+the hold directly. ``result.fallback`` says which level fired and why (``"relaxed: …"`` /
+``"hold: …"``), ``result.solved`` is ``False`` then. Every returned τ is clamped to the
+torque limits ``τ_max`` (URDF effort limits, tightened by any :class:`~tasks.TorqueLimit` of
+the stack); ``result.clipped`` says when that changed it by more than ``residual_tol``.
 It never returns a torque it did not check.
 """
 
@@ -25,6 +32,7 @@ from __future__ import annotations
 
 import math
 import time
+import weakref
 from dataclasses import dataclass, field
 from typing import NamedTuple, Sequence
 
@@ -35,6 +43,7 @@ from tasks.contact import Contact
 
 from .formulation import Formulation
 from .robot_data import RobotData
+from .safety import Relaxation, clamp_torque, constraint_violation, safe_hold
 from .solvers import make_solver
 
 __all__ = ["Controller", "StepResult"]
@@ -55,9 +64,15 @@ class StepResult(NamedTuple):
         solved: the QP solver reported success.
         status: the solver's status string.
         iterations: solver iterations.
-        fallback: ``None``, or why the safe hold torque was returned instead.
+        fallback: ``None``, or which fallback level produced ``tau`` and why:
+            ``"relaxed: <reason>"`` (the relaxed QP's solution) or ``"hold: <reason>"`` (the
+            safe hold torque); see :mod:`osc.safety`.
         t_model, t_assembly, t_solve, t_total: time in the pinocchio pass, in the task
-            rows and QP assembly, in the solver, and in the whole ``step`` call.
+            rows and QP assembly, in the (nominal) solver, and in the whole ``step`` call.
+        relaxed: ``tau`` comes from the relaxed QP (some hard row is violated, see
+            ``Controller.relaxation.slack``).
+        clipped: ``tau`` was clamped to the torque limits by more than ``residual_tol``.
+        residual: constraint residual of the accepted solution (NaN for the hold).
     """
 
     tau: np.ndarray
@@ -72,6 +87,9 @@ class StepResult(NamedTuple):
     t_assembly: float
     t_solve: float
     t_total: float
+    relaxed: bool = False
+    clipped: bool = False
+    residual: float = 0.0
 
 
 @dataclass
@@ -92,6 +110,11 @@ class Controller:
             ``"quadprog"``, …) or a solver object.
         formulation: ``"reduced"`` (τ eliminated, default) or ``"full"`` (x = [q̈, τ]).
         regularization: ``ε`` of the ``ε ‖x‖²`` term that keeps the Hessian positive definite.
+        residual_tol: largest constraint residual ``max(‖A x − b‖∞, bound violation)`` a QP
+            solution may have to be used (units of the rows: m/s², rad/s², N·m, N).
+        relax: on a failed tick, try the relaxed QP before the safe hold.
+        wrench_timeout: longest F/T dropout [s] a task using the measured wrench rides
+            through on the last valid reading; beyond it the controller holds.
     """
 
     HOLD_DAMPING = 20.0  # [1/s] joint damping of the safe hold torque
@@ -105,9 +128,20 @@ class Controller:
         solver="proxsuite",
         formulation: str = "reduced",
         regularization: float = 1e-9,
+        residual_tol: float = 1e-5,
+        relax: bool = True,
+        wrench_timeout: float = 0.1,
     ) -> None:
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be finite and > 0 [s], got {dt!r}")
+        if not (math.isfinite(residual_tol) and residual_tol > 0):
+            raise ValueError(f"residual_tol must be finite and > 0, got {residual_tol!r}")
+        if not (math.isfinite(wrench_timeout) and wrench_timeout >= 0):
+            raise ValueError(f"wrench_timeout must be finite and >= 0 [s], got {wrench_timeout!r}")
+        self.residual_tol = float(residual_tol)
+        self.relax = bool(relax)
+        self.wrench_timeout = float(wrench_timeout)
+        self._stale_ticks = round(wrench_timeout / dt)
         self.robot = robot
         self.dt = float(dt)
         self.rd = RobotData(robot, dt)
@@ -118,12 +152,29 @@ class Controller:
         self.contacts: list = []
         names = set()
 
+        me = weakref.ref(self)
+
+        def claim(item):
+            # a task or contact holds per-controller state (rows, λ columns, integrators)
+            owner = getattr(item, "_controller", None)
+            if owner is not None and owner() is not None and owner() is not self:
+                raise ValueError(f"{item.name!r} already belongs to another controller; "
+                                 "give each controller its own task and contact objects")
+            item._controller = me
+
+        def bind(item):
+            try:
+                item.bind(robot, self.dt)
+            except KeyError as exc:  # unknown frame / joint: say which task asked for it
+                raise KeyError(f"{type(item).__name__} {item.name!r}: {exc.args[0]}") from None
+
         def add(item):
             if isinstance(item, Contact):
                 if item in self.contacts:
                     return
+                claim(item)
                 self.contacts.append(item)
-                item.bind(robot, self.dt)
+                bind(item)
                 for sub in item.items():
                     add(sub)
                 return
@@ -136,14 +187,14 @@ class Controller:
             if item.name in names:
                 raise ValueError(f"two tasks are named {item.name!r}; give each a unique name")
             names.add(item.name)
+            claim(item)
             # contacts a task owns (force, impedance with force sensing) join the stack first
             for contact in getattr(item, "contacts", ()):
                 add(contact)
-            item.bind(robot, self.dt)
+            bind(item)
 
         for item in tasks:
             add(item)
-        self._tau_max = robot.effort_limit.copy()
         self._next_t = 0.0
         self._q_shape = (robot.nq,)
         self._v_shape = (robot.nv,)
@@ -173,6 +224,19 @@ class Controller:
         self.formulation = Formulation(self.robot, self.stack.tasks, self.stack.constraints, self._mode, self._reg,
                                        contacts=self.contacts)
         self.solver.reset()
+        self.relaxation = Relaxation(self.formulation)
+        self._needs_wrench = self.needs_wrench
+        # τ_max: the URDF effort limits, tightened by every TorqueLimit of the stack
+        tau_max = self.robot.effort_limit.copy()
+        for con in self.stack.constraints:
+            if hasattr(con, "tau_max"):
+                tau_max = np.minimum(tau_max, con.tau_max)
+        self._tau_max = tau_max
+
+    @property
+    def tau_max(self) -> np.ndarray:
+        """Torque limits every returned τ respects [N·m or N] (a copy)."""
+        return self._tau_max.copy()
 
     @property
     def needs_wrench(self) -> bool:
@@ -231,6 +295,9 @@ class Controller:
             if w.shape != (6,):
                 raise ValueError(f"sensors['wrench'] must have shape (6,), got {w.shape}")
         else:
+            if self._needs_wrench:
+                raise KeyError(f"sensors has no 'ft_force' (+ 'ft_torque') or 'wrench' entry, got keys {sorted(sensors)}; "
+                               "a task of this controller uses the measured wrench")
             return
         if np.all(np.isfinite(w)):
             rd.wrench = w
@@ -269,19 +336,47 @@ class Controller:
         if not math.isfinite(h @ h):
             self._raise_if_not_finite(q, v)
         t1 = _perf()
+        if self._needs_wrench and rd.wrench_stale and (rd.wrench is None or rd.wrench_stale > self._stale_ticks):
+            # no usable F/T reading: the force tasks cannot be computed on fresh data
+            why = ("no valid F/T reading yet" if rd.wrench is None else
+                   f"F/T reading stale for {rd.wrench_stale} ticks (wrench_timeout {self.wrench_timeout:g} s)")
+            return self._hold_result(rd, v, f"hold: {why}", "sensor", 0, t0, t1, t1, t1)
         form = self.formulation
         H, g, A, b, C, l, u = form.assemble(rd)
         t2 = _perf()
         sol = self.solver.solve(H, g, A, b, C, l, u)
         t3 = _perf()
+        tol = self.residual_tol
+        x = sol.x
         fallback = None
-        if sol.solved and math.isfinite(sol.x @ sol.x):
-            qdd, tau, lam = form.extract(sol.x, rd)
-            for c in self.contacts:
-                c.last_lambda = lam[c.lam_slice]
+        relaxed = False
+        residual = float("nan")
+        if not sol.solved:
+            fallback = f"QP not solved (status {sol.status})"
+        elif not math.isfinite(x @ x):
+            fallback = "QP solution is not finite"
         else:
-            fallback = f"QP not solved (status {sol.status})" if not sol.solved else "QP solution is not finite"
-            qdd, tau, lam = self._safe_hold(rd)
+            residual = constraint_violation(x, A, b, C, l, u)
+            if not residual <= tol:
+                fallback = f"constraint residual {residual:.3g} > residual_tol {tol:g}"
+        if fallback is not None:
+            x = None
+            if self.relax:
+                x, rsol, residual = self.relaxation.solve(H, g, A, b, C, l, u, tol)
+                if x is None:
+                    why = (f"status {rsol.status}" if not rsol.solved else
+                           "not finite" if math.isnan(residual) else f"residual {residual:.3g}")
+                    fallback += f"; relaxed QP failed ({why})"
+            if x is None:
+                return self._hold_result(rd, v, f"hold: {fallback}", sol.status, sol.iterations, t0, t1, t2, t3)
+            fallback = f"relaxed: {fallback}"
+            relaxed = True
+        qdd, tau, lam = form.extract(x, rd)
+        clipped = clamp_torque(tau, self._tau_max, tol)
+        if clipped is None:
+            return self._hold_result(rd, v, "hold: torque is not finite", sol.status, sol.iterations, t0, t1, t2, t3)
+        for c in self.contacts:
+            c.last_lambda = lam[c.lam_slice]
         errors = {t.name: t.error for t in self.stack.tasks}
         self._prev_v = v
         t4 = _perf()
@@ -298,12 +393,23 @@ class Controller:
             t_assembly=t2 - t1,
             t_solve=t3 - t2,
             t_total=t4 - t0,
+            relaxed=relaxed,
+            clipped=clipped,
+            residual=residual,
         )
 
-    def _safe_hold(self, rd):
-        tau = rd.h - rd.M @ (self.HOLD_DAMPING * rd.v)
-        np.clip(tau, -self._tau_max, self._tau_max, out=tau)
-        return np.zeros(self.robot.nv), tau, np.zeros(self.formulation.nlam)
+    def _hold_result(self, rd, v, fallback, status, iterations, t0, t1, t2, t3):
+        """The safe hold torque and its :class:`StepResult` (level 2 of the failure policy)."""
+        tau = safe_hold(rd, self._tau_max, self.HOLD_DAMPING)
+        self._prev_v = v
+        errors = {t.name: t.error for t in self.stack.tasks}
+        t4 = _perf()
+        return tau, StepResult(
+            tau=tau, qdd=np.zeros(self.robot.nv), lam=np.zeros(self.formulation.nlam), task_errors=errors,
+            solved=False, status=status, iterations=iterations, fallback=fallback,
+            t_model=t1 - t0, t_assembly=t2 - t1, t_solve=t3 - t2, t_total=t4 - t0,
+            relaxed=False, clipped=False, residual=float("nan"),
+        )
 
     def contact_forces(self, result: StepResult) -> dict:
         """λ of each contact (environment on robot, world axes) from a step result."""

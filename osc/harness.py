@@ -5,12 +5,18 @@ Every control tick (1 kHz by default)::
     q, v  ← MuJoCo (joint encoders: exact qpos / qvel of the robot's joints)
     hook(t, controller)            (the scenario moves its references)
     τ     ← controller.step(q, v, sensors)
-    MuJoCo: ctrl ← τ, then ``substeps`` physics steps (zero-order hold)
+    MuJoCo: ctrl ← τ (or, with ``delay = d`` ticks of actuation delay, the τ of d ticks
+            earlier), then ``substeps`` physics steps (zero-order hold)
 
 and one row is logged: time, q, v, τ, q̈ planned, every task's error, the scenario's own
 MuJoCo measurements at that instant (``record``), the normal force of every compliant
 surface as MuJoCo's contacts measure it at that instant, the solver status and the
-per-phase times. :class:`Log` saves to a ``.npz`` that ``numpy.load`` reads.
+per-phase times, the fallback level of the tick (0 none, 1 relaxed QP, 2 safe hold) and
+whether τ was clamped. :class:`Log` saves to a ``.npz`` that ``numpy.load`` reads.
+
+Faults are injected from outside the controller: sensor noise and dropouts through the
+``sensors`` callback (:mod:`osc.faults`), actuation delay with ``delay``, pushes and
+surface removal from the ``hook`` (it may touch ``sim.data`` / ``sim.model``).
 """
 
 from __future__ import annotations
@@ -118,12 +124,16 @@ class Log:
     t_solve: np.ndarray
     t_total: np.ndarray
     extra: dict[str, np.ndarray] = field(default_factory=dict)
+    #: fallback level of each tick: 0 none, 1 relaxed QP, 2 safe hold (see osc.safety)
+    fallback: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    #: τ was clamped to the torque limits by more than the controller's residual_tol
+    clipped: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
     def save(self, path: str) -> None:
         """Write a ``.npz``; task errors are stored as ``error/<task name>``, extras as ``extra/<name>``."""
         arrays = {k: getattr(self, k) for k in (
             "t", "q", "v", "tau", "qdd", "surface_force", "solved", "iterations",
-            "t_model", "t_assembly", "t_solve", "t_total")}
+            "t_model", "t_assembly", "t_solve", "t_total", "fallback", "clipped")}
         arrays.update({f"error/{k}": v for k, v in self.task_errors.items()})
         arrays.update({f"extra/{k}": v for k, v in self.extra.items()})
         np.savez_compressed(path, **arrays)
@@ -150,6 +160,7 @@ def run_closed_loop(
     sensors: Callable[[Simulation], object] | None = None,
     record: Callable[[Simulation, object], dict] | None = None,
     progress: bool = False,
+    delay: int = 0,
 ) -> Log:
     """Run ``controller`` on ``sim`` for ``duration`` seconds; return the :class:`Log`.
 
@@ -160,9 +171,15 @@ def run_closed_loop(
             task uses the measured wrench (``controller.needs_wrench``).
         record: ``record(sim, result)`` → dict of extra per-tick values to log.
         progress: show a progress bar on stderr (tqdm).
+        delay: actuation delay [ticks]: the motors receive the τ computed ``delay`` ticks
+            earlier (during the first ``delay`` ticks, the first τ). ``log.tau`` is what the
+            controller returned at each tick.
     """
     if not duration > 0:
         raise ValueError(f"duration must be > 0 [s], got {duration!r}")
+    if int(delay) != delay or delay < 0:
+        raise ValueError(f"delay must be a whole number of ticks >= 0, got {delay!r}")
+    delay = int(delay)
     robot = sim.robot
     n = int(round(duration / sim.dt))
     task_names = [t.name for t in controller.tasks]
@@ -173,6 +190,7 @@ def run_closed_loop(
         surface_force=np.zeros((n, len(sim.surfaces))), solved=np.zeros(n, dtype=bool),
         iterations=np.zeros(n, dtype=int), t_model=np.zeros(n), t_assembly=np.zeros(n),
         t_solve=np.zeros(n), t_total=np.zeros(n),
+        fallback=np.zeros(n, dtype=int), clipped=np.zeros(n, dtype=bool),
     )
     bar = None
     if progress:
@@ -204,6 +222,9 @@ def run_closed_loop(
         log.t_assembly[k] = res.t_assembly
         log.t_solve[k] = res.t_solve
         log.t_total[k] = res.t_total
+        fb = getattr(res, "fallback", None)
+        log.fallback[k] = 0 if fb is None else (1 if fb.startswith("relaxed") else 2)
+        log.clipped[k] = bool(getattr(res, "clipped", False))
         if record is not None:  # MuJoCo's own measurements at the same instant as q, v
             for key, value in record(sim, res).items():
                 if key not in log.extra:
@@ -211,7 +232,10 @@ def run_closed_loop(
                 log.extra[key][k] = value
         if sim.surfaces:  # contact forces at this instant (under the previous tick's τ)
             log.surface_force[k] = sim.surface_forces()
-        sim.apply(tau)
+        if delay:
+            sim.apply(log.tau[k - delay] if k >= delay else log.tau[0])
+        else:
+            sim.apply(tau)
         if bar is not None:
             bar.update(1)
     if bar is not None:

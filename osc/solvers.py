@@ -12,7 +12,8 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-import proxsuite
+
+from ._proxsuite import proxsuite
 
 __all__ = ["QPSolution", "ProxQPSolver", "QpsolversSolver", "make_solver"]
 
@@ -33,16 +34,21 @@ class ProxQPSolver:
         eps_abs: absolute primal/dual residual tolerance.
         max_iter: iteration cap (the solve reports failure past it).
         warm_start: start each solve from the previous tick's primal and dual solution.
+        eps_infeasible: ProxSuite's primal/dual infeasibility thresholds (``None``: its
+            defaults); tiny values for problems feasible by construction, where the default
+            test can report a false infeasibility.
     """
 
     name = "proxsuite"
 
-    def __init__(self, eps_abs: float = 1e-7, max_iter: int = 1000, warm_start: bool = True) -> None:
+    def __init__(self, eps_abs: float = 1e-7, max_iter: int = 1000, warm_start: bool = True,
+                 eps_infeasible: float | None = None) -> None:
         if not (math.isfinite(eps_abs) and eps_abs > 0):
             raise ValueError(f"eps_abs must be finite and > 0, got {eps_abs!r}")
         self.eps_abs = float(eps_abs)
         self.max_iter = int(max_iter)
         self.warm_start = bool(warm_start)
+        self.eps_infeasible = eps_infeasible
         self._qp = None
         self._dims: tuple[int, int, int] | None = None
         self._solved_status = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
@@ -60,6 +66,8 @@ class ProxQPSolver:
         s.max_iter = self.max_iter
         s.verbose = False
         s.compute_timings = False
+        if self.eps_infeasible is not None:
+            s.eps_primal_inf = s.eps_dual_inf = float(self.eps_infeasible)
         s.initial_guess = (
             proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
             if self.warm_start

@@ -6,9 +6,10 @@ every URDF link is a MuJoCo body, so any frame name a task uses is available her
 
 from __future__ import annotations
 
-import mink
 import numpy as np
 import pinocchio as pin
+
+import osc._proxsuite  # noqa: F401  (mink imports ProxSuite: load its bit-reproducible build first)
 
 __all__ = ["solve_posture"]
 
@@ -35,6 +36,8 @@ def solve_posture(
     robot.frame_id(frame)  # clear error for unknown names
     model = robot.mj_model
     q0 = robot.q_home if q_init is None else np.asarray(q_init, dtype=float)
+    import mink  # imported here, after osc._proxsuite (see the imports)
+
     config = mink.Configuration(model, q0.copy())
     task = mink.FrameTask(frame, "body", position_cost=1.0, orientation_cost=1.0, lm_damping=1e-6)
     task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(target.rotation), target.translation))

@@ -226,6 +226,13 @@ class CompliantSurface:
             out[body, 3:] += np.cross(p - data.xipos[body], F)
         return out
 
+    def set_enabled(self, model: mujoco.MjModel, enabled: bool) -> None:
+        """Make the face collide (default) or not: ``False`` removes the surface from under the
+        tool at once (a fault scenario: contact lost); the plate keeps simulating, untouched."""
+        flag = 1 if enabled else 0
+        model.geom_contype[self.geom_id] = flag
+        model.geom_conaffinity[self.geom_id] = flag
+
     # ----------------------------------------------------------- measurements
     def penetration(self, tool_position: np.ndarray) -> float:
         """``x − x_e = n · (p_e − p_tool)``: how far the tool frame is past the rest surface [m]."""

@@ -26,7 +26,10 @@ if TYPE_CHECKING:  # pragma: no cover
     from osc.robot_data import RobotData
     from robots import Robot
 
-__all__ = ["Task", "Constraint", "check_gain", "check_vector"]
+__all__ = ["Task", "Constraint", "check_gain", "check_vector", "check_rotation", "check_joint_reference"]
+
+#: tolerance of the unit-norm test of a quaternion and of ``RᵀR = I`` for a rotation matrix
+ROTATION_TOL = 1e-6
 
 
 def check_vector(name: str, value, size: int, *, finite: bool = True) -> np.ndarray:
@@ -62,6 +65,55 @@ def check_gain(name: str, value, size: int, *, positive: bool = False) -> np.nda
     return arr
 
 
+def check_rotation(name: str, value) -> np.ndarray:
+    """A rotation given as a 3×3 matrix or a ``pinocchio.Quaternion``, as a new 3×3 matrix.
+
+    Raises ``ValueError`` naming ``name`` for a non-finite value, a quaternion whose norm is
+    not 1 (within ``ROTATION_TOL``; it is not normalised silently: a wrong norm usually
+    means wrong data) or a matrix with ``RᵀR ≠ I`` or ``det R < 0``. A bare 4-vector is
+    refused: its component order (pinocchio ``x, y, z, w`` or MuJoCo ``w, x, y, z``) would be
+    a guess; wrap it in ``pinocchio.Quaternion(w, x, y, z)``.
+    """
+    import pinocchio as pin
+
+    if isinstance(value, pin.Quaternion):
+        c = np.array(value.coeffs(), dtype=float)  # x, y, z, w
+        if not np.all(np.isfinite(c)):
+            raise ValueError(f"{name}: quaternion is not finite: {c} (x, y, z, w)")
+        norm = float(np.linalg.norm(c))
+        if abs(norm - 1.0) > ROTATION_TOL:
+            raise ValueError(f"{name}: quaternion is not unit: norm {norm:.9g} (x, y, z, w = {c}); "
+                             f"expected 1 within {ROTATION_TOL:g}")
+        return np.array(value.toRotationMatrix())
+    R = np.array(value, dtype=float)
+    if R.shape == (4,):
+        raise ValueError(f"{name}: got a 4-vector; pass a pinocchio.Quaternion(w, x, y, z) or a 3×3 rotation matrix "
+                         "(the component order of a bare 4-vector is ambiguous)")
+    if R.shape != (3, 3):
+        raise ValueError(f"{name}: a rotation must be a 3×3 matrix or a pinocchio.Quaternion, got shape {R.shape}")
+    if not np.all(np.isfinite(R)):
+        raise ValueError(f"{name}: rotation matrix is not finite: {R}")
+    dev = float(np.abs(R.T @ R - np.eye(3)).max())
+    if dev > ROTATION_TOL or np.linalg.det(R) < 0:
+        raise ValueError(f"{name}: not a rotation matrix (max |RᵀR − I| = {dev:.3g}, det = {np.linalg.det(R):.6g}; "
+                         f"expected RᵀR = I within {ROTATION_TOL:g} and det = +1): {R.tolist()}")
+    return R
+
+
+def check_joint_reference(name: str, robot, q) -> np.ndarray:
+    """A joint configuration for ``robot`` inside its joint limits, or a ``ValueError`` naming the joints.
+
+    ``q`` is an array of shape ``(nq,)``.
+    """
+    q = check_vector(name, q, robot.nq)
+    out = (q < robot.q_lower - 1e-9) | (q > robot.q_upper + 1e-9)
+    if np.any(out):
+        bad = [f"{robot.joint_names[i]}={q[i]:.4g} not in [{robot.q_lower[i]:.4g}, {robot.q_upper[i]:.4g}]"
+               for i in np.flatnonzero(out)]
+        raise ValueError(f"{name}: outside the joint limits: {'; '.join(bad)}")
+    return q
+
+
 class _Rows:
     """Storage shared by tasks and constraints: the three column blocks of the rows."""
 
@@ -78,6 +130,10 @@ class _Rows:
     constant_jacobian: bool = False
     #: True if ``A_tau`` is the identity and ``A_qdd``, ``A_lam`` are ``None`` (rows on τ alone)
     tau_identity: bool = False
+    #: False for rows that are physics or hardware (torque limits, friction cones): the relaxed
+    #: QP of a failed tick (:mod:`osc.safety`) keeps them hard; hard tasks and joint limits
+    #: may be violated there, at an exact L1 penalty
+    relaxable: bool = True
 
     def bind(self, robot: "Robot", dt: float) -> None:
         """Resolve names against ``robot`` and allocate arrays; called once by the controller."""

@@ -109,6 +109,8 @@ class Contact:
 class _ContactRows(Constraint):
     """Friction pyramid, normal bounds (and CoP bounds) of one contact, on its λ block."""
 
+    relaxable = False  # physics: a contact never pulls, not even in the relaxed QP
+
     def __init__(self, contact: "PointContact") -> None:
         super().__init__(f"{contact.name}:cone")
         self.contact = contact

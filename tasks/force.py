@@ -14,7 +14,8 @@ Laws (``law=``):
     so ``τ = Jᵀ F_cmd d + h − (motion damping)``: the seed's ``τ = g + Jᵀ(F_d + K_P e + K_I ∫e)``
     with the rest of the dynamics compensated. The integral is clamped to ``±integral_limit``
     (anti-windup) and frozen while the speed limit acts.
-    The integral only runs while the force is felt (≥ ``contact_threshold``).
+    The integral only runs while the force is felt (≥ ``contact_threshold``) and the reading
+    is fresh (``rd.wrench_stale == 0``: it is frozen during an F/T dropout).
     *Runaway protection* (the seed's "if nothing to push against, robot accelerates"): when the
     speed along ``d`` expected two ticks ahead (measured speed plus twice its last change)
     exceeds 90 % of ``speed_limit`` the row becomes a velocity regulator
@@ -204,7 +205,9 @@ class ForceTask(Task):
         if self._limited:  # runaway protection: regulate the speed, assume only the measured force
             self.command = f
             return self.k_speed * (v_reg - vel), f
-        if touching:  # no integration while searching: nothing to wind up against
+        # no integration while searching (nothing to wind up against), nor on a stale reading
+        # (F/T dropout: the controller rides through on the last valid wrench)
+        if touching and not rd.wrench_stale:
             self.integral += e_f * dt
         lim = self.integral_limit
         if self.integral > lim:

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .base import Task, check_gain, check_vector
+from .base import Task, check_gain, check_rotation, check_vector
 
 __all__ = ["FrameTask", "PositionTask", "OrientationTask"]
 
@@ -67,13 +67,8 @@ class _FrameMotionTask(Task):
         """
         if not isinstance(pose, pin.SE3):
             raise TypeError(f"{self.name}: pose must be a pinocchio.SE3, got {type(pose).__name__}")
-        R = np.array(pose.rotation)
-        p = np.array(pose.translation)
-        if not (np.all(np.isfinite(p)) and np.all(np.isfinite(R))):
-            raise ValueError(f"{self.name}: reference pose is not finite: {pose}")
-        if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0:
-            raise ValueError(f"{self.name}: reference rotation is not a rotation matrix (RᵀR ≠ I): {R}")
-        self._R_ref = np.ascontiguousarray(R)
+        p = check_vector(f"{self.name} reference position", np.array(pose.translation), 3)
+        self._R_ref = np.ascontiguousarray(check_rotation(f"{self.name} reference rotation", pose.rotation))
         self._p_ref = p
         self._vel_ref = np.zeros(6) if velocity is None else check_vector(f"{self.name} velocity", velocity, 6)
         self._acc_ref = np.zeros(6) if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 6)
@@ -100,6 +95,20 @@ class _FrameMotionTask(Task):
         off = kd * v
         off += a
         self._offset[:3] = off
+
+    def set_orientation_reference(self, rotation, angular_velocity=None, angular_acceleration=None) -> None:
+        """Change only the rotational part of the reference: a 3×3 matrix or a unit
+        ``pinocchio.Quaternion`` (world), angular velocity and acceleration 3-vectors (world axes)."""
+        if self._p_ref is None:
+            raise RuntimeError(f"{self.name}: bind the task to a controller (or set a full reference) first")
+        R = check_rotation(f"{self.name} orientation", rotation)
+        w = _ZERO3 if angular_velocity is None else check_vector(f"{self.name} angular velocity", angular_velocity, 3)
+        dw = _ZERO3 if angular_acceleration is None else check_vector(f"{self.name} angular acceleration",
+                                                                       angular_acceleration, 3)
+        self._R_ref = np.ascontiguousarray(R)
+        self._vel_ref[3:] = w
+        self._acc_ref[3:] = dw
+        self._update_offset()
 
     def _update_offset(self) -> None:
         # b = (a_r + K_D v_r) + K_P e − K_D J v − J̇ v: the bracket changes only with reference/gains

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .base import Task, check_gain, check_vector
+from .base import Task, check_gain, check_rotation, check_vector
 from .force import ForceTask
 
 __all__ = ["HybridTask", "selection_matrices"]
@@ -45,9 +45,7 @@ class HybridTask(Task):
                  orientation_kd: float | None = None, weight: float = 1.0, hard: bool = False,
                  name: str | None = None, force_options: dict | None = None) -> None:
         super().__init__(name or f"HybridTask:{frame}", weight, hard)
-        R = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
-        if R.shape != (3, 3) or np.abs(R.T @ R - np.eye(3)).max() > 1e-6:
-            raise ValueError(f"{self.name}: rotation must be a 3×3 rotation matrix")
+        R = np.eye(3) if rotation is None else check_rotation(f"{self.name} task frame rotation", rotation)
         self.frame = frame
         self.R = R
         self.S_f, self.S_m = selection_matrices([force_axis])
@@ -83,10 +81,8 @@ class HybridTask(Task):
             self._a6_ref[:3] = self._a_ref
 
     def set_orientation_reference(self, rotation) -> None:
-        R = np.asarray(rotation, dtype=float)
-        if R.shape != (3, 3) or np.abs(R.T @ R - np.eye(3)).max() > 1e-6:
-            raise ValueError(f"{self.name}: orientation reference must be a rotation matrix")
-        self._R_ref = R.copy()
+        """Orientation held by the task: a 3×3 rotation matrix or a unit ``pinocchio.Quaternion`` (world)."""
+        self._R_ref = check_rotation(f"{self.name} orientation reference", rotation)
 
     def set_force_reference(self, f_d: float, fdot: float = 0.0, fddot: float = 0.0) -> None:
         self.force.set_force_reference(f_d, fdot, fddot)

@@ -37,16 +37,14 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .base import Task, check_gain, check_vector
+from .base import Task, check_gain, check_joint_reference, check_rotation, check_vector
 from .contact import PointContact
 
 __all__ = ["ImpedanceTask", "StiffnessTask", "JointImpedanceTask"]
 
 
 def _axes_matrix(rotation, axes) -> np.ndarray:
-    R = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
-    if R.shape != (3, 3) or np.abs(R.T @ R - np.eye(3)).max() > 1e-6:
-        raise ValueError(f"task frame rotation must be a 3×3 rotation matrix, got {R!r}")
+    R = np.eye(3) if rotation is None else check_rotation("task frame rotation", rotation)
     axes = list(axes)
     if not axes or any(a not in (0, 1, 2) for a in axes) or len(set(axes)) != len(axes):
         raise ValueError(f"axes must be distinct indices among 0, 1, 2 (x, y, z of the task frame), got {axes!r}")
@@ -187,13 +185,13 @@ class JointImpedanceTask(Task):
         self.dim = robot.nv
         self.kp = check_gain(f"{self.name} stiffness", self._k_in, self.dim)
         self.kd = 2.0 * np.sqrt(self.kp) if self._d_in is None else check_gain(f"{self.name} damping", self._d_in, self.dim)
-        self.q_ref = robot.q_home.copy() if self._ref_in is None else check_vector(f"{self.name} q", self._ref_in, robot.nq)
+        self.q_ref = robot.q_home.copy() if self._ref_in is None else check_joint_reference(f"{self.name} q", robot, self._ref_in)
         self.v_ref = np.zeros(robot.nv)
         self.a_ref = np.zeros(robot.nv)
         self.error = np.zeros(self.dim)
 
     def set_reference(self, q, v=None, a=None) -> None:
-        self.q_ref = check_vector(f"{self.name} q", q, self.robot.nq)
+        self.q_ref = check_joint_reference(f"{self.name} q", self.robot, q)
         self.v_ref = np.zeros(self.dim) if v is None else check_vector(f"{self.name} v", v, self.dim)
         self.a_ref = np.zeros(self.dim) if a is None else check_vector(f"{self.name} a", a, self.dim)
 

@@ -82,6 +82,7 @@ class TorqueLimit(Constraint):
 
     constant_jacobian = True
     tau_identity = True
+    relaxable = False  # hardware: kept hard by the relaxed QP of a failed tick
 
     def __init__(self, limits: np.ndarray | None = None, scale: float = 1.0, name: str = "torque_limit") -> None:
         super().__init__(name)

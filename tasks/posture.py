@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Task, check_gain, check_vector
+from .base import Task, check_gain, check_joint_reference, check_vector
 
 __all__ = ["PostureTask"]
 
@@ -60,17 +60,21 @@ class PostureTask(Task):
         self._update_offset()
 
     def set_reference(self, q, v=None, a=None) -> None:
-        """Reference configuration (inside the joint limits), velocity and acceleration."""
+        """Reference configuration (inside the joint limits), velocity and acceleration.
+
+        ``q`` is a full configuration ``(nq,)`` or a dict ``{joint name: value}`` changing only
+        those joints (an unknown name raises ``KeyError`` listing the closest joint names).
+        """
         if self.dim == 0:
             self._ref_in = q
             return
         robot = self.robot
-        q = check_vector(f"{self.name} reference q", q, robot.nq)
-        out = (q < robot.q_lower - 1e-9) | (q > robot.q_upper + 1e-9)
-        if np.any(out):
-            bad = [f"{robot.joint_names[i]}={q[i]:.4g} not in [{robot.q_lower[i]:.4g}, {robot.q_upper[i]:.4g}]"
-                   for i in np.flatnonzero(out)]
-            raise ValueError(f"{self.name}: reference outside the joint limits: {'; '.join(bad)}")
+        if isinstance(q, dict):
+            full = self.q_ref.copy()
+            for joint, value in q.items():
+                full[robot.joint_index(joint)] = value
+            q = full
+        q = check_joint_reference(f"{self.name} reference", robot, q)
         self.q_ref = q
         self.v_ref = np.zeros(robot.nv) if v is None else check_vector(f"{self.name} reference v", v, robot.nv)
         self.a_ref = np.zeros(robot.nv) if a is None else check_vector(f"{self.name} reference a", a, robot.nv)

@@ -63,21 +63,26 @@ def test_bad_task_parameters_are_named(panda):
         _ctrl(panda, formulation="sparse")
 
 
-def test_infeasible_qp_falls_back_to_safe_hold(panda):
-    """Hard conflicting tasks and torque limits far below the gravity load: the QP fails,
-    the controller says so and returns the damped gravity hold clipped to the limits."""
+@pytest.mark.parametrize("relax", [True, False])
+def test_infeasible_qp_falls_back(panda, relax):
+    """Hard conflicting tasks and torque limits far below the gravity load: the QP fails and
+    the controller says so; it returns the relaxed QP's torque (hard tasks as exact-penalty
+    slacks, torque limits kept) or, without relaxation, the damped gravity hold, both inside
+    the limits (tests/test_safety.py has the details)."""
     ee = tasks.PositionTask("panda_hand_tcp", kp=100.0, hard=True)
     ee2 = tasks.PositionTask("panda_hand_tcp", kp=100.0, hard=True, name="conflict")
-    ctrl = osc.Controller(panda, [ee, ee2, tasks.TorqueLimit(scale=1e-3)])
+    ctrl = osc.Controller(panda, [ee, ee2, tasks.TorqueLimit(scale=1e-3)], relax=relax)
     ref = ee.reference
     ee2.set_reference(pin.SE3(ref.rotation, ref.translation + 0.1))
     v = np.full(7, 0.1)
     tau, res = ctrl.step(panda.q_home, v)
     assert not res.solved and res.fallback and "QP not solved" in res.fallback
-    assert np.all(np.abs(tau) <= panda.effort_limit + 1e-12)
-    rd = ctrl.rd
-    expected = np.clip(rd.h - rd.M @ (ctrl.HOLD_DAMPING * v), -panda.effort_limit, panda.effort_limit)
-    np.testing.assert_allclose(tau, expected)
+    assert res.relaxed == relax and res.fallback.startswith("relaxed" if relax else "hold")
+    lim = 1e-3 * panda.effort_limit
+    assert np.all(np.abs(tau) <= lim)
+    if not relax:
+        rd = ctrl.rd
+        np.testing.assert_allclose(tau, np.clip(rd.h - rd.M @ (ctrl.HOLD_DAMPING * v), -lim, lim))
 
 
 def test_same_inputs_same_torque_bit_for_bit(panda):

@@ -105,6 +105,8 @@ class Setup:
     record: Callable | None = None
     sensors: Callable | None = None
     context: dict = field(default_factory=dict)
+    #: actuation delay [ticks] (see :func:`osc.harness.run_closed_loop`)
+    delay: int = 0
 
 
 @dataclass
@@ -174,7 +176,7 @@ class Scenario:
 
         st = self.setup(params, duration)
         log = run_closed_loop(st.sim, st.controller, duration, hook=st.hook, sensors=st.sensors,
-                              record=st.record, progress=progress)
+                              record=st.record, progress=progress, delay=st.delay)
         metrics = self.evaluate(st, log, params)
         return ScenarioResult(self.name, params, metrics, log, timing_info(log, st.controller))
 

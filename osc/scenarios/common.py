@@ -49,4 +49,5 @@ def timing_info(log, ctrl) -> dict:
         "solve_median_us": float(np.median(log.t_solve * 1e6)),
         "qp_size": ctrl.qp_size,
         "all_solved": bool(np.all(log.solved)),
+        "fallback_ticks": int(np.sum(log.fallback > 0)),  # relaxed QP or safe hold (osc.safety)
     }

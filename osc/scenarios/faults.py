@@ -1,0 +1,295 @@
+"""Fault scenarios: the Panda presses ``f_d`` on a table while something goes wrong.
+
+Common setup: the tool (1 cm sphere at ``panda_hand_tcp``, pointing down) starts ``gap``
+above a compliant table of stiffness ``k_e``; a :class:`~tasks.HybridTask` applies ``f_d``
+along −z with the explicit PI force law (runaway protection on) and holds its x–y position
+and orientation; posture and torque limits complete the stack (as ``panda-force-pi``).
+The force ``f`` in the metrics is MuJoCo's normal contact force on the table. Each
+scenario's faults come from :mod:`osc.faults` or the harness (``delay``); the controller is
+the one of the fault-free runs.
+
+* ``fault-contact-loss`` — the table vanishes at ``t_loss`` = 1 s (its face stops colliding); 3 s run.
+  Pass: [max_speed] along the push after the loss ≤ ``speed_limit``; the task reports
+  ``no_contact`` ([no_contact_reported] = 1); [travel] after the loss ≤ ``search_distance``
+  (3 cm) + 1 cm; [final_speed] < 1 mm/s; [force_before] (last 0.1 s before the loss)
+  within 2 % of ``f_d``.
+* ``fault-sensor`` — white noise σ = ``noise`` on each F/T force axis and a ``dropout``-long
+  NaN dropout at ``t_dropout``. Pass: mean force error [e_mean] < 2 % of ``f_d`` after
+  ``settle``; [force_std] ≤ ``force_kp · noise`` (the noise must not be amplified: the law's
+  proportional path passes ``K_P σ``, the robot and table filter it further); [dropout_dev] = max |f − f_d| from the dropout to
+  0.1 s after it < 10 % of ``f_d``; no safe hold ([hold_ticks] = 0); [dropped_ticks] =
+  dropout / dt (the dropout happened).
+* ``fault-mass`` — the controller's model has its link masses (``part=links``) or the F/T
+  payload's (``part=payload``) wrong by ``error`` (±20 %). The payload error biases the
+  wrench compensation by ``error · m_p g`` along the push, so the steady force is predicted
+  ``f_d − error · m_p g`` ([f_ss], within 1 % of ``f_d``); the integral absorbs the rest.
+  The x–y position loop is a PD without integral: its offset scales with
+  ``error · ‖J M⁻¹ g‖ / K_P`` (≈ 5 mm at 20 %); [pos_err] ≤ 1 cm after ``settle``.
+* ``fault-delay`` — ``delay`` ticks of actuation delay (1 or 2), on a 20000 N/m table.
+  Pass: [e_ss] < 1 % of ``f_d``; [oscillation] (half peak-to-peak over the last 0.5 s) < 2 %.
+* ``fault-stiff`` — a very stiff table (``k_e`` = 1e5 N/m), approached with twice the motion
+  damping (200 1/s: half the approach speed, else the impact overshoots ≈ 95 % and
+  bounces once). Pass: [e_ss] < 1 % of ``f_d``, [oscillation] < 2 %,
+  [contact_lost_ticks] after the first contact = 0, impact [overshoot] ≤ 50 %.
+* ``fault-push`` — while in contact, an unmeasured push ``push`` [N] along +y on the elbow
+  (``panda_link4``, before the wrist sensor) for ``push_duration``. Pass:
+  [contact_lost_ticks] = 0; [force_dev] = max |f − f_d| during and after the push < 10 % of
+  ``f_d``; [force_final] within 1 % of ``f_d`` over the last 0.3 s; [pos_dev] x–y < 5 mm;
+  [pos_final] < 0.5 mm.
+
+Every scenario also checks [max_torque_ratio] ≤ 1 (τ inside the effort limits).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+import robots
+from osc.faults import Push, SensorFaults, with_mass_error
+from osc.harness import Simulation
+
+from .base import Metric, Param, Scenario, Setup, register
+from .panda_force import _COMMON, _body_velocity, _pressing_controller, _start
+
+_X, _Y = 0.5, 0.0  # where the tool presses [m]
+
+
+@dataclass
+class _Press:
+    robot: object
+    table: object
+    task: object
+    controller: object
+    sim: object
+    record: object
+    pose: object
+
+
+def _pressing(p: dict, *, controller_robot=None) -> _Press:
+    """Robot, table, controller (built on ``controller_robot``, default the true robot) and sim."""
+    robot = robots.load("panda")
+    pose, q0 = _start(robot, _X, _Y, p["table_z"] + p["gap"])
+    table = robots.table(p["table_z"], center=(_X, _Y), stiffness=p["k_e"], size=(0.2, 0.2))
+    task, ctrl = _pressing_controller(controller_robot or robot, p, pose, q0, "press")
+    sim = Simulation(robot, [table], dt=p["dt"], q0=q0)
+    tool = robot.tool_frame
+
+    def record(sim_, res):
+        return {"tool_pos": sim_.data.body(tool).xpos.copy(), "tool_vel": _body_velocity(sim_, tool)}
+
+    return _Press(robot, table, task, ctrl, sim, record, pose)
+
+
+def _torque_ratio(log, robot) -> Metric:
+    return Metric(float(np.max(np.abs(log.tau) / robot.effort_limit)), 1.0, 0.0, "le", "")
+
+
+def _xy_error(log, pose, mask) -> np.ndarray:
+    return np.linalg.norm(log.extra["tool_pos"][mask, :2] - pose.translation[:2], axis=1)
+
+
+@register
+class FaultContactLoss(Scenario):
+    name = "fault-contact-loss"
+    description = "the table is removed in the middle of a force task: speed limit, stop, no-contact report"
+    default_duration = 3.0
+    params: ClassVar[dict] = {
+        **_COMMON,
+        "k_e": Param(5000.0, "N/m", "table stiffness"),
+        "t_loss": Param(1.0, "s", "the table vanishes at this time"),
+        "search_distance": Param(0.03, "m", "travel without contact before stopping"),
+    }
+
+    def setup(self, p: dict, duration: float) -> Setup:
+        x = _pressing(p)
+
+        def hook(t, _ctrl):
+            if t >= p["t_loss"] and x.sim.model.geom_contype[x.table.geom_id]:
+                x.table.set_enabled(x.sim.model, False)
+
+        return Setup(x.robot, x.controller, x.sim, hook, x.record, context={"task": x.task})
+
+    def evaluate(self, st: Setup, log, p: dict) -> dict:
+        after = log.after(p["t_loss"])
+        before = (log.t >= p["t_loss"] - 0.1) & ~after
+        z = log.extra["tool_pos"][:, 2]
+        v_push = -log.extra["tool_vel"][:, 2]
+        z_loss = z[after][0]
+        f_before = float(np.mean(log.surface_force[before, 0]))
+        return {
+            "force_before": Metric(f_before, p["f_d"], 0.02, "rel", "N"),
+            "max_speed": Metric(float(np.max(v_push[after])), p["speed_limit"], 0.0, "le", "m/s"),
+            "travel": Metric(float(z_loss - np.min(z[after])), p["search_distance"] + 0.01, 0.0, "le", "m"),
+            "no_contact_reported": Metric(1.0 if st.context["task"].status == "no_contact" else 0.0, 1.0, 0.0),
+            "final_speed": Metric(float(abs(v_push[-1])), 0.0, 1e-3, "abs", "m/s"),
+            "max_torque_ratio": _torque_ratio(log, st.robot),
+        }
+
+
+@register
+class FaultSensor(Scenario):
+    name = "fault-sensor"
+    description = "F/T force noise (σ = 0.5 N) and a 50 ms dropout (NaN readings) while pressing"
+    default_duration = 2.5
+    params: ClassVar[dict] = {
+        **_COMMON,
+        "k_e": Param(5000.0, "N/m", "table stiffness"),
+        "noise": Param(0.5, "N", "σ of the white noise on each F/T force axis"),
+        "t_dropout": Param(1.5, "s", "dropout start"),
+        "dropout": Param(0.05, "s", "dropout duration (every reading NaN)"),
+        "settle": Param(0.8, "s", "metrics start here"),
+        "seed": Param(0, "", "noise seed"),
+    }
+
+    def setup(self, p: dict, duration: float) -> Setup:
+        x = _pressing(p)
+        faults = SensorFaults(force_std=p["noise"], dropouts=[(p["t_dropout"], p["dropout"])], seed=p["seed"])
+        return Setup(x.robot, x.controller, x.sim, None, x.record, sensors=faults, context={"faults": faults})
+
+    def evaluate(self, st: Setup, log, p: dict) -> dict:
+        f_d = p["f_d"]
+        f = log.surface_force[:, 0]
+        mask = log.after(p["settle"])
+        window = log.after(p["t_dropout"]) & (log.t < p["t_dropout"] + p["dropout"] + 0.1)
+        return {
+            "e_mean": Metric(abs(float(np.mean(f[mask])) - f_d), 0.0, 0.02 * f_d, "abs", "N"),
+            "force_std": Metric(float(np.std(f[mask])), p["force_kp"] * p["noise"], 0.0, "le", "N"),
+            "dropout_dev": Metric(float(np.max(np.abs(f[window] - f_d))), 0.0, 0.1 * f_d, "abs", "N"),
+            "hold_ticks": Metric(float(np.sum(log.fallback == 2)), 0.0, 0.0, "abs", "ticks"),
+            "dropped_ticks": Metric(float(st.context["faults"].dropped), round(p["dropout"] / p["dt"]), 1.0, "abs",
+                                    "ticks"),
+            "max_torque_ratio": _torque_ratio(log, st.robot),
+        }
+
+
+@register
+class FaultMass(Scenario):
+    name = "fault-mass"
+    description = "±20 % error in the link or payload masses of the controller's model while pressing"
+    default_duration = 2.0
+    params: ClassVar[dict] = {
+        **_COMMON,
+        "k_e": Param(5000.0, "N/m", "table stiffness"),
+        "error": Param(0.2, "", "relative mass error of the controller's model (+0.2 = 20 % too heavy)"),
+        "part": Param("links", "", "which masses are wrong", ("links", "payload")),
+        "settle": Param(1.0, "s", "metrics start here"),
+        "average": Param(0.5, "s", "steady-state window"),
+    }
+
+    def setup(self, p: dict, duration: float) -> Setup:
+        true = robots.load("panda")
+        believed = with_mass_error(true, p["error"], p["part"])
+        x = _pressing(p, controller_robot=believed)
+        return Setup(x.robot, x.controller, x.sim, None, x.record, context={"pose": x.pose})
+
+    def evaluate(self, st: Setup, log, p: dict) -> dict:
+        f_d = p["f_d"]
+        g = float(np.linalg.norm(st.robot.model.gravity.linear))
+        f_pred = f_d - p["error"] * st.robot.payload.mass * g
+        ss = log.t >= log.t[-1] - p["average"]
+        mask = log.after(p["settle"])
+        return {
+            "f_ss": Metric(float(np.mean(log.surface_force[ss, 0])), f_pred, 0.01 * f_d, "abs", "N"),
+            "pos_err": Metric(float(np.max(_xy_error(log, st.context["pose"], mask))), 1e-2, 0.0, "le", "m"),
+            "max_torque_ratio": _torque_ratio(log, st.robot),
+        }
+
+
+def _steady_force_metrics(log, p: dict, osc_tol: float) -> dict:
+    f = log.surface_force[:, 0]
+    mask = log.t >= log.t[-1] - p["average"]
+    return {
+        "e_ss": Metric(abs(p["f_d"] - float(np.mean(f[mask]))), 0.0, 0.01 * p["f_d"], "abs", "N"),
+        "oscillation": Metric(0.5 * float(np.max(f[mask]) - np.min(f[mask])), 0.0, osc_tol * p["f_d"], "abs", "N"),
+    }
+
+
+@register
+class FaultDelay(Scenario):
+    name = "fault-delay"
+    description = "one or two ticks of actuation delay while pressing on a 20000 N/m table"
+    default_duration = 2.5
+    params: ClassVar[dict] = {
+        **_COMMON,
+        "k_e": Param(20000.0, "N/m", "table stiffness"),
+        "delay": Param(1, "ticks", "actuation delay", (0, 1, 2)),
+        "average": Param(0.5, "s", "steady-state window"),
+    }
+
+    def setup(self, p: dict, duration: float) -> Setup:
+        x = _pressing(p)
+        return Setup(x.robot, x.controller, x.sim, None, x.record, delay=p["delay"])
+
+    def evaluate(self, st: Setup, log, p: dict) -> dict:
+        return dict(_steady_force_metrics(log, p, 0.02), max_torque_ratio=_torque_ratio(log, st.robot))
+
+
+@register
+class FaultStiff(Scenario):
+    name = "fault-stiff"
+    description = "explicit PI force control on a very stiff table (k_e = 1e5 N/m)"
+    default_duration = 2.5
+    params: ClassVar[dict] = {
+        **_COMMON,
+        "k_e": Param(1e5, "N/m", "table stiffness"),
+        # a slower approach (terminal speed F_cmd / (Λ · damping)) keeps the impact small
+        "force_damping": Param(200.0, "1/s", "damping of the motion along the force axis"),
+        "average": Param(0.5, "s", "steady-state window"),
+    }
+
+    def setup(self, p: dict, duration: float) -> Setup:
+        x = _pressing(p)
+        return Setup(x.robot, x.controller, x.sim, None, x.record)
+
+    def evaluate(self, st: Setup, log, p: dict) -> dict:
+        f = log.surface_force[:, 0]
+        touched = np.flatnonzero(f > 0.0)
+        lost = float(np.sum(f[touched[0]:] <= 0.0)) if touched.size else float(len(f))
+        overshoot = (float(np.max(f)) - p["f_d"]) / p["f_d"]
+        return dict(_steady_force_metrics(log, p, 0.02),
+                    contact_lost_ticks=Metric(lost, 0.0, 0.0, "abs", "ticks"),
+                    overshoot=Metric(overshoot, 0.5, 0.0, "le", ""),
+                    max_torque_ratio=_torque_ratio(log, st.robot))
+
+
+@register
+class FaultPush(Scenario):
+    name = "fault-push"
+    description = "an unmeasured push on the elbow while pressing: contact kept, force and position recover"
+    default_duration = 2.5
+    params: ClassVar[dict] = {
+        **_COMMON,
+        "k_e": Param(5000.0, "N/m", "table stiffness"),
+        "push": Param(20.0, "N", "push along +y on the elbow (panda_link4)"),
+        "body": Param("panda_link4", "", "pushed body"),
+        "t_push": Param(1.0, "s", "push start"),
+        "push_duration": Param(0.2, "s", "push duration"),
+    }
+
+    def setup(self, p: dict, duration: float) -> Setup:
+        x = _pressing(p)
+        push = Push(p["body"], (0.0, p["push"], 0.0), p["t_push"], p["push_duration"])
+
+        def hook(t, _ctrl):
+            push.apply(x.sim, t)
+
+        return Setup(x.robot, x.controller, x.sim, hook, x.record, context={"pose": x.pose})
+
+    def evaluate(self, st: Setup, log, p: dict) -> dict:
+        f_d = p["f_d"]
+        f = log.surface_force[:, 0]
+        during = log.after(p["t_push"])
+        contact = log.after(p["t_push"] - 0.5)
+        final = log.t >= log.t[-1] - 0.3
+        xy = _xy_error(log, st.context["pose"], during)
+        return {
+            "contact_lost_ticks": Metric(float(np.sum(f[contact] <= 0.0)), 0.0, 0.0, "abs", "ticks"),
+            "force_dev": Metric(float(np.max(np.abs(f[during] - f_d))), 0.0, 0.1 * f_d, "abs", "N"),
+            "force_final": Metric(float(np.mean(f[final])), f_d, 0.01, "rel", "N"),
+            "pos_dev": Metric(float(np.max(xy)), 5e-3, 0.0, "le", "m"),
+            "pos_final": Metric(float(xy[-1]), 5e-4, 0.0, "le", "m"),
+            "max_torque_ratio": _torque_ratio(log, st.robot),
+        }

@@ -1,0 +1,87 @@
+"""Property tests (hypothesis): over random states, references, gains and stacks of every
+robot, the returned τ is finite, inside the torque limits, and — unless the safe hold was
+returned — consistent with the rigid-body dynamics of the planned q̈."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import osc
+import robots
+import tasks
+
+ROBOTS = ["panda", "ur5", "slider1d", "cartesian2d"]
+_CACHE: dict = {}
+
+
+def _robot(name):
+    if name not in _CACHE:
+        _CACHE[name] = robots.load(name)
+    return _CACHE[name]
+
+
+finite = {"allow_nan": False, "allow_infinity": False}
+
+
+@st.composite
+def problems(draw, robot):
+    nq, nv = robot.nq, robot.nv
+    lo = np.where(np.isfinite(robot.q_lower), robot.q_lower, -np.pi)
+    hi = np.where(np.isfinite(robot.q_upper), robot.q_upper, np.pi)
+    # states a little outside the joint range too (a real robot can overshoot)
+    u = np.array(draw(st.lists(st.floats(-0.05, 1.05, **finite), min_size=nq, max_size=nq)))
+    q = lo + u * (hi - lo)
+    v = np.array(draw(st.lists(st.floats(-5.0, 5.0, **finite), min_size=nv, max_size=nv)))
+    return {
+        "q": q,
+        "v": v,
+        "offset": np.array(draw(st.lists(st.floats(-0.5, 0.5, **finite), min_size=3, max_size=3))),
+        "kp": draw(st.floats(0.0, 1e4, **finite)),
+        "kd": draw(st.floats(0.0, 500.0, **finite)),
+        "posture_kp": draw(st.floats(0.0, 1e3, **finite)),
+        "weight": draw(st.floats(1e-4, 1e3, **finite)),
+        "hard": draw(st.booleans()),
+        "torque_scale": draw(st.one_of(st.none(), st.floats(0.01, 1.0, **finite))),
+        "joint_limits": draw(st.booleans()),
+        "formulation": draw(st.sampled_from(["reduced", "full"])),
+        "steps": draw(st.integers(1, 3)),
+    }
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_torque_never_exceeds_the_limits(name, data):
+    robot = _robot(name)
+    p = data.draw(problems(robot))
+    ee = tasks.FrameTask(robot.tool_frame, kp=p["kp"], kd=p["kd"], weight=p["weight"], hard=p["hard"])
+    stack = [ee, tasks.PostureTask(kp=p["posture_kp"])]
+    if p["torque_scale"] is not None:
+        stack.append(tasks.TorqueLimit(scale=p["torque_scale"]))
+    if p["joint_limits"]:
+        stack += [tasks.JointPositionLimit(), tasks.JointVelocityLimit()]
+    ctrl = osc.Controller(robot, stack, formulation=p["formulation"])
+    ref = ee.reference
+    ee.set_reference(pin.SE3(ref.rotation, ref.translation + p["offset"]))
+    tau_max = ctrl.tau_max
+    assert np.all(tau_max <= robot.effort_limit)
+    if p["torque_scale"] is not None:
+        np.testing.assert_allclose(tau_max, p["torque_scale"] * robot.effort_limit)
+    data_pin = robot.model.createData()
+    q, v = p["q"], p["v"]
+    for _ in range(p["steps"]):
+        tau, res = ctrl.step(q, v)
+        assert tau.shape == (robot.na,) and np.all(np.isfinite(tau))
+        assert np.all(np.abs(tau) <= tau_max), (tau, tau_max, res.fallback)
+        assert res.solved == (res.fallback is None)
+        assert res.relaxed == (res.fallback is not None and res.fallback.startswith("relaxed"))
+        if res.fallback is None or res.relaxed:
+            assert res.residual <= ctrl.residual_tol
+            if not res.clipped:  # τ is the inverse dynamics of the planned q̈
+                id_tau = pin.rnea(robot.model, data_pin, q, v, res.qdd) + robot.model.damping * v
+                np.testing.assert_allclose(tau, id_tau, atol=1e-4 * (1.0 + np.abs(tau).max()))
+        else:
+            assert res.fallback.startswith("hold")
+        v = v * 0.5  # a few more ticks from nearby states (warm start, solver state)
