@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Task, check_gain, check_vector
+from .base import Task, check_gain, check_joint_reference, check_vector
 
 __all__ = ["PostureTask"]
 
@@ -65,8 +65,10 @@ class PostureTask(Task):
     def set_reference(self, q, v=None, a=None) -> None:
         """Reference joint configuration (inside the joint limits), velocity and acceleration.
 
-        ``q`` is a whole configuration (``nq``, base part ignored) or the joints alone (``na``);
-        ``v``, ``a`` likewise (``nv`` or ``na``)."""
+        ``q`` is a whole configuration ``(nq,)`` (a floating base's part is ignored), the joints
+        alone ``(na,)``, or a dict ``{joint name: value}`` changing only those joints (an unknown
+        name raises ``KeyError`` listing the closest joint names); ``v``, ``a`` likewise
+        (``nv`` or ``na``)."""
         if self.dim == 0:
             self._ref_in = q
             return
@@ -79,12 +81,12 @@ class PostureTask(Task):
             arr = check_vector(f"{self.name} reference {label}", value, size)
             return arr if size == na else arr[part].copy()
 
-        q = joints("q", q, robot.nq, robot.q_joints)
-        out = (q < robot.q_lower - 1e-9) | (q > robot.q_upper + 1e-9)
-        if np.any(out):
-            bad = [f"{robot.joint_names[i]}={q[i]:.4g} not in [{robot.q_lower[i]:.4g}, {robot.q_upper[i]:.4g}]"
-                   for i in np.flatnonzero(out)]
-            raise ValueError(f"{self.name}: reference outside the joint limits: {'; '.join(bad)}")
+        if isinstance(q, dict):
+            full = self.q_ref.copy()
+            for joint, value in q.items():
+                full[robot.joint_index(joint)] = value
+            q = full
+        q = check_joint_reference(f"{self.name} reference", robot, q)
         self.q_ref = q
         self.v_ref = np.zeros(na) if v is None else joints("v", v, robot.nv, robot.v_joints)
         self.a_ref = np.zeros(na) if a is None else joints("a", a, robot.nv, robot.v_joints)

@@ -2,6 +2,7 @@
 
 from . import (  # noqa: F401
     cartesian2d_slope,
+    faults,
     hold,
     panda_force,
     panda_impedance,
