@@ -37,18 +37,24 @@ class ProxQPSolver:
         eps_infeasible: ProxSuite's primal/dual infeasibility thresholds (``None``: its
             defaults); tiny values for problems feasible by construction, where the default
             test can report a false infeasibility.
+        update_preconditioner: recompute ProxSuite's Ruiz equilibration at every tick (default:
+            only when the QP is initialised, which halves the solve time of the larger stacks).
+        max_iter_in: ProxSuite's inner-iteration cap (bounds the time of a failing solve).
     """
 
     name = "proxsuite"
 
     def __init__(self, eps_abs: float = 1e-7, max_iter: int = 1000, warm_start: bool = True,
-                 eps_infeasible: float | None = None) -> None:
+                 eps_infeasible: float | None = None, update_preconditioner: bool = False,
+                 max_iter_in: int = 200) -> None:
         if not (math.isfinite(eps_abs) and eps_abs > 0):
             raise ValueError(f"eps_abs must be finite and > 0, got {eps_abs!r}")
         self.eps_abs = float(eps_abs)
         self.max_iter = int(max_iter)
         self.warm_start = bool(warm_start)
         self.eps_infeasible = eps_infeasible
+        self.update_preconditioner = bool(update_preconditioner)
+        self.max_iter_in = int(max_iter_in)
         self._qp = None
         self._dims: tuple[int, int, int] | None = None
         self._solved_status = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
@@ -66,6 +72,7 @@ class ProxQPSolver:
         s.eps_abs = self.eps_abs
         s.eps_rel = 0.0
         s.max_iter = self.max_iter
+        s.max_iter_in = self.max_iter_in
         s.verbose = False
         s.compute_timings = False
         if self.eps_infeasible is not None:
@@ -89,14 +96,18 @@ class ProxQPSolver:
                     C if has_in else None, l if has_in else None, u if has_in else None)
         else:
             has_eq, has_in = self._args
+            # the Ruiz equilibration computed at init is kept (the matrices of one stack keep their
+            # structure and scale from tick to tick); recomputing it every tick doubled the solve
+            # time of talos-stand (measured 477 → 226 µs on its recorded QPs)
+            up = self.update_preconditioner
             if has_eq and has_in:
-                qp.update(H, g, A, b, C, l, u)
+                qp.update(H, g, A, b, C, l, u, up)
             elif has_in:
-                qp.update(H, g, None, None, C, l, u)
+                qp.update(H, g, None, None, C, l, u, up)
             elif has_eq:
-                qp.update(H, g, A, b)
+                qp.update(H, g, A, b, None, None, None, up)
             else:
-                qp.update(H, g)
+                qp.update(H, g, None, None, None, None, None, up)
         qp.solve()
         res = qp.results
         info = res.info

@@ -74,6 +74,11 @@ class Ground:
     name: str = "ground"
     friction: float = 1.0
     solref: tuple = (0.002, 1.0)
+    solimp: tuple = (0.9, 0.95, 0.001, 0.5, 2.0)
+    #: MuJoCo's ``impratio`` (frictional-to-normal impedance; > 1 reduces the creep of its soft
+    #: friction) and ``cone`` (``"pyramidal"`` or ``"elliptic"``), set on the whole model
+    impratio: float = 1.0
+    cone: str = "pyramidal"
 
     def add_to(self, spec: mujoco.MjSpec, robot) -> "Ground":
         spec.worldbody.add_geom(
@@ -84,7 +89,13 @@ class Ground:
             rgba=[0.8, 0.85, 0.8, 1.0],
             friction=[float(self.friction), 0.005, 0.0001],
             solref=[float(x) for x in self.solref],
+            solimp=[float(x) for x in self.solimp],
         )
+        spec.option.impratio = float(self.impratio)
+        cones = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
+        if self.cone not in cones:
+            raise ValueError(f"Ground cone must be one of {sorted(cones)}, got {self.cone!r}")
+        spec.option.cone = cones[self.cone]
         return self
 
     def resolve(self, model: mujoco.MjModel) -> None:

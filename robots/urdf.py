@@ -104,9 +104,9 @@ def add_frame(urdf: str, name: str, parent: str, xyz=(0.0, 0.0, 0.0)) -> str:
     Used for contact frames a description lacks (a sole centre, a hand contact point); both
     pinocchio and MuJoCo (``fusestatic=false``) see it as a frame / body.
     """
-    if f'<link name="{parent}"' not in urdf:
+    if not re.search(r'<link\s+name="%s"' % re.escape(parent), urdf):
         raise ValueError(f"parent link {parent!r} is not in the URDF")
-    if f'<link name="{name}"' in urdf:
+    if re.search(r'<link\s+name="%s"' % re.escape(name), urdf):
         raise ValueError(f"link {name!r} already exists in the URDF")
     x, y, z = (float(c) for c in xyz)
     block = (

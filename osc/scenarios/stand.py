@@ -2,13 +2,19 @@
 
 The robot starts at rest in its standing posture (``robot.q_home``, feet on the floor) and
 runs the balance stack of :mod:`.whole_body`; the CoM reference sways sideways,
-``c_r(t) = c_0 + [0, A sin ωt, 0]`` (ω = 2π·frequency, with its velocity and acceleration as
+``c_r(t) = c_0 + [0, A σ(t) sin ωt, 0]`` (ω = 2π·frequency, σ rising smoothly from 0 to 1 over
+``ramp`` seconds so that the reference starts at rest; exact velocity and acceleration as
 feedforward). The defaults follow the peers' S3 numbers (``../shared/peers/common.py``: μ = 0.3,
 f ∈ [5, 1000] N, contact K_P = 10, CoM K_P = 10 weight 1, posture K_P = 10, A = 3 cm at 0.5 Hz)
 except for three weights: posture 1e-3 instead of 0.1 and a base-orientation task (weight 1)
 — with S3's posture weight the posture fights the sway and the CoM lags by ~8 mm (PlaCo
 reports 9.7 mm on S3) — and a force regularisation of 1e-9 on moment-scaled wrenches (S3's
 1e-5 trades CoM tracking for an even force share). ``s3`` is S3 exactly, for benchmarks.
+
+The floor is MuJoCo's with elliptic cones and ``impratio`` 10 (MuJoCo's advice against slip):
+its friction is soft, so a foot under a tangential load creeps at a speed proportional to
+the load — with the default pyramidal cone and ``impratio`` 1 the G1's feet creep 4 mm
+back and forth with the sway while the ratio ‖f_t‖/f_n stays below 0.14.
 
 The run starts at rest in equilibrium: the robot is lowered into MuJoCo's soft floor until the
 floor carries its weight (:func:`.whole_body.resting_start`, ~0.6 mm for Talos).
@@ -34,12 +40,24 @@ from .common import reference_hook
 from .whole_body import balance_stack, contact_recorder, resting_start, slip, supported_from
 
 
-def sway(amplitude: float, omega: float, c0: np.ndarray, axis: int = 1):
+def sway(amplitude: float, omega: float, c0: np.ndarray, axis: int = 1, ramp: float = 0.0):
+    """``c(t) = c0 + A σ(t) sin(ωt) e_axis`` with its exact velocity and acceleration; ``σ`` rises
+    smoothly (``3s² − 2s³``, ``s = t / ramp``) from 0 to 1 over ``ramp`` seconds, so the
+    reference starts at rest like the robot (no initial velocity error)."""
+    e = np.zeros(3)
+    e[axis] = 1.0
+
     def ref(t):
-        e = np.zeros(3)
-        e[axis] = 1.0
+        if ramp > 0 and t < ramp:
+            x = t / ramp
+            sig, dsig, ddsig = 3 * x**2 - 2 * x**3, (6 * x - 6 * x**2) / ramp, (6 - 12 * x) / ramp**2
+        else:
+            sig, dsig, ddsig = 1.0, 0.0, 0.0
         s, c = np.sin(omega * t), np.cos(omega * t)
-        return c0 + amplitude * s * e, amplitude * omega * c * e, -amplitude * omega**2 * s * e
+        p = sig * s
+        dp = dsig * s + sig * omega * c
+        ddp = ddsig * s + 2 * dsig * omega * c - sig * omega**2 * s
+        return c0 + amplitude * p * e, amplitude * dp * e, amplitude * ddp * e
 
     return ref
 
@@ -50,6 +68,9 @@ def balance_params(**overrides) -> dict:
         "frequency": Param(0.5, "Hz", "CoM sway frequency"),
         "mu": Param(0.3, "", "friction coefficient of the controller's contact cones"),
         "floor_friction": Param(1.0, "", "MuJoCo's friction coefficient of the floor"),
+        "floor_impratio": Param(10.0, "", "MuJoCo's frictional-to-normal impedance ratio"),
+        "floor_cone": Param("elliptic", "", "MuJoCo's friction cone", ("pyramidal", "elliptic")),
+        "floor_solimp0": Param(0.9, "", "MuJoCo's solimp d0 of the floor contact (0.9 default; → 1 is harder)"),
         "f_min": Param(5.0, "N", "minimum normal force per contact"),
         "f_max": Param(1000.0, "N", "maximum normal force per contact"),
         "kp_contact": Param(10.0, "1/s^2", "rigid-contact stabilisation gain"),
@@ -60,7 +81,8 @@ def balance_params(**overrides) -> dict:
         "w_force": Param(1e-9, "", "contact force regularisation weight (towards an even share, centred CoPs)"),
         "w_base": Param(1.0, "", "base orientation task weight (0: no task)"),
         "kp_base": Param(10.0, "1/s^2", "base orientation task stiffness"),
-        "settle": Param(0.5, "s", "metrics ignore the first `settle` seconds"),
+        "ramp": Param(1.0, "s", "the sway amplitude rises smoothly from 0 over `ramp` seconds"),
+        "settle": Param(1.0, "s", "com_rms ignores the first `settle` seconds"),
         "formulation": Param("reduced", "", "QP formulation", ("reduced", "full")),
         "solver": Param("proxsuite", "", "proxsuite or a qpsolvers backend name"),
         "dt": Param(1e-3, "s", "control period"),
@@ -69,6 +91,12 @@ def balance_params(**overrides) -> dict:
     for k, v in overrides.items():
         p[k] = Param(v, p[k].unit, p[k].help, p[k].choices)
     return p
+
+
+def floor(p: dict) -> robots.Ground:
+    d0 = p["floor_solimp0"]
+    return robots.Ground(friction=p["floor_friction"], impratio=p["floor_impratio"], cone=p["floor_cone"],
+                         solimp=(d0, max(d0, 0.95), 0.001, 0.5, 2.0))
 
 
 class _Stand(Scenario):
@@ -80,9 +108,9 @@ class _Stand(Scenario):
         contacts, com, posture, forces, stack = balance_stack(robot, p)
         ctrl = Controller(robot, stack, dt=p["dt"], formulation=p["formulation"], solver=p["solver"])
         dt = p["dt"]
-        hook, C = reference_hook(sway(p["amplitude"], 2 * np.pi * p["frequency"], com.c_ref.copy()), duration, dt,
-                                 com.set_reference)
-        sim = Simulation(robot, [robots.Ground(friction=p["floor_friction"])], dt=dt, substeps=p["substeps"])
+        hook, C = reference_hook(sway(p["amplitude"], 2 * np.pi * p["frequency"], com.c_ref.copy(), ramp=p["ramp"]),
+                                 duration, dt, com.set_reference)
+        sim = Simulation(robot, [floor(p)], dt=dt, substeps=p["substeps"])
         resting_start(sim)
         return Setup(robot, ctrl, sim, hook, contact_recorder(sim), context={"C": C, "dt": dt})
 
@@ -125,4 +153,4 @@ class Go2Stand(_Stand):
     name = "go2-stand"
     description = "Unitree Go2 on four point feet, body (CoM) sways ±3 cm sideways at 0.5 Hz"
     robot_name = "go2"
-    params = balance_params(f_min=1.0, w_posture=0.1)
+    params = balance_params(f_min=1.0)

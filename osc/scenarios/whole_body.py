@@ -79,7 +79,8 @@ def foot_geoms(sim) -> list[np.ndarray]:
 def contact_recorder(sim, extra=None):
     """``record`` callback: per-foot MuJoCo contact force on the robot (world, N), the largest
     ``‖f_t‖/f_n`` of any robot–floor contact, the CoM (MuJoCo's subtree COM of the root body)
-    and the positions of the foot bodies; ``extra(sim, res)`` may add entries."""
+    and the positions of the feet's contact frames (their MuJoCo bodies); ``extra(sim, res)``
+    may add entries."""
     geoms = foot_geoms(sim)
     owner = {}
     for i, ids in enumerate(geoms):
@@ -87,7 +88,11 @@ def contact_recorder(sim, extra=None):
             owner[int(g)] = i
     nfeet = len(geoms)
     root = sim.model.jnt_bodyid[mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_JOINT, "root_joint")]
-    feet_bodies = [sim.data.body(f.body or f.frame).id for f in sim.robot.feet]
+    def contact_body(f):  # the body of the contact frame itself if MuJoCo has one (go2's *_contact)
+        bid = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_BODY, f.frame)
+        return bid if bid >= 0 else sim.data.body(f.body or f.frame).id
+
+    feet_bodies = [contact_body(f) for f in sim.robot.feet]
     f6 = np.zeros(6)
 
     def record(s, res):
