@@ -78,7 +78,9 @@ def balance_params(**overrides) -> dict:
         "w_com": Param(1.0, "", "CoM task weight"),
         "kp_posture": Param(10.0, "1/s^2", "posture task stiffness"),
         "w_posture": Param(1e-3, "", "posture task weight"),
-        "w_force": Param(1e-9, "", "contact force regularisation weight (towards an even share, centred CoPs)"),
+        "w_force": Param(1e-5, "", "contact force regularisation weight"),
+        "force_reg": Param("tsid", "", "force regularisation: towards an even share with CoP-scaled moments, or TSID's rows",
+                           ("cop", "tsid")),
         "w_base": Param(1.0, "", "base orientation task weight (0: no task)"),
         "kp_base": Param(10.0, "1/s^2", "base orientation task stiffness"),
         "ramp": Param(1.0, "s", "the sway amplitude rises smoothly from 0 over `ramp` seconds"),
@@ -154,3 +156,50 @@ class Go2Stand(_Stand):
     description = "Unitree Go2 on four point feet, body (CoM) sways ±3 cm sideways at 0.5 Hz"
     robot_name = "go2"
     params = balance_params(f_min=1.0)
+
+
+@register
+class PeerS3(Scenario):
+    """The peers' S3 (``../shared/peers``: ``bench_tsid.py`` ``TsidTalos``), for benchmarks.
+
+    Talos at ``half_sitting`` on two rigid 6-D sole contacts (μ = 0.3, f ∈ [5, 1000] N, K_P = 10),
+    a CoM task (K_P = 10, weight 1) whose reference sways ±3 cm in y at 0.5 Hz from t = 0 (no
+    ramp), a posture task (K_P = 10, weight 0.1), TSID's force regularisation (weight 1e-5,
+    towards zero, rows weighted [1, 1, 1e-3, 2, 2, 2]) and the torque limits; no base
+    orientation task. The peers integrate the QP's own q̈; here MuJoCo closes the loop.
+    Metrics: [com_err_at_2s] and [com_err_max_1to2s] (MuJoCo's CoM against the reference, what the
+    peers report; informational bounds of 2 cm), [foot_slip], [max_torque_ratio]. With these
+    weights the posture task holds the sway back (PlaCo reports 9.7 mm CoM error on S3);
+    ``talos-stand`` is the tuned stack.
+    """
+
+    name = "s3"
+    description = "The peers' S3: Talos, two 6-D sole contacts, CoM sway ±3 cm at 0.5 Hz, TSID's weights"
+    default_duration = 2.1
+    params = {k: v for k, v in balance_params(w_posture=0.1, w_force=1e-5, w_base=0.0, ramp=0.0,
+                                              force_reg="tsid").items() if k not in ("settle",)}
+
+    def setup(self, p: dict, duration: float) -> Setup:
+        robot = robots.load("talos")
+        contacts, com, posture, forces, stack = balance_stack(robot, p)
+        ctrl = Controller(robot, stack, dt=p["dt"], formulation=p["formulation"], solver=p["solver"])
+        dt = p["dt"]
+        hook, C = reference_hook(sway(p["amplitude"], 2 * np.pi * p["frequency"], com.c_ref.copy(), ramp=p["ramp"]),
+                                 duration, dt, com.set_reference)
+        sim = Simulation(robot, [floor(p)], dt=dt, substeps=p["substeps"])
+        resting_start(sim)
+        return Setup(robot, ctrl, sim, hook, contact_recorder(sim), context={"C": C, "dt": dt})
+
+    def evaluate(self, st: Setup, log, p: dict) -> dict:
+        dt = st.context["dt"]
+        k = np.minimum(np.round(log.t / dt).astype(int), len(st.context["C"]) - 1)
+        err = np.linalg.norm(st.context["C"][k] - log.extra["com"], axis=1)
+        i2 = min(int(round(2.0 / dt)), len(log.t) - 1)
+        window = (log.t >= 1.0 - 1e-12) & (log.t <= 2.0 + 1e-12)
+        k0 = supported_from(log.extra["foot_force"], st.robot.mass * 9.81)
+        return {
+            "com_err_at_2s": Metric(float(err[i2]), 0.0, 0.02, "abs", "m"),
+            "com_err_max_1to2s": Metric(float(err[window].max()) if window.any() else float("nan"), 0.0, 0.02, "abs", "m"),
+            "foot_slip": Metric(slip(log.extra["feet_pos"][k0:]), 0.0, 1e-3, "abs", "m"),
+            "max_torque_ratio": Metric(float(np.max(np.abs(log.tau) / st.robot.effort_limit)), 1.0, 0.0, "le", ""),
+        }

@@ -30,6 +30,10 @@ __all__ = ["foot_contacts", "balance_stack", "contact_recorder", "foot_geoms", "
            "resting_start"]
 
 
+#: TSID's Contact6d force-regularisation row weights (tangential, tangential, normal, moments)
+TSID_FORCE_ROW_WEIGHTS = np.array([1.0, 1.0, 1e-3, 2.0, 2.0, 2.0])
+
+
 def foot_contacts(robot, *, mu: float, f_min: float, f_max: float, kp: float, transition: float = 0.1):
     """One rigid contact per foot (world normal +z)."""
     out = []
@@ -48,12 +52,16 @@ def balance_stack(robot, p: dict):
     contacts = foot_contacts(robot, mu=p["mu"], f_min=p["f_min"], f_max=p["f_max"], kp=p["kp_contact"])
     share = robot.mass * 9.81 / len(contacts)
     forces = []
+    style = p.get("force_reg", "cop")
     for c in contacts:
         ref = np.zeros(c.dim)
-        ref[2] = share
         scale = None
-        if c.dim == 6:  # moments priced as the corner forces that make them: a centred CoP is cheapest
-            scale = [1.0, 1.0, 1.0, 1.0 / c.half_width, 1.0 / c.half_length, 1.0 / min(c.half_width, c.half_length)]
+        if style == "tsid":  # TSID's Contact6d: towards zero, rows [f_t, f_t, f_n, m, m, m] weighted [1, 1, 1e-3, 2, 2, 2]
+            scale = np.sqrt(TSID_FORCE_ROW_WEIGHTS[:c.dim])
+        else:  # "cop": towards an even share of the weight, moments priced as the corner forces that make them
+            ref[2] = share
+            if c.dim == 6:
+                scale = [1.0, 1.0, 1.0, 1.0 / c.half_width, 1.0 / c.half_length, 1.0 / min(c.half_width, c.half_length)]
         forces.append(tasks.ContactForceTask(c, reference=ref, weight=p["w_force"], scale=scale))
     com = tasks.CoMTask(kp=p["kp_com"], weight=p["w_com"])
     posture = tasks.PostureTask(kp=p["kp_posture"], weight=p["w_posture"])

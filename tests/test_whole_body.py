@@ -1,0 +1,188 @@
+"""Floating-base whole-body control: CoM and momentum rows, the base Newton–Euler rows of the
+formulation, posture and limits on the joints only, and the closed-loop stand scenarios."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import osc
+import robots
+import tasks
+from osc import scenarios
+from osc.robot_data import RobotData
+
+EPS = 1e-6
+
+
+@pytest.fixture(scope="module")
+def talos():
+    return robots.load("talos")
+
+
+def _state(robot, seed=0):
+    rng = np.random.default_rng(seed)
+    q = robot.q_home.copy()
+    q[robot.q_joints] += rng.uniform(-0.1, 0.1, robot.na)
+    q[robot.q_joints] = np.clip(q[robot.q_joints], robot.q_lower, robot.q_upper)
+    return q, rng.normal(scale=0.5, size=robot.nv)
+
+
+def _integrate(robot, q, v, a, s):
+    """q(s) for the motion with q̇(0) = v, q̈ = a (second order in s)."""
+    return pin.integrate(robot.model, q, s * v + 0.5 * s * s * a)
+
+
+@pytest.mark.parametrize("name", ["talos", "go2"])
+def test_com_task_rows_are_the_com_acceleration(name):
+    """J_com q̈ + J̇_com v from the task's rows equals c̈ by central differences."""
+    robot = robots.load(name)
+    q, v = _state(robot, 3)
+    a = np.random.default_rng(4).normal(size=robot.nv)
+    rd = RobotData(robot, 1e-3)
+    rd.update(q, v)
+    task = tasks.CoMTask(kp=0.0, kd=0.0)
+    task.bind(robot, 1e-3)
+    task.set_reference(np.zeros(3))
+    task.compute(rd)
+    # with kp = kd = 0 and a zero reference: A q̈ = b  ⇔  J q̈ = −J̇ v, i.e. b = −drift
+    cdd_model = task.A_qdd @ a - task.b
+    d = robot.model.createData()
+
+    def c(s):
+        return pin.centerOfMass(robot.model, d, _integrate(robot, q, v, a, s)).copy()
+
+    h = 1e-4
+    cdd_fd = (c(h) - 2 * c(0.0) + c(-h)) / h**2
+    np.testing.assert_allclose(cdd_model, cdd_fd, atol=1e-4)
+    np.testing.assert_allclose(rd.com_velocity(), (c(EPS) - c(-EPS)) / (2 * EPS), atol=1e-6)
+
+
+def test_momentum_task_rows_are_the_momentum_rate(talos):
+    """A_G q̈ + Ȧ_G v (angular part) equals the derivative of k_G = (A_G v)_ang by differences."""
+    q, v = _state(talos, 5)
+    a = np.random.default_rng(6).normal(size=talos.nv)
+    rd = RobotData(talos, 1e-3)
+    rd.update(q, v)
+    task = tasks.MomentumTask(kd=0.0, components="angular")
+    task.bind(talos, 1e-3)
+    task.compute(rd)
+    rate_model = task.A_qdd @ a - task.b
+    d = talos.model.createData()
+
+    def k(s):
+        qs = _integrate(talos, q, v, a, s)
+        return pin.computeCentroidalMomentum(talos.model, d, qs, v + s * a).angular.copy()
+
+    h = 1e-5
+    np.testing.assert_allclose(rate_model, (k(h) - k(-h)) / (2 * h), atol=1e-3)
+    np.testing.assert_allclose(task.error, -pin.computeCentroidalMomentum(talos.model, d, q, v).angular, atol=1e-9)
+
+
+def _balance(robot):
+    p = scenarios.get("talos-stand").resolve()
+    from osc.scenarios.whole_body import balance_stack
+
+    _, com, posture, _, stack = balance_stack(robot, p)
+    return stack
+
+
+@pytest.mark.parametrize("formulation", ["reduced", "full"])
+def test_floating_base_dynamics_hold(talos, formulation):
+    """The solution satisfies the whole M q̈ + h = Sᵀ τ + J_cᵀ λ, base rows included, and the
+    feet do not accelerate (rigid contacts), for both formulations."""
+    ctrl = osc.Controller(talos, _balance(talos), formulation=formulation)
+    data = talos.model.createData()
+    for seed in range(3):
+        q, v = _state(talos, seed)
+        v *= 0.1
+        tau, res = ctrl.step(q, v)
+        assert res.solved, res.status
+        rhs = talos.selection.T @ tau
+        for c in ctrl.contacts:
+            rhs += c.jacobian(ctrl.rd).T @ res.lam[c.lam_slice]
+        lhs = pin.rnea(talos.model, data, q, v, res.qdd) + talos.model.damping * v
+        np.testing.assert_allclose(lhs, rhs, atol=1e-5)
+        for task in ctrl.tasks:
+            if task.name.endswith(":motion"):
+                np.testing.assert_allclose(task.A_qdd @ res.qdd, task.b, atol=1e-6)
+
+
+@pytest.mark.parametrize("solver,tol", [("daqp", 1e-5), ("proxsuite", 1e-2)])
+def test_reduced_and_full_agree_on_a_floating_base(talos, solver, tol):
+    """Same optimum (the ε‖x‖² regularisation differs: full has τ in x, so ε is made negligible).
+
+    An active-set solve (daqp) agrees to 3e-7; ProxSuite at eps_abs = 1e-7 (a residual in its
+    equilibrated space) lands within 3e-3 rad/s² of that optimum on this stack.
+    """
+    a = osc.Controller(talos, _balance(talos), formulation="reduced", regularization=1e-12, solver=solver)
+    b = osc.Controller(talos, _balance(talos), formulation="full", regularization=1e-12, solver=solver)
+    q, v = _state(talos, 9)
+    ta, ra = a.step(q, 0.1 * v)
+    tb, rb = b.step(q, 0.1 * v)
+    assert ra.solved and rb.solved
+    np.testing.assert_allclose(ra.qdd, rb.qdd, atol=tol)
+    np.testing.assert_allclose(ta, tb, atol=20 * tol)
+
+
+def test_posture_and_limits_act_on_the_joints_only(talos):
+    posture = tasks.PostureTask(kp=4.0)
+    limit = tasks.JointPositionLimit()
+    ctrl = osc.Controller(talos, [posture, limit, tasks.TorqueLimit()])
+    assert posture.dim == limit.dim == talos.na
+    np.testing.assert_array_equal(posture.A_qdd[:, :6], 0.0)
+    q, v = _state(talos, 2)
+    ctrl.step(q, v)
+    np.testing.assert_allclose(posture.error, talos.q_home[7:] - q[7:])
+    # the reference may be the whole configuration, the joints alone, or a dict
+    posture.set_reference(talos.q_home)
+    posture.set_reference(talos.q_home[7:])
+    posture.set_reference({"torso_1_joint": 0.1})
+    assert posture.q_ref[talos.joint_index("torso_1_joint")] == 0.1
+    with pytest.raises(ValueError, match="shape"):
+        posture.set_reference(np.zeros(5))
+
+
+def test_sole_axes_come_from_the_foot(talos):
+    """A sole's CoP bounds use the foot's own x axis: Talos' soles point along world x."""
+    c = tasks.SurfaceContact("leg_left_sole_fix_joint", 0.1, 0.065, mu=0.3)
+    c.bind(talos, 1e-3)
+    np.testing.assert_allclose(c.basis[:, 0], [1.0, 0.0, 0.0], atol=1e-6)
+    G = c.cone_rows()
+    upper = np.zeros(len(G))
+    upper[c.normal_row_index + 1] = 1e4
+    ok = np.array([0, 0, 100.0, 6.0, -9.0, 0])     # CoP (9 cm ahead, 6 cm aside) inside 10 × 6.5 cm
+    bad = np.array([0, 0, 100.0, 9.0, -6.0, 0])    # CoP 9 cm aside: outside
+    assert np.all(G @ ok <= upper + 1e-9)
+    assert np.any(G @ bad > upper + 1e-9)
+
+
+def test_joint_impedance_refuses_a_floating_base(talos):
+    with pytest.raises(NotImplementedError, match="floating base"):
+        osc.Controller(talos, [tasks.JointImpedanceTask()])
+
+
+# ----------------------------------------------------------------- closed loop (issue 4)
+STANDS = [
+    ("talos-stand", {}),
+    ("talos-stand", {"amplitude": "0.02", "frequency": "0.25", "formulation": "full"}),
+    ("g1-stand", {}),
+    ("g1-stand", {"amplitude": "0.02", "kp_com": "20"}),
+    ("go2-stand", {}),
+    ("go2-stand", {"amplitude": "0.02", "frequency": "1.0"}),
+    ("s3", {}),
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name,overrides", STANDS, ids=[f"{n}-{i}" for i, (n, _) in enumerate(STANDS)])
+def test_stand_scenarios(name, overrides):
+    r = scenarios.get(name)(overrides)
+    assert r.passed, "\n" + r.table()
+    assert r.info["all_solved"]
+
+
+@pytest.mark.slow
+def test_talos_stand_fails_when_it_should():
+    """A CoM task with almost no stiffness cannot follow the sway: com_rms must FAIL."""
+    r = scenarios.get("talos-stand")({"kp_com": "0.5"}, duration=2.5)
+    assert not r.metrics["com_rms"].passed
