@@ -121,7 +121,7 @@ def test_reduced_and_full_agree_on_a_floating_base(talos, solver, tol):
     tb, rb = b.step(q, 0.1 * v)
     assert ra.solved and rb.solved
     np.testing.assert_allclose(ra.qdd, rb.qdd, atol=tol)
-    np.testing.assert_allclose(ta, tb, atol=20 * tol)
+    np.testing.assert_allclose(ta, tb, atol=tol * np.max(np.abs(ta)))
 
 
 def test_posture_and_limits_act_on_the_joints_only(talos):
