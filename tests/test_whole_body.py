@@ -183,6 +183,7 @@ def test_stand_scenarios(name, overrides):
 
 @pytest.mark.slow
 def test_talos_stand_fails_when_it_should():
-    """A CoM task with almost no stiffness cannot follow the sway: com_rms must FAIL."""
-    r = scenarios.get("talos-stand")({"kp_com": "0.5"}, duration=2.5)
+    """A 2 Hz sway asks for c̈ ≈ 4.7 m/s², whose ZMP (c − h c̈ / g ≈ 0.4 m off) leaves the feet: the
+    CoP bounds make the CoM task unreachable and com_rms must FAIL."""
+    r = scenarios.get("talos-stand")({"frequency": "2.0"}, duration=2.5)
     assert not r.metrics["com_rms"].passed
