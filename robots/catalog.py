@@ -2,18 +2,23 @@
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
-
 import pinocchio as pin
 
 from .descriptions import cartesian2d_urdf, slider1d_urdf
 from .robot import ContactSphere, Foot, Robot
-from .urdf import (add_frame, example_robot_data_dir, lock_joints, read_example_robot_urdf, strip_geometry,
-                   strip_joint_friction)
+from .urdf import (
+    add_frame,
+    example_robot_data_dir,
+    lock_joints,
+    read_example_robot_urdf,
+    strip_geometry,
+    strip_joint_friction,
+)
 
-__all__ = ["load", "available"]
+__all__ = ["available", "load"]
 
 TOOL_RADIUS = 0.01  # [m] contact sphere of the arms' tools
 

@@ -28,8 +28,8 @@ joints                      ``q[7:]``, ``v[6:]``                    same order, 
 from __future__ import annotations
 
 import difflib
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Iterable, Sequence
 
 import mujoco
 import numpy as np
@@ -37,7 +37,7 @@ import pinocchio as pin
 
 from .urdf import add_mujoco_compiler_block
 
-__all__ = ["Robot", "MujocoRobot", "ContactSphere", "Foot", "close_matches_message"]
+__all__ = ["ContactSphere", "Foot", "MujocoRobot", "Robot", "close_matches_message"]
 
 
 def close_matches_message(kind: str, name: str, candidates: Iterable[str]) -> str:
@@ -98,7 +98,7 @@ class MujocoRobot:
         scene: the scene objects that were added (with their MuJoCo ids resolved).
     """
 
-    robot: "Robot"
+    robot: Robot
     model: mujoco.MjModel
     qpos_adr: np.ndarray
     dof_adr: np.ndarray

@@ -82,7 +82,7 @@ def _balance(robot):
     p = scenarios.get("talos-stand").resolve()
     from osc.scenarios.whole_body import balance_stack
 
-    _, com, posture, _, stack = balance_stack(robot, p)
+    *_, stack = balance_stack(robot, p)
     return stack
 
 

@@ -37,7 +37,13 @@ from osc.harness import Simulation
 
 from .base import Metric, Param, Scenario, Setup, register, rms
 from .common import reference_hook
-from .whole_body import balance_stack, contact_recorder, resting_start, slip, supported_from
+from .whole_body import (
+    balance_stack,
+    contact_recorder,
+    resting_start,
+    slip,
+    supported_from,
+)
 
 
 def sway(amplitude: float, omega: float, c0: np.ndarray, axis: int = 1, ramp: float = 0.0):
@@ -107,7 +113,7 @@ class _Stand(Scenario):
 
     def setup(self, p: dict, duration: float) -> Setup:
         robot = robots.load(self.robot_name)
-        contacts, com, posture, forces, stack = balance_stack(robot, p)
+        _contacts, com, _posture, _forces, stack = balance_stack(robot, p)
         ctrl = Controller(robot, stack, dt=p["dt"], formulation=p["formulation"], solver=p["solver"])
         dt = p["dt"]
         hook, C = reference_hook(sway(p["amplitude"], 2 * np.pi * p["frequency"], com.c_ref.copy(), ramp=p["ramp"]),
@@ -181,7 +187,7 @@ class PeerS3(Scenario):
 
     def setup(self, p: dict, duration: float) -> Setup:
         robot = robots.load("talos")
-        contacts, com, posture, forces, stack = balance_stack(robot, p)
+        _contacts, com, _posture, _forces, stack = balance_stack(robot, p)
         ctrl = Controller(robot, stack, dt=p["dt"], formulation=p["formulation"], solver=p["solver"])
         dt = p["dt"]
         hook, C = reference_hook(sway(p["amplitude"], 2 * np.pi * p["frequency"], com.c_ref.copy(), ramp=p["ramp"]),

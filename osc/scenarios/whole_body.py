@@ -26,8 +26,15 @@ import pinocchio as pin
 
 import tasks
 
-__all__ = ["foot_contacts", "balance_stack", "contact_recorder", "foot_geoms", "slip", "supported_from",
-           "resting_start"]
+__all__ = [
+    "balance_stack",
+    "contact_recorder",
+    "foot_contacts",
+    "foot_geoms",
+    "resting_start",
+    "slip",
+    "supported_from",
+]
 
 
 #: TSID's Contact6d force-regularisation row weights (tangential, tangential, normal, moments)
