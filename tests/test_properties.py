@@ -85,3 +85,41 @@ def test_torque_never_exceeds_the_limits(name, data):
         else:
             assert res.fallback.startswith("hold")
         v = v * 0.5  # a few more ticks from nearby states (warm start, solver state)
+
+
+FLOATING = ["talos", "g1", "go2"]
+
+
+@pytest.mark.parametrize("name", FLOATING)
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_floating_base_torque_never_exceeds_the_limits(name, data):
+    """The balance stack on a floating base: τ finite and inside the limits over random joint
+    offsets, base velocities, CoM references and gains; when solved (not clipped, not held), τ
+    and λ satisfy the whole dynamics, base rows included."""
+    from osc.scenarios import get
+    from osc.scenarios.whole_body import balance_stack
+
+    robot = _robot(name)
+    p = get("talos-stand").resolve()
+    p["kp_com"] = data.draw(st.floats(0.0, 1e3, **finite))
+    p["kp_posture"] = data.draw(st.floats(0.0, 1e3, **finite))
+    p["w_posture"] = data.draw(st.floats(1e-4, 10.0, **finite))
+    p["kp_contact"] = data.draw(st.floats(0.0, 1e3, **finite))
+    *_, com, _posture, _forces, stack = balance_stack(robot, p)
+    ctrl = osc.Controller(robot, stack, formulation=data.draw(st.sampled_from(["reduced", "full"])))
+    offset = np.array(data.draw(st.lists(st.floats(-0.1, 0.1, **finite), min_size=3, max_size=3)))
+    com.set_reference(com.c_ref + offset)
+    q = robot.q_home.copy()
+    dq = np.array(data.draw(st.lists(st.floats(-0.2, 0.2, **finite), min_size=robot.na, max_size=robot.na)))
+    q[robot.q_joints] = np.clip(q[robot.q_joints] + dq, robot.q_lower, robot.q_upper)
+    v = np.array(data.draw(st.lists(st.floats(-1.0, 1.0, **finite), min_size=robot.nv, max_size=robot.nv)))
+    tau, res = ctrl.step(q, v)
+    assert tau.shape == (robot.na,) and np.all(np.isfinite(tau))
+    assert np.all(np.abs(tau) <= ctrl.tau_max), (tau, res.fallback)
+    if res.fallback is None and not res.clipped:
+        rhs = robot.selection.T @ tau
+        for c in ctrl.contacts:
+            rhs = rhs + c.jacobian(ctrl.rd).T @ res.lam[c.lam_slice]
+        lhs = pin.rnea(robot.model, robot.model.createData(), q, v, res.qdd) + robot.model.damping * v
+        np.testing.assert_allclose(lhs, rhs, atol=1e-4 * (1.0 + np.abs(rhs).max()))
