@@ -40,13 +40,18 @@ class ProxQPSolver:
         update_preconditioner: recompute ProxSuite's Ruiz equilibration at every tick (default:
             only when the QP is initialised, which halves the solve time of the larger stacks).
         max_iter_in: ProxSuite's inner-iteration cap (bounds the time of a failing solve).
+        rho: ProxSuite's proximal parameter (its default is 1e-6). The stacks here are positive
+            definite by construction (``ε I`` in the cost), so a small ρ only speeds up and
+            sharpens the solve: on talos-stand's recorded QPs 1e-8 takes 1.0 iteration instead
+            of 4.6 (177 vs 352 µs) and lands 10× closer to an exact active-set solution (max
+            |Δλ| 0.07 N instead of 0.7 N); on panda-wipe and s2 it is as fast and closer too.
     """
 
     name = "proxsuite"
 
     def __init__(self, eps_abs: float = 1e-7, max_iter: int = 1000, warm_start: bool = True,
                  eps_infeasible: float | None = None, update_preconditioner: bool = False,
-                 max_iter_in: int = 200) -> None:
+                 max_iter_in: int = 200, rho: float = 1e-8) -> None:
         if not (math.isfinite(eps_abs) and eps_abs > 0):
             raise ValueError(f"eps_abs must be finite and > 0, got {eps_abs!r}")
         self.eps_abs = float(eps_abs)
@@ -55,6 +60,9 @@ class ProxQPSolver:
         self.eps_infeasible = eps_infeasible
         self.update_preconditioner = bool(update_preconditioner)
         self.max_iter_in = int(max_iter_in)
+        if not (math.isfinite(rho) and rho > 0):
+            raise ValueError(f"rho must be finite and > 0, got {rho!r}")
+        self.rho = float(rho)
         self._qp = None
         self._dims: tuple[int, int, int] | None = None
         self._solved_status = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
@@ -73,6 +81,7 @@ class ProxQPSolver:
         s.eps_rel = 0.0
         s.max_iter = self.max_iter
         s.max_iter_in = self.max_iter_in
+        s.default_rho = self.rho
         s.verbose = False
         s.compute_timings = False
         if self.eps_infeasible is not None:
