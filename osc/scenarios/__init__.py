@@ -3,6 +3,7 @@
 from . import (  # noqa: F401
     cartesian2d_slope,
     faults,
+    go2_lift_leg,
     hold,
     panda_force,
     panda_impedance,
