@@ -201,10 +201,17 @@ def _sparse_pattern(mats):
     return build
 
 
-def solve_proxsuite(qps, backend: str = "dense", warm: bool = True, eps: float = 1e-7, max_iter: int = 10000):
+def solve_proxsuite(qps, backend: str = "dense", warm: bool = True, eps: float = 1e-7, max_iter: int = 10000,
+                    rho: float | None = None, update_preconditioner: bool = False):
     """Solve the QPs in order with one ProxSuite ``QP`` object (``init`` once, then ``update`` +
-    ``solve`` per tick, timed); ``(times [s], xs, iterations)``."""
+    ``solve`` per tick, timed); ``(times [s], xs, iterations)``. ``rho`` (default: the
+    controller's :class:`~osc.solvers.ProxQPSolver` value) and ``update_preconditioner`` as there."""
     import proxsuite
+
+    from .solvers import ProxQPSolver
+
+    if rho is None:
+        rho = ProxQPSolver().rho
 
     px = proxsuite.proxqp
     qp0 = qps[0]
@@ -230,6 +237,7 @@ def solve_proxsuite(qps, backend: str = "dense", warm: bool = True, eps: float =
     s.eps_rel = 0.0
     s.max_iter = int(max_iter)
     s.verbose = False
+    s.default_rho = float(rho)
     s.initial_guess = px.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT if warm else px.InitialGuess.NO_INITIAL_GUESS
     mats = [conv(qp) for qp in qps]  # formatting done before the timing
     H, A, C = mats[0]
@@ -242,7 +250,8 @@ def solve_proxsuite(qps, backend: str = "dense", warm: bool = True, eps: float =
         t0 = perf()
         if k:
             solver.update(H, qp.g, A if has_eq else None, qp.b if has_eq else None,
-                          C if has_in else None, qp.l if has_in else None, qp.u if has_in else None)
+                          C if has_in else None, qp.l if has_in else None, qp.u if has_in else None,
+                          update_preconditioner)
         solver.solve()
         t1 = perf()
         res = solver.results
@@ -337,6 +346,12 @@ def compare_solvers(name: str, ticks: int = 500, warmup: int = 100, overrides: d
         t, xs, it = solve_proxsuite(qps, backend, warm, e)
         rows.append(_row("proxsuite " + label, "proxsuite API, persistent QP (update+solve)", t, xs, it,
                          ref, tight, warmup, {"backend": backend, "warm_start": warm, "eps_abs": e}))
+    # ProxSuite's own defaults (rho 1e-6, equilibration recomputed at every update), for comparison
+    t, xs, it = solve_proxsuite(qps, "dense", True, 1e-7, rho=1e-6, update_preconditioner=True)
+    rows.append(_row("proxsuite dense warm eps=1e-7, ProxSuite defaults (rho 1e-6, preconditioner each tick)",
+                     "proxsuite API, persistent QP (update+solve)", t, xs, it, ref, tight, warmup,
+                     {"backend": "dense", "warm_start": True, "eps_abs": 1e-7, "rho": 1e-6,
+                      "update_preconditioner": True}))
     if "daqp" in qpsolvers.available_solvers:
         t, xs, it = solve_daqp_direct(qps, eps)
         rows.append(_row("daqp direct (daqp.solve)", "daqp API, from scratch", t, xs, it, ref, tight, warmup,
