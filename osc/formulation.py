@@ -164,6 +164,12 @@ class Formulation:
             return False
         return not (self.reduced and item.A_tau is not None)
 
+    def _qdd_only(self, item) -> bool:
+        """Rows on q̈ alone while the QP has more columns (λ or τ): only their q̈ block is
+        written each tick (the other columns of their rows stay zero)."""
+        return (self.n > self.nv and getattr(item, "A_tau", None) is None
+                and not getattr(item, "lam_blocks", None))
+
     def prepare(self) -> None:
         """Precompute the parts of H, g, A and C that come from constant rows (after ``bind``)."""
         dummy_M = np.zeros((self.nv, self.nv))
@@ -174,9 +180,12 @@ class Formulation:
             if self._is_constant(task):
                 A, _ = self._mapped(task, dummy_M, dummy_h)
                 self.H_const += task.weight * (A.T @ A)
-                self._soft_plan.append((task, True, -task.weight * A.T))
+                self._soft_plan.append((task, True, -task.weight * A.T, False))
             else:
-                self._soft_plan.append((task, False, None))
+                self._soft_plan.append((task, False, None, self._qdd_only(task)))
+        # the cost's Hessian is built in this buffer when a q̈-only row block updates its q̈ block
+        self._H = np.empty((self.n, self.n))
+        self._Hqq = self._H[: self.nv, : self.nv]
         off = self.m_dyn
         self._hard_plan = []
         for task, rows in zip(self.hard, self.hard_rows):
@@ -184,7 +193,7 @@ class Formulation:
             const = self._is_constant(task)
             if const:
                 self.A[r], _ = self._mapped(task, dummy_M, dummy_h)
-            self._hard_plan.append((task, r, const))
+            self._hard_plan.append((task, r, const, self._qdd_only(task)))
         self._cons_plan = []
         for con, rows in zip(self.constraints, self.cons_rows):
             const = self._is_constant(con)
@@ -209,16 +218,31 @@ class Formulation:
         if self.nlam:
             self.update_contacts(rd)
         H = self.H_const
+        nv = self.nv
         g = None
-        for task, const, G in self._soft_plan:
+        for task, const, G, qdd_only in self._soft_plan:
             task.compute(rd)
             if const:
                 gi = G @ task.b
+            elif qdd_only:  # w AqᵀAq into the q̈ block only (H_const is never modified)
+                if H is self.H_const:
+                    H = self._H
+                    np.copyto(H, self.H_const)
+                Aq = task.A_qdd
+                wA = Aq * task.weight
+                self._Hqq += Aq.T @ wA
+                if g is None:
+                    g = np.zeros(self.n)
+                g[:nv] -= wA.T @ task.b
+                continue
             else:
                 A, corr = self._mapped(task, M, h)
                 b = task.b if corr is None else task.b - corr
                 Aw = A.T * (-task.weight)
-                H = H - Aw @ A  # new array: H_const is never modified
+                if H is self._H:
+                    H -= Aw @ A
+                else:
+                    H = H - Aw @ A  # new array: H_const is never modified
                 gi = Aw @ b
             if g is None:
                 g = gi
@@ -233,9 +257,13 @@ class Formulation:
             if self.nlam:
                 np.negative(self.JcT[:k], out=A_eq[:k, self.lam_cols])
             np.negative(h[:k], out=b_eq[:k])
-        for task, r, const in self._hard_plan:
+        for task, r, const, qdd_only in self._hard_plan:
             task.compute(rd)
             if const:
+                b_eq[r] = task.b
+                continue
+            if qdd_only:  # the λ / τ columns of these rows stay zero
+                A_eq[r, :nv] = task.A_qdd
                 b_eq[r] = task.b
                 continue
             A, corr = self._mapped(task, M, h)
@@ -257,6 +285,13 @@ class Formulation:
             if const:
                 l[rows] = con.lower
                 u[rows] = con.upper
+                continue
+            if con.tau_identity and self.reduced and self.nlam:  # τ rows, written in place: [M_a, −J_aᵀ]
+                Ma, ha, JaT = self._actuated(M, h)
+                C[rows, :nv] = Ma
+                np.negative(JaT, out=C[rows, self.lam_cols])
+                np.subtract(con.lower, ha, out=l[rows])
+                np.subtract(con.upper, ha, out=u[rows])
                 continue
             A, corr = self._mapped(con, M, h)
             C[rows] = A

@@ -87,6 +87,8 @@ class Contact:
         self.name = name or f"{type(self).__name__}:{frame}"
         self.frame_id = -1
         self.lam_slice = slice(0, 0)
+        self._J_tick = None
+        self._J = None
 
     def bind(self, robot, dt: float) -> None:
         self.frame_id = robot.frame_id(self.frame)
@@ -94,9 +96,14 @@ class Contact:
         self.dt = float(dt)
 
     def jacobian(self, rd) -> np.ndarray:
-        """``dim × nv`` Jacobian of the contact point (world axes, frame origin)."""
-        J = rd.frame_jacobian(self.frame_id)
-        return J[:3] if self.dim == 3 else J
+        """``dim × nv`` Jacobian of the contact point (world axes, frame origin), read once per tick
+        (the formulation's λ columns and the contact's motion rows share it)."""
+        tick = (id(rd), rd._tick)
+        if self._J_tick != tick:
+            J = rd.frame_jacobian(self.frame_id)
+            self._J = J[:3] if self.dim == 3 else J
+            self._J_tick = tick
+        return self._J
 
     # rows this contact adds to the stack (constraint on λ, optional motion task)
     def items(self) -> list:
@@ -164,7 +171,9 @@ class _ContactMotion(Task):
             e = self._ref.translation - oMf.translation
             drift = drift[:3]
         else:
-            e = np.concatenate([self._ref.translation - oMf.translation, pin.log3(self._ref.rotation @ oMf.rotation.T)])
+            e = np.empty(6)
+            np.subtract(self._ref.translation, oMf.translation, out=e[:3])
+            e[3:] = pin.log3(self._ref.rotation @ oMf.rotation.T)
         self.error = e
         active = c.motion_active(rd.t)
         if active:
@@ -331,6 +340,3 @@ class SurfaceContact(PointContact):
             G[r + 2 * k, :3] = -arm * n
             G[r + 2 * k + 1, :3] = -arm * n
         return G
-
-    def jacobian(self, rd) -> np.ndarray:
-        return rd.frame_jacobian(self.frame_id)
