@@ -11,6 +11,7 @@ from . import (  # noqa: F401
     slider_force,
     slider_stiffness,
     stand,
+    whole_body_push,
 )
 from .base import Metric, Param, Scenario, ScenarioResult, get, names, parse_overrides
 
