@@ -241,9 +241,11 @@ class CompliantSurface:
                 continue
             body = int(model.geom_bodyid[other])
             p = con.pos
+            # mjOBJ_BODY gives the velocity at the body's centre of mass (xipos), world axes
             mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, body, vel, 0)
             w, v = vel[:3], vel[3:]
-            v_p = v + np.cross(w, p - data.xpos[body])
+            r = p - data.xipos[body]
+            v_p = v + np.array([w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]])
             v_t = v_p - (v_p @ n) * n
             speed = float(np.linalg.norm(v_t))
             F = -self.friction * N * v_t / max(speed, self.friction_eps)
