@@ -72,6 +72,8 @@ class Formulation:
         self.n = self.lam_off + self.nlam
         self.tau_cols = slice(nv, nv + na)  # full mode only
         self.lam_cols = slice(self.lam_off, self.n)
+        #: the QP has columns besides q̈ (λ, or τ in the full formulation)
+        self.wide = self.n > nv
         self.soft = [t for t in tasks if not t.hard]
         self.hard = [t for t in tasks if t.hard]
         self.constraints = list(constraints)
@@ -165,10 +167,10 @@ class Formulation:
         return not (self.reduced and item.A_tau is not None)
 
     def _qdd_only(self, item) -> bool:
-        """Rows on q̈ alone while the QP has more columns (λ or τ): only their q̈ block is
-        written each tick (the other columns of their rows stay zero)."""
-        return (self.n > self.nv and getattr(item, "A_tau", None) is None
-                and not getattr(item, "lam_blocks", None))
+        """This tick's rows of ``item`` are on q̈ alone while the QP has more columns (λ or τ):
+        only their q̈ block needs writing. Checked after every ``compute`` (a task may set its τ
+        or λ blocks only at some ticks)."""
+        return self.wide and item.A_tau is None and not getattr(item, "lam_blocks", None)
 
     def prepare(self) -> None:
         """Precompute the parts of H, g, A and C that come from constant rows (after ``bind``)."""
@@ -180,12 +182,11 @@ class Formulation:
             if self._is_constant(task):
                 A, _ = self._mapped(task, dummy_M, dummy_h)
                 self.H_const += task.weight * (A.T @ A)
-                self._soft_plan.append((task, True, -task.weight * A.T, False))
+                self._soft_plan.append((task, True, -task.weight * A.T))
             else:
-                self._soft_plan.append((task, False, None, self._qdd_only(task)))
+                self._soft_plan.append((task, False, None))
         # the cost's Hessian is built in this buffer when a q̈-only row block updates its q̈ block
         self._H = np.empty((self.n, self.n))
-        self._Hqq = self._H[: self.nv, : self.nv]
         off = self.m_dyn
         self._hard_plan = []
         for task, rows in zip(self.hard, self.hard_rows):
@@ -193,7 +194,7 @@ class Formulation:
             const = self._is_constant(task)
             if const:
                 self.A[r], _ = self._mapped(task, dummy_M, dummy_h)
-            self._hard_plan.append((task, r, const, self._qdd_only(task)))
+            self._hard_plan.append((task, r, const))
         self._cons_plan = []
         for con, rows in zip(self.constraints, self.cons_rows):
             const = self._is_constant(con)
@@ -220,17 +221,17 @@ class Formulation:
         H = self.H_const
         nv = self.nv
         g = None
-        for task, const, G, qdd_only in self._soft_plan:
+        for task, const, G in self._soft_plan:
             task.compute(rd)
             if const:
                 gi = G @ task.b
-            elif qdd_only:  # w AqᵀAq into the q̈ block only (H_const is never modified)
+            elif self._qdd_only(task):  # w AqᵀAq into the q̈ block only (H_const is never modified)
                 if H is self.H_const:
                     H = self._H
                     np.copyto(H, self.H_const)
                 Aq = task.A_qdd
                 wA = Aq * task.weight
-                self._Hqq += Aq.T @ wA
+                H[:nv, :nv] += Aq.T @ wA  # H is this tick's own array here (never H_const)
                 if g is None:
                     g = np.zeros(self.n)
                 g[:nv] -= wA.T @ task.b
@@ -257,13 +258,14 @@ class Formulation:
             if self.nlam:
                 np.negative(self.JcT[:k], out=A_eq[:k, self.lam_cols])
             np.negative(h[:k], out=b_eq[:k])
-        for task, r, const, qdd_only in self._hard_plan:
+        for task, r, const in self._hard_plan:
             task.compute(rd)
             if const:
                 b_eq[r] = task.b
                 continue
-            if qdd_only:  # the λ / τ columns of these rows stay zero
+            if self._qdd_only(task):  # rows on q̈ alone: zero λ / τ columns
                 A_eq[r, :nv] = task.A_qdd
+                A_eq[r, nv:] = 0.0
                 b_eq[r] = task.b
                 continue
             A, corr = self._mapped(task, M, h)

@@ -121,3 +121,64 @@ def test_small_robots(robot_name):
     # the achievable part of the commanded acceleration is met: kp * error along the joint axes
     J = ctrl.rd.frame_jacobian(robot.frame_id(robot.tool_frame))[:3]
     np.testing.assert_allclose(J @ res.qdd, J @ np.linalg.pinv(J) @ (50.0 * pos.error), atol=1e-3)
+
+
+def _reference_cost(form, rd):
+    """H, g of the cost from every soft task's full mapped rows (the generic path), for comparison."""
+    H = form.reg.copy()
+    g = np.zeros(form.n)
+    for task in form.soft:
+        A, corr = form._mapped(task, rd.M, rd.h)
+        b = task.b if corr is None else task.b - corr
+        H += task.weight * A.T @ A
+        g -= task.weight * A.T @ b
+    return H, g
+
+
+@pytest.mark.parametrize("order", ["impedance_first", "frame_first"])
+def test_cost_assembly_paths_agree(order):
+    """The q̈-only fast path (rows written into the q̈ block only) and the generic path give the
+    same H, g in any task order, with λ columns in the QP (a pinned contact of an impedance task)."""
+    robot = robots.load("panda")
+    imp = tasks.ImpedanceTask(robot.tool_frame, stiffness=300.0, inertia=2.0, name="imp")
+    frame = tasks.OrientationTask(robot.tool_frame, kp=50.0, weight=0.5)
+    soft = [imp, frame] if order == "impedance_first" else [frame, imp]
+    ctrl = osc.Controller(robot, soft + [tasks.PostureTask(kp=5.0, weight=1e-2), tasks.TorqueLimit()])
+    form = ctrl.formulation
+    assert form.nlam == 3 and form.wide
+    q, v = next(_random_states(robot, 1, seed=4))
+    ctrl.step(q, v, sensors={"wrench": np.array([1.0, -2.0, 3.0, 0.0, 0.0, 0.0])})
+    H, g, *_ = form.assemble(ctrl.rd)
+    H_ref, g_ref = _reference_cost(form, ctrl.rd)
+    np.testing.assert_allclose(H, H_ref, atol=1e-9)
+    np.testing.assert_allclose(g, g_ref, atol=1e-9)
+
+
+def test_floating_base_assembly_matches_the_generic_path():
+    """Talos' balance stack: H, g, the equality rows and the torque rows written in place equal
+    the generic mapping of every item."""
+    from osc.scenarios import get
+    from osc.scenarios.whole_body import balance_stack
+
+    robot = robots.load("talos")
+    *_, stack = balance_stack(robot, get("talos-stand").resolve())
+    ctrl = osc.Controller(robot, stack)
+    form = ctrl.formulation
+    q = robot.q_home.copy()
+    v = np.random.default_rng(3).normal(scale=0.3, size=robot.nv)
+    ctrl.step(q, v)
+    H, g, A, b, C, l, u = form.assemble(ctrl.rd)
+    H_ref, g_ref = _reference_cost(form, ctrl.rd)
+    np.testing.assert_allclose(H, H_ref, atol=1e-9)
+    np.testing.assert_allclose(g, g_ref, atol=1e-9)
+    rd = ctrl.rd
+    for task, rows in zip(form.hard, form.hard_rows):
+        Ai, corr = form._mapped(task, rd.M, rd.h)
+        r = slice(rows.start + form.m_dyn, rows.stop + form.m_dyn)
+        np.testing.assert_allclose(A[r], Ai, atol=1e-12)
+        np.testing.assert_allclose(b[r], task.b if corr is None else task.b - corr, atol=1e-12)
+    for con, rows in zip(form.constraints, form.cons_rows):
+        Ai, corr = form._mapped(con, rd.M, rd.h)
+        np.testing.assert_allclose(C[rows], Ai, atol=1e-12)
+        lo = con.lower if corr is None else con.lower - corr
+        np.testing.assert_allclose(l[rows], lo, atol=1e-9)
