@@ -165,7 +165,7 @@ class Go2Stand(_Stand):
 
 
 @register
-class PeerS3(Scenario):
+class PeerS3(_Stand):
     """The peers' S3 (``../shared/peers``: ``bench_tsid.py`` ``TsidTalos``), for benchmarks.
 
     Talos at ``half_sitting`` on two rigid 6-D sole contacts (μ = 0.3, f ∈ [5, 1000] N, K_P = 10),
@@ -181,20 +181,10 @@ class PeerS3(Scenario):
 
     name = "s3"
     description = "The peers' S3: Talos, two 6-D sole contacts, CoM sway ±3 cm at 0.5 Hz, TSID's weights"
+    robot_name = "talos"
     default_duration = 2.1
     params = {k: v for k, v in balance_params(w_posture=0.1, w_force=1e-5, w_base=0.0, ramp=0.0,
                                               force_reg="tsid").items() if k not in ("settle",)}
-
-    def setup(self, p: dict, duration: float) -> Setup:
-        robot = robots.load("talos")
-        _contacts, com, _posture, _forces, stack = balance_stack(robot, p)
-        ctrl = Controller(robot, stack, dt=p["dt"], formulation=p["formulation"], solver=p["solver"])
-        dt = p["dt"]
-        hook, C = reference_hook(sway(p["amplitude"], 2 * np.pi * p["frequency"], com.c_ref.copy(), ramp=p["ramp"]),
-                                 duration, dt, com.set_reference)
-        sim = Simulation(robot, [floor(p)], dt=dt, substeps=p["substeps"])
-        resting_start(sim)
-        return Setup(robot, ctrl, sim, hook, contact_recorder(sim), context={"C": C, "dt": dt})
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
         dt = st.context["dt"]
