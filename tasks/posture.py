@@ -11,6 +11,8 @@ With a small weight below a frame task it shapes the redundancy (the "null space
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .base import Task, check_gain, check_joint_reference, check_vector
@@ -44,6 +46,8 @@ class PostureTask(Task):
         self.A_qdd = np.array(robot.selection, dtype=float)
         self._floating = robot.floating_base
         self._qj, self._vj = robot.q_joints, robot.v_joints
+        # fast-path bounds of set_reference (the same 1e-9 slack as check_joint_reference)
+        self._q_lo, self._q_hi = robot.q_lower - 1e-9, robot.q_upper + 1e-9
         self.set_gains(self._kp_in, self._kd_in)
         self.q_ref = robot.q_home[robot.q_joints].copy()
         self.v_ref = np.zeros(robot.na)
@@ -74,6 +78,15 @@ class PostureTask(Task):
             return
         robot = self.robot
         na = robot.na
+        fast = self._fast_joints(q, robot.nq, self._qj)
+        if fast is not None and (fast >= self._q_lo).all() and (fast <= self._q_hi).all():
+            # the common case of a per-tick reference (float64 arrays, finite, inside the limits)
+            vf = np.zeros(na) if v is None else self._fast_joints(v, robot.nv, self._vj)
+            af = np.zeros(na) if a is None else self._fast_joints(a, robot.nv, self._vj)
+            if vf is not None and af is not None:
+                self.q_ref, self.v_ref, self.a_ref = fast, vf, af
+                self._update_offset()
+                return
 
         def joints(label, value, full, part):
             arr = np.asarray(value, dtype=float)
@@ -91,6 +104,20 @@ class PostureTask(Task):
         self.v_ref = np.zeros(na) if v is None else joints("v", v, robot.nv, robot.v_joints)
         self.a_ref = np.zeros(na) if a is None else joints("a", a, robot.nv, robot.v_joints)
         self._update_offset()
+
+    def _fast_joints(self, value, full: int, part: slice):
+        """A copy of the joint entries of a finite float64 vector of shape ``(full,)`` or ``(na,)``,
+        or ``None`` (the checked path then runs and names what is wrong)."""
+        if type(value) is not np.ndarray or value.dtype != np.float64 or value.ndim != 1:
+            return None
+        n = value.shape[0]
+        if n == self.dim:
+            out = value.copy()
+        elif n == full:
+            out = value[part].copy()
+        else:
+            return None
+        return out if math.isfinite(out @ out) else None
 
     def _update_offset(self) -> None:
         # b = (q̈_r + K_D q̇_r) + K_P e − K_D v: the bracket only changes with the reference/gains
