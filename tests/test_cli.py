@@ -50,3 +50,19 @@ def test_failing_metric_exits_1(capsys):
     # a drift threshold nobody can meet: the command must fail, not print PASS
     assert main(["validate", "hold", "--duration", "0.2", "--set", "max_drift=-1", "--no-progress"]) == 1
     assert "FAIL" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("script", ["examples/reach.py", "examples/wipe.py", "examples/stand.py"])
+def test_examples_run(script):
+    """The README's examples run as scripts (closed loop in MuJoCo) and print their summary."""
+    import os
+    import subprocess
+    import sys
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    env = dict(os.environ, PYTHONPATH=root, MPLBACKEND="Agg")
+    out = subprocess.run([sys.executable, os.path.join(root, script)], capture_output=True, text=True,
+                         env=env, timeout=300, cwd=root)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "µs" in out.stdout or "N" in out.stdout

@@ -143,7 +143,7 @@ def balance_metrics(st: Setup, log, p: dict) -> dict:
 @register
 class TalosStand(_Stand):
     name = "talos-stand"
-    description = "Talos on two 6-D sole contacts, CoM sways ±3 cm sideways at 0.5 Hz (the peers' S3 stack)"
+    description = "Talos on two 6-D sole contacts, CoM sways ±3 cm sideways at 0.5 Hz (S3 gains, tuned weights)"
     robot_name = "talos"
     params = balance_params()
 
