@@ -103,7 +103,7 @@ def _sole_spheres(feet) -> list[ContactSphere]:
             for sx in (1.0, -1.0):
                 for sy in (1.0, -1.0):
                     out.append(ContactSphere(f.body or f.frame, r, (sx * f.half_length, sy * f.half_width, r)))
-        else:  # the sphere's centre is the origin of the body carrying the contact point
+        else:  # a sphere centred on the foot frame
             out.append(ContactSphere(f.body or f.frame, f.radius))
     return out
 
@@ -121,7 +121,7 @@ def _standing(urdf: str, joints: dict[str, float], feet, base_rpy=(0.0, 0.0, 0.0
         q[model.idx_qs[model.getJointId(name)]] = value
     data = model.createData()
     pin.framesForwardKinematics(model, data, q)
-    clearance = [data.oMf[model.getFrameId(f.frame)].translation[2] for f in feet]
+    clearance = [data.oMf[model.getFrameId(f.frame)].translation[2] - f.radius for f in feet]
     q[2] = -min(clearance)
     return q
 
@@ -195,29 +195,17 @@ GO2_FOOT_RADIUS = 0.022  # [m]
 def _go2(**kw) -> Robot:
     """Unitree Go2 quadruped (example-robot-data ``go2.urdf``, 12 joints + free flyer, 16.1 kg).
 
-    Point feet: each foot is a 2.2 cm sphere centred on ``FL_foot`` … ``RR_foot``; the contact
-    frames ``FL_contact`` … ``RR_contact`` are the sphere's lowest point in the standing posture
-    (the SRDF ``standing``), fixed to the foot. A contact that holds that material point still
-    lets the leg pivot about it, as the sphere does on MuJoCo's floor (a contact on the sphere's
-    centre would forbid that pivoting, and MuJoCo's sphere would roll).
+    Point feet: each foot is a 2.2 cm sphere centred on ``FL_foot`` … ``RR_foot`` (the feet's
+    contact model is a rolling sphere, :class:`tasks.PointContact` with ``radius``: the contact
+    point is the sphere's lowest point, the leg may roll about it as MuJoCo's sphere does);
+    start posture: the SRDF ``standing``.
     """
     _no_kwargs("go2", kw)
     urdf = strip_geometry(read_example_robot_urdf("go2_description/urdf/go2.urdf"))
-    legs = ("FL", "FR", "RL", "RR")
-    r = GO2_FOOT_RADIUS
-    pose = _srdf_pose(urdf, "go2_description/srdf/go2.srdf", "standing")
-    centres = [Foot(f"{leg}_foot", "point", radius=r) for leg in legs]
-    q0 = _standing(urdf, pose, centres)  # sphere centres at z = 0
-    model = pin.buildModelFromXML(urdf, pin.JointModelFreeFlyer())
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, q0)
-    for leg in legs:  # the lowest point of the sphere, in the foot frame
-        down = data.oMf[model.getFrameId(f"{leg}_foot")].rotation.T @ np.array([0.0, 0.0, -r])
-        urdf = add_frame(urdf, f"{leg}_contact", f"{leg}_foot", down)
-    feet = [Foot(f"{leg}_contact", "point", radius=r, body=f"{leg}_foot") for leg in legs]
-    q_home = _standing(urdf, pose, feet)
-    return Robot("go2", urdf, tool_frame="FL_contact", q_home=q_home, feet=feet, contact_spheres=_sole_spheres(feet),
-                 floating_base=True, description="Unitree Go2 (example-robot-data), free flyer, point feet")
+    feet = [Foot(f"{leg}_foot", "point", radius=GO2_FOOT_RADIUS) for leg in ("FL", "FR", "RL", "RR")]
+    q_home = _standing(urdf, _srdf_pose(urdf, "go2_description/srdf/go2.srdf", "standing"), feet)
+    return Robot("go2", urdf, tool_frame="FL_foot", q_home=q_home, feet=feet, contact_spheres=_sole_spheres(feet),
+                 floating_base=True, description="Unitree Go2 (example-robot-data), free flyer, rolling point feet")
 
 
 _CATALOG: dict[str, Callable[..., Robot]] = {

@@ -69,9 +69,9 @@ class Foot:
     ``kind="surface"``: a rectangular sole, ``frame`` at the centre of its bottom face (z = outward
     normal when flat), half extents ``half_length`` (frame x) × ``half_width`` (frame y) [m], for
     a :class:`tasks.SurfaceContact`; in MuJoCo four spheres at its corners. ``kind="point"``: a
-    point foot, a sphere of ``radius`` [m] centred on the origin of ``body``, ``frame`` at its
-    lowest point when standing, for a :class:`tasks.PointContact`. ``body`` is the MuJoCo body
-    carrying the frame (default ``frame``).
+    point foot, a sphere of ``radius`` [m] centred on ``frame``, for a rolling
+    :class:`tasks.PointContact` (``radius=``); its contact point is the sphere's lowest point.
+    ``body`` is the MuJoCo body carrying the frame (default ``frame``).
     """
 
     frame: str

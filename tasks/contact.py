@@ -166,11 +166,14 @@ class _ContactMotion(Task):
         if self._ref is None:
             self._ref = oMf.copy()  # hold the placement at the first tick the contact is used
         J = c.jacobian(rd)
-        drift = rd.frame_drift(fid)
         if self.dim == 3:
             e = self._ref.translation - oMf.translation
-            drift = drift[:3]
+            if c.radius:  # rolling: only the normal position is held
+                n = c.basis[:, 2]
+                e = (n @ e) * n
+            drift = c.contact_drift(rd)
         else:
+            drift = rd.frame_drift(fid)
             e = np.empty(6)
             np.subtract(self._ref.translation, oMf.translation, out=e[:3])
             e[3:] = pin.log3(self._ref.rotation @ oMf.rotation.T)
@@ -199,6 +202,12 @@ class PointContact(Contact):
         pinned: λ is fixed every tick by the task owning the contact (no cone, no motion rows).
         transition: ramp duration [s] used by :meth:`activate` / :meth:`deactivate`.
         active: whether the contact starts active.
+        radius: ``r`` > 0 for a rolling sphere foot: ``frame`` is the sphere's centre ``c`` and the
+            contact point is ``p = c − r n`` (recomputed every tick, not a point fixed to the foot).
+            λ acts at ``p``; its Jacobian is the velocity of the foot's material point at ``p``,
+            ``J_p = J_lin + r [n]× J_ang``, and the rigid rows are the rolling-without-slipping
+            condition ``c̈ + r n × ω̇ = J_p q̈ + J̇_p v = K_P n nᵀ (c_ref − c) − K_D J_p v``
+            (position feedback along the normal only: rolling legitimately moves the centre).
     """
 
     dim = 3
@@ -206,8 +215,11 @@ class PointContact(Contact):
     def __init__(self, frame: str, normal=(0.0, 0.0, 1.0), *, mu: float = 0.5, facets: int = 4,
                  f_min: float = 0.0, f_max: float = 1000.0, rigid: bool = True, kp: float = 0.0,
                  kd: float | None = None, transition: float = 0.1, active: bool = True,
-                 pinned: bool = False, name: str | None = None) -> None:
+                 pinned: bool = False, radius: float = 0.0, name: str | None = None) -> None:
         super().__init__(frame, name)
+        if not (np.isfinite(radius) and radius >= 0):
+            raise ValueError(f"{self.name}: radius must be finite and >= 0 [m], got {radius!r}")
+        self.radius = float(radius)
         self.pinned = bool(pinned)
         self.normal = check_vector(f"{self.name} normal", normal, 3)
         self.basis = tangent_basis(self.normal)
@@ -227,8 +239,35 @@ class PointContact(Contact):
         self.ramp_force = self.f_max
         #: λ of this contact at the last solved tick (set by the controller)
         self.last_lambda = np.zeros(self.dim)
+        n = self.basis[:, 2]
+        #: r [n]× (the rolling offset of a sphere foot's contact point; zero for a plain point)
+        self._rNx = self.radius * np.array([[0.0, -n[2], n[1]], [n[2], 0.0, -n[0]], [-n[1], n[0], 0.0]])
         self._rows = _ContactRows(self)
         self._motion = _ContactMotion(self, kp, kd) if rigid else None
+
+    def jacobian(self, rd) -> np.ndarray:
+        """3 × nv Jacobian of the contact point; for a sphere foot ``J_lin + r [n]× J_ang``."""
+        if self.radius == 0.0:
+            return super().jacobian(rd)
+        tick = (id(rd), rd._tick)
+        if self._J_tick != tick:
+            J6 = rd.frame_jacobian(self.frame_id)
+            self._J = J6[:3] + self._rNx @ J6[3:]
+            self._J_tick = tick
+        return self._J
+
+    def contact_drift(self, rd) -> np.ndarray:
+        """``J̇ v`` of the contact point's rows: the centre's classical acceleration plus
+        ``r n × ω̇`` at ``q̈ = 0`` for a sphere foot."""
+        d6 = rd.frame_drift(self.frame_id)
+        if self.radius == 0.0:
+            return d6[:3]
+        return d6[:3] + self._rNx @ d6[3:]
+
+    def contact_point(self, rd) -> np.ndarray:
+        """World position of the contact point (the frame origin, or ``c − r n``)."""
+        c = rd.frame_placement(self.frame_id).translation
+        return c if self.radius == 0.0 else c - self.radius * self.basis[:, 2]
 
     @property
     def normal_row_index(self) -> int:

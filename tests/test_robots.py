@@ -186,7 +186,7 @@ def test_floating_robots_stand_on_their_feet(floating):
     pin.framesForwardKinematics(floating.model, data, floating.q_home)
     for foot in floating.feet:
         M = data.oMf[floating.frame_id(foot.frame)]
-        assert abs(M.translation[2]) < 1e-3
+        assert abs(M.translation[2] - foot.radius) < 1e-3  # sole on the floor / sphere touching it
         if foot.kind == "surface":
             assert M.rotation[2, 2] > 0.999
     m = floating.mj_model

@@ -187,3 +187,39 @@ def test_talos_stand_fails_when_it_should():
     CoP bounds make the CoM task unreachable and com_rms must FAIL."""
     r = scenarios.get("talos-stand")({"frequency": "2.0"}, duration=2.5)
     assert not r.metrics["com_rms"].passed
+
+
+def test_rolling_sphere_contact_rows():
+    """A sphere foot (PointContact radius r): J_p = J_lin + r [n]× J_ang is the velocity of the
+    foot's material point at the sphere's lowest point, and the drift is d/dt (J_p v) at q̈ = 0."""
+    go2 = robots.load("go2")
+    foot = go2.feet[0]
+    c = tasks.PointContact(foot.frame, radius=foot.radius, kp=0.0)
+    c.bind(go2, 1e-3)
+    q, v = _state(go2, 11)
+    rd = RobotData(go2, 1e-3)
+    rd.update(q, v)
+    Jp = c.jacobian(rd)
+    d = go2.model.createData()
+    fid = go2.frame_id(foot.frame)
+
+    def material_point(qq):  # the point of the foot that sits at the contact point at q
+        pin.framesForwardKinematics(go2.model, d, qq)
+        return d.oMf[fid].act(offset)
+
+    pin.framesForwardKinematics(go2.model, d, q)
+    offset = d.oMf[fid].actInv(c.contact_point(rd))  # in the foot frame
+    np.testing.assert_allclose(offset, d.oMf[fid].rotation.T @ np.array([0, 0, -foot.radius]), atol=1e-12)
+    vp = (material_point(pin.integrate(go2.model, q, EPS * v)) - material_point(pin.integrate(go2.model, q, -EPS * v))) / (2 * EPS)
+    np.testing.assert_allclose(Jp @ v, vp, atol=1e-6)
+
+    def Jv(qq):
+        r2 = RobotData(go2, 1e-3)
+        r2.update(qq, v)
+        cc = tasks.PointContact(foot.frame, radius=foot.radius)
+        cc.bind(go2, 1e-3)
+        return cc.jacobian(r2) @ v
+
+    h = 1e-6
+    dJv = (Jv(pin.integrate(go2.model, q, h * v)) - Jv(pin.integrate(go2.model, q, -h * v))) / (2 * h)
+    np.testing.assert_allclose(c.contact_drift(rd), dJv, atol=1e-5)

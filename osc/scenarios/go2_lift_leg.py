@@ -3,12 +3,11 @@
 The stack is the go2 balance stack of ``go2-stand`` (:func:`.whole_body.balance_stack`, rigid
 point contacts, CoM, posture, base orientation, force regularisation) on the same floor
 (:func:`.stand.floor`: elliptic cones, ``impratio`` 10), from the same resting start, plus a
-soft :class:`~tasks.PositionTask` on the lifted foot's contact frame (weight ``w_foot``). The CoM
-and base-orientation gains are 50 1/s² instead of 10: the controller's contact frames are material
-points of the feet spheres, but MuJoCo's spheres roll (~0.15 rad as the legs bend for the shift),
-so MuJoCo's contact points end up 2–3 mm from them and each stance leg carries a ~0.2 N·m
-torque the model does not have; with K_P = 10 that leaves a steady CoM error of ~8 mm per axis,
-a base roll of ~50 mrad and the base ~1 cm higher; with 50, ~2 mm, ~16 mrad and ~4 mm.
+soft :class:`~tasks.PositionTask` on the lifted foot's frame (the centre of its sphere, weight
+``w_foot``). The feet are rolling sphere contacts (:class:`~tasks.PointContact` with ``radius``):
+the legs pivot about the spheres' lowest points as MuJoCo's spheres do (~0.15 rad as the legs bend
+for the shift). An earlier model held a material point of each sphere fixed instead; it left the
+legs with a ~0.2 N·m torque the model did not have and needed CoM / base gains of 50 1/s².
 Phases (``t_start`` then back to back; :func:`schedule`):
 
 1. *shift*: the CoM reference moves (C² quintic smoothstep over ``t_shift``) horizontally
@@ -37,7 +36,7 @@ one-tick change of any foot's contact force vector (lift-off and touch-down incl
 frame); ``no_fall`` [m] — the largest change of the base height; ``non_foot_contacts``
 — ticks with a robot–floor contact that is not a foot; ``foot_slip`` [m] — horizontal
 displacement of the stance feet; ``max_torque_ratio``; ``touchdown_error`` [m] — horizontal
-distance between where the foot landed (end of the run) and where it lifted off.
+distance between where the foot's centre landed (end of the swing) and where it lifted off.
 """
 
 from __future__ import annotations
@@ -137,7 +136,7 @@ def schedule(p: dict) -> dict:
 
 
 def _params() -> dict:
-    p = balance_params(f_min=1.0, kp_com=50.0, kp_base=50.0)
+    p = balance_params(f_min=1.0)
     for k in ("amplitude", "frequency", "ramp", "settle"):  # no sway here
         del p[k]
     p.update({
@@ -243,16 +242,18 @@ class Go2LiftLeg(Scenario):
         jump = float(np.max(np.linalg.norm(np.diff(F[k0:], axis=0), axis=-1))) if not empty else float("inf")
         P = log.extra["feet_pos"]
         lift = float(np.max(P[k0:, leg, 2]) - P[k0, leg, 2]) if not empty else float("nan")
-        # lift-off: the last tick before the swing starts; landing: the end of the run
+        # lift-off: the last tick before the swing starts; landing: the end of the swing (after it
+        # the loaded leg rolls on its sphere, which moves the sphere's centre legitimately)
         k_lift = min(int(np.searchsorted(log.t, T["swing"] - 1e-9)), n - 1)
-        td = float(np.linalg.norm(P[-1, leg, :2] - P[k_lift, leg, :2]))
+        k_land = min(int(np.searchsorted(log.t, T["load"] - 1e-9)), n - 1)
+        td = float(np.linalg.norm(P[k_land, leg, :2] - P[k_lift, leg, :2]))
         z = log.extra["base_pos"][:, 2]
         return {
             "force_jump": Metric(jump, p["max_force_jump"], 0.0, "le", "N"),
             "lift_height": Metric(lift, p["height"], 0.1 * p["height"], "abs", "m"),
             "no_fall": Metric(float(np.max(np.abs(z - z[0]))), p["max_height_change"], 0.0, "le", "m"),
             "non_foot_contacts": Metric(float(np.sum(log.extra["non_foot_contacts"] > 0)), 0.0, 0.0, "le", "ticks"),
-            "foot_slip": Metric(slip(P[k0:, stance]) if not empty else float("nan"), 0.0, 1e-3, "abs", "m"),
+            "foot_slip": Metric(slip(log.extra["feet_slide"][k0:, stance]) if not empty else float("nan"), 0.0, 1e-3, "abs", "m"),
             "max_torque_ratio": Metric(float(np.max(np.abs(log.tau) / st.robot.effort_limit)), 1.0, 0.0, "le", ""),
             "touchdown_error": Metric(td, p["max_touchdown_error"], 0.0, "le", "m"),
         }

@@ -133,7 +133,7 @@ def balance_metrics(st: Setup, log, p: dict) -> dict:
     k0 = supported_from(log.extra["foot_force"], st.robot.mass * 9.81)
     return {
         "com_rms": Metric(rms(com_err), 0.0, 5e-3, "abs", "m"),
-        "foot_slip": Metric(slip(log.extra["feet_pos"][k0:]), 0.0, 1e-3, "abs", "m"),
+        "foot_slip": Metric(slip(log.extra["feet_slide"][k0:]), 0.0, 1e-3, "abs", "m"),
         "friction_ok": Metric(float(np.max(log.extra["friction_ratio"][k0:], initial=np.inf if k0 >= len(log.t) else 0.0)),
                               p["mu"], 0.0, "le", ""),
         "max_torque_ratio": Metric(float(np.max(np.abs(log.tau) / st.robot.effort_limit)), 1.0, 0.0, "le", ""),
@@ -196,6 +196,6 @@ class PeerS3(_Stand):
         return {
             "com_err_at_2s": Metric(float(err[i2]), 0.0, 0.02, "abs", "m"),
             "com_err_max_1to2s": Metric(float(err[window].max()) if window.any() else float("nan"), 0.0, 0.02, "abs", "m"),
-            "foot_slip": Metric(slip(log.extra["feet_pos"][k0:]), 0.0, 1e-3, "abs", "m"),
+            "foot_slip": Metric(slip(log.extra["feet_slide"][k0:]), 0.0, 1e-3, "abs", "m"),
             "max_torque_ratio": Metric(float(np.max(np.abs(log.tau) / st.robot.effort_limit)), 1.0, 0.0, "le", ""),
         }

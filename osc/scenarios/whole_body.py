@@ -49,7 +49,7 @@ def foot_contacts(robot, *, mu: float, f_min: float, f_max: float, kp: float, tr
         if foot.kind == "surface":
             out.append(tasks.SurfaceContact(foot.frame, foot.half_length, foot.half_width, **kw))
         else:
-            out.append(tasks.PointContact(foot.frame, **kw))
+            out.append(tasks.PointContact(foot.frame, radius=foot.radius, **kw))
     return out
 
 
@@ -93,9 +93,10 @@ def foot_geoms(sim) -> list[np.ndarray]:
 
 def contact_recorder(sim, extra=None):
     """``record`` callback: per-foot MuJoCo contact force on the robot (world, N), the largest
-    ``‖f_t‖/f_n`` of any robot–floor contact, the CoM (MuJoCo's subtree COM of the root body)
-    and the positions of the feet's contact frames (their MuJoCo bodies); ``extra(sim, res)``
-    may add entries."""
+    ``‖f_t‖/f_n`` of any robot–floor contact, the CoM (MuJoCo's subtree COM of the root body),
+    the positions of the feet's frames (their MuJoCo bodies) and ``feet_slide``: the integral of
+    the velocity of each foot's material point at its contact point (the sole frame origin, or a
+    sphere foot's lowest point) — what slips, rolling excluded; ``extra(sim, res)`` may add entries."""
     geoms = foot_geoms(sim)
     owner = {}
     for i, ids in enumerate(geoms):
@@ -108,7 +109,11 @@ def contact_recorder(sim, extra=None):
         return bid if bid >= 0 else sim.data.body(f.body or f.frame).id
 
     feet_bodies = [contact_body(f) for f in sim.robot.feet]
+    radii = np.array([f.radius if f.kind == "point" else 0.0 for f in sim.robot.feet])
     f6 = np.zeros(6)
+    vel = np.zeros(6)
+    slide = np.zeros((nfeet, 3))
+    dt = sim.dt
 
     def record(s, res):
         d, m = s.data, s.model
@@ -127,8 +132,16 @@ def contact_recorder(sim, extra=None):
             if fw[2] < 0:  # the force on the robot pushes it up
                 fw = -fw
             F[foot] += fw
+        for i, (b, r) in enumerate(zip(feet_bodies, radii)):
+            # velocity of the foot's material point at its contact point (sole frame origin, or
+            # the lowest point of a sphere foot, c − r e_z): [ω; v] at the body origin, world axes
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_XBODY, b, vel, 0)
+            w, v = vel[:3], vel[3:]
+            slide[i, 0] += (v[0] - r * w[1]) * dt
+            slide[i, 1] += (v[1] + r * w[0]) * dt
+            slide[i, 2] += v[2] * dt
         out = {"foot_force": F, "friction_ratio": ratio, "com": d.subtree_com[root].copy(),
-               "feet_pos": d.xpos[feet_bodies].copy()}
+               "feet_pos": d.xpos[feet_bodies].copy(), "feet_slide": slide.copy()}
         if extra is not None:
             out.update(extra(s, res))
         return out
@@ -137,8 +150,9 @@ def contact_recorder(sim, extra=None):
 
 
 def slip(feet_pos: np.ndarray, mask: np.ndarray | None = None) -> float:
-    """Largest horizontal displacement [m] of any foot body from its position at the first tick of
-    ``mask`` (sinking into MuJoCo's soft floor is not slip)."""
+    """Largest horizontal displacement [m] of any foot from its position at the first tick of
+    ``mask`` (pass the recorder's ``feet_slide``: sinking into MuJoCo's soft floor and a sphere
+    foot's rolling are not slip)."""
     P = feet_pos if mask is None else feet_pos[mask]
     return float(np.max(np.linalg.norm(P[..., :2] - P[0, :, :2], axis=-1)))
 

@@ -159,7 +159,7 @@ class G1Push(Scenario):
         rec = recover_time(log.t, err, t_end, p["com_threshold"])
         k0 = supported_from(x["foot_force"], st.robot.mass * 9.81)
         feet = x["feet_pos"][k0:]
-        slip_ = slip(feet) if len(feet) else float("inf")
+        slip_ = slip(x["feet_slide"][k0:]) if len(feet) else float("inf")
         lift = float(np.max(feet[:, :, 2] - feet[0, :, 2])) if len(feet) else float("inf")
         height = float(np.max(np.abs(x["base_pos"][:, 2] - x["base_pos"][0, 2])))
         touches = float(np.sum(x["non_foot_contacts"] > 0))
@@ -353,7 +353,7 @@ class G1WallPush(Scenario):
         return {
             "force_rms": Metric(rms(f[settled] - p["f_d"]), 0.0, 1.5, "abs", "N"),
             "contact_lost_ticks": Metric(lost, 0.0, 0.0, "abs", "ticks"),
-            "foot_slip": Metric(slip(x["feet_pos"][k0:]) if k0 < len(f) else float("inf"), 0.0, 1e-3, "abs", "m"),
+            "foot_slip": Metric(slip(x["feet_slide"][k0:]) if k0 < len(f) else float("inf"), 0.0, 1e-3, "abs", "m"),
             "friction_ok": Metric(float(np.max(x["friction_ratio"][k0:], initial=np.inf if k0 >= len(f) else 0.0)),
                                   p["mu"], 0.0, "le", ""),
             "max_torque_ratio": _torque_ratio(log, st.robot),
