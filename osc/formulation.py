@@ -72,8 +72,6 @@ class Formulation:
         self.n = self.lam_off + self.nlam
         self.tau_cols = slice(nv, nv + na)  # full mode only
         self.lam_cols = slice(self.lam_off, self.n)
-        #: the QP has columns besides q̈ (λ, or τ in the full formulation)
-        self.wide = self.n > nv
         self.soft = [t for t in tasks if not t.hard]
         self.hard = [t for t in tasks if t.hard]
         self.constraints = list(constraints)
@@ -166,12 +164,6 @@ class Formulation:
             return False
         return not (self.reduced and item.A_tau is not None)
 
-    def _qdd_only(self, item) -> bool:
-        """This tick's rows of ``item`` are on q̈ alone while the QP has more columns (λ or τ):
-        only their q̈ block needs writing. Checked after every ``compute`` (a task may set its τ
-        or λ blocks only at some ticks)."""
-        return self.wide and item.A_tau is None and not getattr(item, "lam_blocks", None)
-
     def prepare(self) -> None:
         """Precompute the parts of H, g, A and C that come from constant rows (after ``bind``)."""
         dummy_M = np.zeros((self.nv, self.nv))
@@ -185,8 +177,6 @@ class Formulation:
                 self._soft_plan.append((task, True, -task.weight * A.T))
             else:
                 self._soft_plan.append((task, False, None))
-        # the cost's Hessian is built in this buffer when a q̈-only row block updates its q̈ block
-        self._H = np.empty((self.n, self.n))
         off = self.m_dyn
         self._hard_plan = []
         for task, rows in zip(self.hard, self.hard_rows):
@@ -219,31 +209,16 @@ class Formulation:
         if self.nlam:
             self.update_contacts(rd)
         H = self.H_const
-        nv = self.nv
         g = None
         for task, const, G in self._soft_plan:
             task.compute(rd)
             if const:
                 gi = G @ task.b
-            elif self._qdd_only(task):  # w AqᵀAq into the q̈ block only (H_const is never modified)
-                if H is self.H_const:
-                    H = self._H
-                    np.copyto(H, self.H_const)
-                Aq = task.A_qdd
-                wA = Aq * task.weight
-                H[:nv, :nv] += Aq.T @ wA  # H is this tick's own array here (never H_const)
-                if g is None:
-                    g = np.zeros(self.n)
-                g[:nv] -= wA.T @ task.b
-                continue
             else:
                 A, corr = self._mapped(task, M, h)
                 b = task.b if corr is None else task.b - corr
                 Aw = A.T * (-task.weight)
-                if H is self._H:
-                    H -= Aw @ A
-                else:
-                    H = H - Aw @ A  # new array: H_const is never modified
+                H = H - Aw @ A  # new array: H_const is never modified
                 gi = Aw @ b
             if g is None:
                 g = gi
@@ -261,11 +236,6 @@ class Formulation:
         for task, r, const in self._hard_plan:
             task.compute(rd)
             if const:
-                b_eq[r] = task.b
-                continue
-            if self._qdd_only(task):  # rows on q̈ alone: zero λ / τ columns
-                A_eq[r, :nv] = task.A_qdd
-                A_eq[r, nv:] = 0.0
                 b_eq[r] = task.b
                 continue
             A, corr = self._mapped(task, M, h)
@@ -287,13 +257,6 @@ class Formulation:
             if const:
                 l[rows] = con.lower
                 u[rows] = con.upper
-                continue
-            if con.tau_identity and self.reduced and self.nlam:  # τ rows, written in place: [M_a, −J_aᵀ]
-                Ma, ha, JaT = self._actuated(M, h)
-                C[rows, :nv] = Ma
-                np.negative(JaT, out=C[rows, self.lam_cols])
-                np.subtract(con.lower, ha, out=l[rows])
-                np.subtract(con.upper, ha, out=u[rows])
                 continue
             A, corr = self._mapped(con, M, h)
             C[rows] = A

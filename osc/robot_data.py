@@ -50,7 +50,6 @@ class RobotData:
         self._has_damping = bool(np.any(self.damping != 0.0))
         self._tick = 0
         self._com_tick = self._momentum_tick = -1
-        self.mass = float(sum(inertia.mass for inertia in self.model.inertias))
 
     def update(self, q: np.ndarray, v: np.ndarray, sensors=None) -> None:
         """The one pinocchio pass of the tick."""

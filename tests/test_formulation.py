@@ -137,15 +137,15 @@ def _reference_cost(form, rd):
 
 @pytest.mark.parametrize("order", ["impedance_first", "frame_first"])
 def test_cost_assembly_paths_agree(order):
-    """The q̈-only fast path (rows written into the q̈ block only) and the generic path give the
-    same H, g in any task order, with λ columns in the QP (a pinned contact of an impedance task)."""
+    """The assembled H, g equal the sum over every soft task's mapped rows, in any task order, with
+    λ columns in the QP (a pinned contact of an impedance task) and constant rows precomputed."""
     robot = robots.load("panda")
     imp = tasks.ImpedanceTask(robot.tool_frame, stiffness=300.0, inertia=2.0, name="imp")
     frame = tasks.OrientationTask(robot.tool_frame, kp=50.0, weight=0.5)
     soft = [imp, frame] if order == "impedance_first" else [frame, imp]
     ctrl = osc.Controller(robot, soft + [tasks.PostureTask(kp=5.0, weight=1e-2), tasks.TorqueLimit()])
     form = ctrl.formulation
-    assert form.nlam == 3 and form.wide
+    assert form.nlam == 3 and form.n > form.nv
     q, v = next(_random_states(robot, 1, seed=4))
     ctrl.step(q, v, sensors={"wrench": np.array([1.0, -2.0, 3.0, 0.0, 0.0, 0.0])})
     H, g, *_ = form.assemble(ctrl.rd)
@@ -155,8 +155,8 @@ def test_cost_assembly_paths_agree(order):
 
 
 def test_floating_base_assembly_matches_the_generic_path():
-    """Talos' balance stack: H, g, the equality rows and the torque rows written in place equal
-    the generic mapping of every item."""
+    """Talos' balance stack: H, g, the equality rows and the inequality rows equal the mapping of
+    every item."""
     from osc.scenarios import get
     from osc.scenarios.whole_body import balance_stack
 
