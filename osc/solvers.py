@@ -108,15 +108,8 @@ class ProxQPSolver:
             # the Ruiz equilibration computed at init is kept (the matrices of one stack keep their
             # structure and scale from tick to tick); recomputing it every tick doubled the solve
             # time of talos-stand (measured 477 → 226 µs on its recorded QPs)
-            up = self.update_preconditioner
-            if has_eq and has_in:
-                qp.update(H, g, A, b, C, l, u, up)
-            elif has_in:
-                qp.update(H, g, None, None, C, l, u, up)
-            elif has_eq:
-                qp.update(H, g, A, b, None, None, None, up)
-            else:
-                qp.update(H, g, None, None, None, None, None, up)
+            qp.update(H, g, A if has_eq else None, b if has_eq else None, C if has_in else None,
+                      l if has_in else None, u if has_in else None, self.update_preconditioner)
         qp.solve()
         res = qp.results
         info = res.info

@@ -96,14 +96,17 @@ class Contact:
         self.dt = float(dt)
 
     def jacobian(self, rd) -> np.ndarray:
-        """``dim × nv`` Jacobian of the contact point (world axes, frame origin), read once per tick
-        (the formulation's λ columns and the contact's motion rows share it)."""
+        """``dim × nv`` Jacobian of the contact point (world axes), read once per tick (the
+        formulation's λ columns and the contact's motion rows share it)."""
         tick = (id(rd), rd._tick)
         if self._J_tick != tick:
-            J = rd.frame_jacobian(self.frame_id)
-            self._J = J[:3] if self.dim == 3 else J
+            self._J = self._point_jacobian(rd.frame_jacobian(self.frame_id))
             self._J_tick = tick
         return self._J
+
+    def _point_jacobian(self, J6: np.ndarray) -> np.ndarray:
+        """The contact's rows of the frame Jacobian ``J6`` (6 × nv, frame origin)."""
+        return J6[:3] if self.dim == 3 else J6
 
     # rows this contact adds to the stack (constraint on λ, optional motion task)
     def items(self) -> list:
@@ -245,16 +248,12 @@ class PointContact(Contact):
         self._rows = _ContactRows(self)
         self._motion = _ContactMotion(self, kp, kd) if rigid else None
 
-    def jacobian(self, rd) -> np.ndarray:
-        """3 × nv Jacobian of the contact point; for a sphere foot ``J_lin + r [n]× J_ang``."""
+    def _point_jacobian(self, J6: np.ndarray) -> np.ndarray:
+        """For a sphere foot, the velocity Jacobian of its material point at the contact point,
+        ``J_lin + r [n]× J_ang``; otherwise the frame origin's rows."""
         if self.radius == 0.0:
-            return super().jacobian(rd)
-        tick = (id(rd), rd._tick)
-        if self._J_tick != tick:
-            J6 = rd.frame_jacobian(self.frame_id)
-            self._J = J6[:3] + self._rNx @ J6[3:]
-            self._J_tick = tick
-        return self._J
+            return super()._point_jacobian(J6)
+        return J6[:3] + self._rNx @ J6[3:]
 
     def contact_drift(self, rd) -> np.ndarray:
         """``J̇ v`` of the contact point's rows: the centre's classical acceleration plus
