@@ -41,6 +41,7 @@ import numpy as np
 from tasks.base import Constraint, Task
 from tasks.contact import Contact
 
+from . import core as _corelib
 from .formulation import Formulation
 from .robot_data import RobotData
 from .safety import Relaxation, clamp_torque, constraint_violation, safe_hold
@@ -115,6 +116,9 @@ class Controller:
         relax: on a failed tick, try the relaxed QP before the safe hold.
         wrench_timeout: longest F/T dropout [s] a task using the measured wrench rides
             through on the last valid reading; beyond it the controller holds.
+        compiled: run the ticks through the compiled tick (:mod:`osc.core`) when the stack allows
+            it (default). ``False`` keeps the Python path, whose tasks fill their rows
+            (``A_qdd``, ``b``) every tick for inspection; the torques are the same.
     """
 
     HOLD_DAMPING = 20.0  # [1/s] joint damping of the safe hold torque
@@ -131,6 +135,7 @@ class Controller:
         residual_tol: float = 1e-5,
         relax: bool = True,
         wrench_timeout: float = 0.1,
+        compiled: bool = True,
     ) -> None:
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be finite and > 0 [s], got {dt!r}")
@@ -144,8 +149,11 @@ class Controller:
         self._stale_ticks = round(wrench_timeout / dt)
         self.robot = robot
         self.dt = float(dt)
-        self.rd = RobotData(robot, dt)
-        self.solver = make_solver(solver)
+        self._rd = RobotData(robot, dt)
+        self._rd_pending = None  # (q, v) of a compiled tick, not yet passed to _rd
+        self._core = None
+        self._solver = make_solver(solver)
+        self._want_compiled = bool(compiled)
         self._mode = formulation
         self._reg = regularization
         self.stack = _Stack()
@@ -204,6 +212,34 @@ class Controller:
 
     # ----------------------------------------------------------------- structure
     @property
+    def rd(self) -> RobotData:
+        """The pinocchio data of the last tick's state (:class:`~osc.robot_data.RobotData`).
+
+        After a compiled tick (:mod:`osc.core`) the Python-side pass runs here, on first access.
+        """
+        pending = self._rd_pending
+        if pending is not None:
+            self._rd_pending = None
+            self._rd.update(pending[0], pending[1], self._rd.sensors)
+        return self._rd
+
+    @property
+    def solver(self):
+        """The QP solver of the nominal tick. Setting it rebuilds the controller (a solver other than
+        :class:`~osc.solvers.ProxQPSolver` runs the Python path)."""
+        return self._solver
+
+    @solver.setter
+    def solver(self, value) -> None:
+        self._solver = make_solver(value)
+        self.rebuild()
+
+    @property
+    def compiled(self) -> bool:
+        """Whether ticks run through the compiled tick (:mod:`osc.core`); see :attr:`core_status`."""
+        return self._core is not None
+
+    @property
     def tasks(self) -> list[Task]:
         return list(self.stack.tasks)
 
@@ -223,7 +259,7 @@ class Controller:
         """Re-layout the QP (after a task was switched between hard and soft)."""
         self.formulation = Formulation(self.robot, self.stack.tasks, self.stack.constraints, self._mode, self._reg,
                                        contacts=self.contacts)
-        self.solver.reset()
+        self._solver.reset()
         self.relaxation = Relaxation(self.formulation)
         self._needs_wrench = self.needs_wrench
         # τ_max: the URDF effort limits, tightened by every TorqueLimit of the stack
@@ -232,6 +268,11 @@ class Controller:
             if hasattr(con, "tau_max"):
                 tau_max = np.minimum(tau_max, con.tau_max)
         self._tau_max = tau_max
+        if self._core is not None:
+            self._core.detach()
+        #: "compiled" or why the Python path runs the ticks
+        self._core, why = _corelib.compile_stack(self) if self._want_compiled else (None, "compiled=False")
+        self.core_status = "compiled" if self._core is not None else f"python: {why}"
 
     @property
     def tau_max(self) -> np.ndarray:
@@ -323,10 +364,17 @@ class Controller:
                 tick's time plus ``dt`` (0 at the first tick).
         """
         t0 = _perf()
+        core = self._core
+        if core is not None and (sensors is None or "ft_force" not in sensors):
+            out = self._compiled_step(core, q, v, sensors, t, t0)
+            if out is not None:
+                return out
+            core.sync_to_python()  # the Python path runs this tick (checks, failure policy)
         q, v = self._check_state(q, v)
-        rd = self.rd
+        rd = self._rd
         rd.t = self._next_t if t is None else float(t)
         self._next_t = rd.t + self.dt
+        self._rd_pending = None
         rd.update(q, v, sensors)
         if sensors is not None:
             self._read_wrench(rd, sensors)
@@ -344,7 +392,7 @@ class Controller:
         form = self.formulation
         H, g, A, b, C, l, u = form.assemble(rd)
         t2 = _perf()
-        sol = self.solver.solve(H, g, A, b, C, l, u)
+        sol = self._solver.solve(H, g, A, b, C, l, u)
         t3 = _perf()
         tol = self.residual_tol
         x = sol.x
@@ -397,6 +445,36 @@ class Controller:
             clipped=clipped,
             residual=residual,
         )
+
+    def _compiled_step(self, core, q, v, sensors, t, t0):
+        """One tick through the compiled stack (:mod:`osc.core`); ``None`` if this tick must run
+        through the Python path (bad input, solver failure, residual: the Python path then checks
+        the input and applies the failure policy)."""
+        rd = self._rd
+        tt = self._next_t if t is None else float(t)
+        if sensors is not None:
+            rd.sensors = sensors
+            self._read_wrench(rd, sensors)
+        out = core.tick.step(q, v, tt)
+        if out[0] != 0.0:
+            return None
+        self._next_t = tt + self.dt
+        rd.t = tt
+        rd.q, rd.v = q, v
+        self._rd_pending = (q, v)
+        self._prev_v = v
+        s = core.slices
+        tau, qdd, lam, err = out[s[0]], out[s[1]], out[s[2]], out[s[3]]
+        for c, cs in core.lam_slices:
+            c.last_lambda = lam[cs]
+        errors = {}
+        for task, es in core.error_slices:
+            errors[task.name] = task.error = err[es]
+        tm, ta, ts, te = out[4], out[5], out[6], out[7]
+        total = _perf() - t0
+        # t_model: the pinocchio pass and the Python around the call (checks, unpacking)
+        return tau, StepResult(tau, qdd, lam, errors, True, "PROXQP_SOLVED", int(out[1]), None,
+                               total - ta - ts - te, ta, ts, total, False, out[3] != 0.0, out[2])
 
     def _hold_result(self, rd, v, fallback, status, iterations, t0, t1, t2, t3):
         """The safe hold torque and its :class:`StepResult` (level 2 of the failure policy)."""

@@ -177,6 +177,8 @@ class Formulation:
                 self._soft_plan.append((task, True, -task.weight * A.T))
             else:
                 self._soft_plan.append((task, False, None))
+        #: (task, weight) of the constant soft rows baked into H_const: a weight change re-prepares
+        self._const_weights = [(t, t.weight) for t, const, _ in self._soft_plan if const]
         off = self.m_dyn
         self._hard_plan = []
         for task, rows in zip(self.hard, self.hard_rows):
@@ -206,6 +208,10 @@ class Formulation:
         their precomputed ``w AᵀA`` and only a matrix–vector product to ``g`` per tick.
         """
         M, h = rd.M, rd.h
+        for task, w in self._const_weights:
+            if task.weight != w:  # a weight changed since H_const was computed
+                self.prepare()
+                break
         if self.nlam:
             self.update_contacts(rd)
         H = self.H_const

@@ -141,6 +141,8 @@ class _Rows:
     #: QP of a failed tick (:mod:`osc.safety`) keeps them hard; hard tasks and joint limits
     #: may be violated there, at an exact L1 penalty
     relaxable: bool = True
+    #: the controller's compiled stack (:mod:`osc.core`) this item's parameter changes go to, if any
+    _core = None
 
     def bind(self, robot: "Robot", dt: float) -> None:
         """Resolve names against ``robot`` and allocate arrays; called once by the controller."""
@@ -176,6 +178,8 @@ class Task(_Rows):
         if not (math.isfinite(value) and value > 0):
             raise ValueError(f"task {self.name!r}: weight must be finite and > 0, got {value!r}")
         self._weight = value
+        if self._core is not None:
+            self._core.push_weight(self)
 
     def configure(self, mode: str, weight: float | None = None) -> "Task":
         """PlaCo-style switch: ``configure("hard")`` or ``configure("soft", 10.0)``.

@@ -19,6 +19,8 @@ from .base import Task, check_gain, check_vector
 __all__ = ["CoMTask"]
 
 _AXES = {"x": 0, "y": 1, "z": 2}
+_Z3 = np.zeros(3)
+_Z3.flags.writeable = False
 
 
 class CoMTask(Task):
@@ -46,6 +48,8 @@ class CoMTask(Task):
     def set_gains(self, kp, kd=None) -> None:
         self.kp = check_gain(f"{self.name} kp", kp, self.dim)
         self.kd = 2.0 * np.sqrt(self.kp) if kd is None else check_gain(f"{self.name} kd", kd, self.dim)
+        if self._core is not None:
+            self._core.push(self)
 
     def bind(self, robot, dt: float) -> None:
         import pinocchio as pin
@@ -59,9 +63,20 @@ class CoMTask(Task):
 
     def set_reference(self, c, v=None, a=None) -> None:
         """CoM position [m], velocity [m/s] and acceleration [m/s²] references (world, 3 each)."""
+        core = self._core
+        if (core is not None and type(c) is np.ndarray and c.dtype == np.float64 and c.shape == (3,)
+                and (v is None or type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (3,))
+                and (a is None or type(a) is np.ndarray and a.dtype == np.float64 and a.shape == (3,))
+                and core.tick.com_reference(self._core_i, c, _Z3 if v is None else v, _Z3 if a is None else a)):
+            self.c_ref = c.copy()
+            self.v_ref = np.zeros(3) if v is None else v.copy()
+            self.a_ref = np.zeros(3) if a is None else a.copy()
+            return
         self.c_ref = check_vector(f"{self.name} reference", c, 3)
         self.v_ref = np.zeros(3) if v is None else check_vector(f"{self.name} reference velocity", v, 3)
         self.a_ref = np.zeros(3) if a is None else check_vector(f"{self.name} reference acceleration", a, 3)
+        if self._core is not None:
+            self._core.push(self)
 
     def compute(self, rd) -> None:
         e = self.c_ref - rd.com()

@@ -81,6 +81,8 @@ class Contact:
     name: str = ""
     frame: str = ""
     pinned: bool = False
+    #: the controller's compiled stack (:mod:`osc.core`) the activation ramp is pushed to, if any
+    _core = None
 
     def __init__(self, frame: str, name: str | None = None) -> None:
         self.frame = frame
@@ -191,6 +193,8 @@ class _ContactMotion(Task):
 
     def reset_reference(self) -> None:
         self._ref = None
+        if self._core is not None:
+            self._core.reset_motion(self.contact)
 
 
 class PointContact(Contact):
@@ -303,6 +307,8 @@ class PointContact(Contact):
         if self._motion is not None and a == 0.0:
             self._motion.reset_reference()
         self._ramp = (t, a, math.inf if T == 0 else 1.0 / T)
+        if self._core is not None:
+            self._core.push(self)
 
     def deactivate(self, t: float, duration: float | None = None) -> None:
         """Ramp the force bound down to zero from time ``t``, starting at the normal force of the
@@ -312,6 +318,8 @@ class PointContact(Contact):
         a = self.activation(t)
         self.ramp_force = min(self.f_max, max(self.normal_force(self.last_lambda), 0.0)) / max(a, 1e-12)
         self._ramp = (t, a, -math.inf if T == 0 else -1.0 / T)
+        if self._core is not None:
+            self._core.push(self)
 
     def normal_force(self, lam: np.ndarray) -> float:
         """``f_n = n · λ``: the normal force the robot pushes with [N]."""

@@ -240,8 +240,16 @@ class ContactForceTask(Task):
         self.constant_jacobian = True
 
     def set_reference(self, wrench) -> None:
+        core = self._core
+        if (core is not None and type(wrench) is np.ndarray and wrench.dtype == np.float64
+                and core.tick.force_reference(self._core_i, wrench)):  # compiled stack: checked there
+            self.reference = wrench.copy()
+            self.b = self.scale * self.reference
+            return
         self.reference = check_vector(f"{self.name} reference", wrench, self.dim)
         self.b = self.scale * self.reference
+        if self._core is not None:
+            self._core.push(self)
 
     def bind(self, robot, dt: float) -> None:
         self.lam_blocks = [(self.contact, np.diag(self.scale))]

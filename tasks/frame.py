@@ -31,6 +31,8 @@ _ZERO3.flags.writeable = False
 
 class _FrameMotionTask(Task):
     _rows: slice = slice(0, 6)
+    #: ``_offset`` lags ``_vel_ref``/``_acc_ref`` (after a compiled-stack fast update, see :meth:`_fresh_offset`)
+    _offset_stale = False
 
     def __init__(
         self,
@@ -84,6 +86,19 @@ class _FrameMotionTask(Task):
             raise RuntimeError(f"{self.name}: bind the task to a controller (or set a full reference) first")
         if self._rows.start >= 3:
             raise TypeError(f"{self.name}: an orientation task has no position reference")
+        core = self._core
+        if core is not None:  # compiled stack: it checks the values and updates its copy in one call
+            v = _ZERO3 if velocity is None else velocity
+            a = _ZERO3 if acceleration is None else acceleration
+            if (type(position) is np.ndarray and type(v) is np.ndarray and type(a) is np.ndarray
+                    and position.dtype == v.dtype == a.dtype == np.float64
+                    and position.shape == v.shape == a.shape == (3,)
+                    and core.tick.frame_position(self._core_i, position, v, a)):
+                self._p_ref = position.copy()
+                self._vel_ref[:3] = v
+                self._acc_ref[:3] = a
+                self._offset_stale = True
+                return
         p = check_vector(f"{self.name} position", position, 3)
         v = _ZERO3 if velocity is None else check_vector(f"{self.name} velocity", velocity, 3)
         a = _ZERO3 if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 3)
@@ -95,6 +110,8 @@ class _FrameMotionTask(Task):
         off = kd * v
         off += a
         self._offset[:3] = off
+        if self._core is not None:
+            self._core.push_frame_position(self)
 
     def set_orientation_reference(self, rotation, angular_velocity=None, angular_acceleration=None) -> None:
         """Change only the rotational part of the reference: a 3×3 matrix or a unit
@@ -115,6 +132,17 @@ class _FrameMotionTask(Task):
         if self._acc_ref is not None and hasattr(self, "kd"):
             rows = self._rows
             self._offset = self._acc_ref[rows] + self.kd * self._vel_ref[rows]
+            self._offset_stale = False
+            if self._core is not None:
+                self._core.push(self)
+
+    def _fresh_offset(self) -> np.ndarray:
+        """``a_r + K_D v_r`` (rows of the task), recomputed if a fast update left it behind."""
+        if self._offset_stale:
+            rows = self._rows
+            self._offset = self._acc_ref[rows] + self.kd * self._vel_ref[rows]
+            self._offset_stale = False
+        return self._offset
 
     @property
     def reference(self) -> pin.SE3 | None:
@@ -150,7 +178,7 @@ class _FrameMotionTask(Task):
         self.A_qdd = J
         # b = K_P e + (a_r + K_D v_r) − K_D (J v) − J̇ v
         b = self.kp * e
-        b += self._offset
+        b += self._fresh_offset()
         b -= drift
         Jv = J @ rd.v
         Jv *= self.kd

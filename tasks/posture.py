@@ -24,6 +24,8 @@ class PostureTask(Task):
     """Track a joint configuration ``q_r`` (with optional ``q̇_r``, ``q̈_r``)."""
 
     constant_jacobian = True
+    #: ``_offset`` lags the reference (after a compiled-stack fast update, see :meth:`_fresh_offset`)
+    _offset_stale = False
 
     def __init__(
         self,
@@ -78,6 +80,17 @@ class PostureTask(Task):
             return
         robot = self.robot
         na = robot.na
+        core = self._core
+        if (core is not None and type(q) is np.ndarray and q.dtype == np.float64
+                and (v is None or type(v) is np.ndarray and v.dtype == np.float64)
+                and (a is None or type(a) is np.ndarray and a.dtype == np.float64)
+                and core.tick.posture_reference(self._core_i, q, v, a, self._q_lo, self._q_hi)):
+            # compiled stack: it checked the values (finite, inside the limits) and took them
+            self.q_ref = q.copy() if q.shape[0] == na else q[self._qj].copy()
+            self.v_ref = np.zeros(na) if v is None else (v.copy() if v.shape[0] == na else v[self._vj].copy())
+            self.a_ref = np.zeros(na) if a is None else (a.copy() if a.shape[0] == na else a[self._vj].copy())
+            self._offset_stale = True
+            return
         fast = self._fast_joints(q, robot.nq, self._qj)
         if fast is not None and (fast >= self._q_lo).all() and (fast <= self._q_hi).all():
             # the common case of a per-tick reference (float64 arrays, finite, inside the limits)
@@ -123,6 +136,16 @@ class PostureTask(Task):
         # b = (q̈_r + K_D q̇_r) + K_P e − K_D v: the bracket only changes with the reference/gains
         if hasattr(self, "a_ref") and hasattr(self, "kd"):
             self._offset = self.a_ref + self.kd * self.v_ref
+            self._offset_stale = False
+            if self._core is not None:
+                self._core.push(self)
+
+    def _fresh_offset(self) -> np.ndarray:
+        """``q̈_r + K_D q̇_r``, recomputed if a fast update left it behind."""
+        if self._offset_stale:
+            self._offset = self.a_ref + self.kd * self.v_ref
+            self._offset_stale = False
+        return self._offset
 
     def compute(self, rd) -> None:
         if self._floating:
@@ -133,6 +156,6 @@ class PostureTask(Task):
             v = rd.v
         self.error = e
         b = self.kp * e
-        b += self._offset
+        b += self._fresh_offset()
         b -= self.kd * v
         self.b = b

@@ -57,7 +57,9 @@ def _pressing_panda(formulation="reduced"):
     contact = tasks.PointContact("panda_hand_tcp", normal=(0, 0, 1), mu=0.5, f_max=200.0, rigid=True, kp=100.0)
     fref = tasks.ContactForceTask(contact, reference=[0.0, 0.0, 10.0], weight=1.0)
     rot = tasks.OrientationTask("panda_hand_tcp", kp=100.0)
-    ctrl = osc.Controller(panda, [contact, fref, rot, tasks.PostureTask(), tasks.TorqueLimit()], formulation=formulation)
+    # compiled=False: the test reads the motion task's rows, which only the Python path fills
+    ctrl = osc.Controller(panda, [contact, fref, rot, tasks.PostureTask(), tasks.TorqueLimit()], formulation=formulation,
+                          compiled=False)
     return panda, contact, fref, ctrl
 
 

@@ -52,7 +52,7 @@ def test_reduced_and_full_give_the_same_torque():
 def test_hard_task_is_met_exactly(formulation):
     robot = robots.load("panda")
     stack = _stack(robot, hard=True)
-    ctrl = osc.Controller(robot, stack, formulation=formulation)
+    ctrl = osc.Controller(robot, stack, formulation=formulation, compiled=False)  # reads the task rows
     ee = stack[0]
     for q, v in _random_states(robot, 5, seed=2):
         _, res = ctrl.step(q, v)

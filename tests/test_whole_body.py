@@ -90,7 +90,7 @@ def _balance(robot):
 def test_floating_base_dynamics_hold(talos, formulation):
     """The solution satisfies the whole M q̈ + h = Sᵀ τ + J_cᵀ λ, base rows included, and the
     feet do not accelerate (rigid contacts), for both formulations."""
-    ctrl = osc.Controller(talos, _balance(talos), formulation=formulation)
+    ctrl = osc.Controller(talos, _balance(talos), formulation=formulation, compiled=False)  # reads the task rows
     data = talos.model.createData()
     for seed in range(3):
         q, v = _state(talos, seed)

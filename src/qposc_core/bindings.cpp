@@ -1,0 +1,267 @@
+// Python bindings of the compiled tick (module osc._core). Built by setup.py; optional at run time.
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "core.hpp"
+
+#include <cmath>
+
+namespace py = pybind11;
+using namespace qposc;
+using RefV = Eigen::Ref<const VectorXd>;
+
+static py::array_t<double> new_vec(Eigen::Index n) { return py::array_t<double>(static_cast<py::ssize_t>(n)); }
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "qposc compiled tick (see osc/core.py)";
+
+  py::class_<JointSpec>(m, "JointSpec")
+      .def(py::init<>())
+      .def_readwrite("type", &JointSpec::type)
+      .def_readwrite("axis", &JointSpec::axis)
+      .def_readwrite("parent", &JointSpec::parent)
+      .def_readwrite("R", &JointSpec::R)
+      .def_readwrite("p", &JointSpec::p)
+      .def_readwrite("mass", &JointSpec::mass)
+      .def_readwrite("lever", &JointSpec::lever)
+      .def_readwrite("inertia", &JointSpec::inertia)
+      .def_readwrite("name", &JointSpec::name);
+
+  py::class_<FrameSpec>(m, "FrameSpec")
+      .def(py::init<>())
+      .def_readwrite("name", &FrameSpec::name)
+      .def_readwrite("parent_joint", &FrameSpec::parent_joint)
+      .def_readwrite("parent_frame", &FrameSpec::parent_frame)
+      .def_readwrite("R", &FrameSpec::R)
+      .def_readwrite("p", &FrameSpec::p)
+      .def_readwrite("type", &FrameSpec::type);
+
+  py::class_<Kinematics, std::shared_ptr<Kinematics>>(m, "Kinematics")
+      .def(py::init<const std::vector<JointSpec>&, const std::vector<FrameSpec>&, const VectorXd&, const VectorXd&,
+                    const Vector3d&>())
+      .def_property_readonly("nq", &Kinematics::nq)
+      .def_property_readonly("nv", &Kinematics::nv)
+      .def_property_readonly("nframes", &Kinematics::nframes)
+      .def("compute", &Kinematics::compute)
+      .def_property_readonly("M", &Kinematics::M)
+      .def_property_readonly("h", &Kinematics::h)
+      .def("placement",
+           [](Kinematics& k, int fid) {
+             Matrix3d R;
+             Vector3d p;
+             k.placement(fid, R, p);
+             return py::make_tuple(R, p);
+           })
+      .def("jacobian",
+           [](Kinematics& k, int fid) {
+             Matrix6Xd J(6, k.nv());
+             k.jacobian(fid, J);
+             return MatrixXd(J);
+           })
+      .def("drift", &Kinematics::drift)
+      .def("com", &Kinematics::com)
+      .def("com_velocity", &Kinematics::com_velocity)
+      .def("com_jacobian", [](const Kinematics& k) { return MatrixXd(k.com_jacobian()); })
+      .def("com_drift", &Kinematics::com_drift);
+
+  py::class_<ContactSpec>(m, "ContactSpec")
+      .def(py::init<>())
+      .def_readwrite("fid", &ContactSpec::fid)
+      .def_readwrite("dim", &ContactSpec::dim)
+      .def_readwrite("lam0", &ContactSpec::lam0)
+      .def_readwrite("radius", &ContactSpec::radius)
+      .def_readwrite("rNx", &ContactSpec::rNx)
+      .def_readwrite("normal", &ContactSpec::normal)
+      .def_readwrite("t0", &ContactSpec::t0)
+      .def_readwrite("a0", &ContactSpec::a0)
+      .def_readwrite("slope", &ContactSpec::slope)
+      .def_readwrite("ramp_force", &ContactSpec::ramp_force)
+      .def_readwrite("f_min", &ContactSpec::f_min)
+      .def_readwrite("f_max", &ContactSpec::f_max);
+
+  py::class_<Item>(m, "Item")
+      .def(py::init<>())
+      .def_readwrite("kind", &Item::kind)
+      .def_readwrite("role", &Item::role)
+      .def_readwrite("dim", &Item::dim)
+      .def_readwrite("row", &Item::row)
+      .def_readwrite("weight", &Item::weight)
+      .def_readwrite("fid", &Item::fid)
+      .def_readwrite("r0", &Item::r0)
+      .def_readwrite("contact", &Item::contact)
+      .def_readwrite("axes", &Item::axes)
+      .def_readwrite("kp", &Item::kp)
+      .def_readwrite("kd", &Item::kd)
+      .def_readwrite("offset", &Item::offset)
+      .def_readwrite("p_ref", &Item::p_ref)
+      .def_readwrite("R_ref", &Item::R_ref)
+      .def_readwrite("c_ref", &Item::c_ref)
+      .def_readwrite("cv_ref", &Item::cv_ref)
+      .def_readwrite("ca_ref", &Item::ca_ref)
+      .def_readwrite("q_ref", &Item::q_ref)
+      .def_readwrite("b_const", &Item::b_const)
+      .def_readwrite("scale", &Item::scale)
+      .def_readwrite("lim_a", &Item::lim_a)
+      .def_readwrite("lim_b", &Item::lim_b)
+      .def_readwrite("horizon", &Item::horizon)
+      .def_readwrite("G", &Item::G)
+      .def_readwrite("normal_row", &Item::normal_row)
+      .def_readwrite("has_ref", &Item::has_ref);
+
+  py::class_<SolverSettings>(m, "SolverSettings")
+      .def(py::init<>())
+      .def_readwrite("eps_abs", &SolverSettings::eps_abs)
+      .def_readwrite("max_iter", &SolverSettings::max_iter)
+      .def_readwrite("max_iter_in", &SolverSettings::max_iter_in)
+      .def_readwrite("rho", &SolverSettings::rho)
+      .def_readwrite("warm_start", &SolverSettings::warm_start)
+      .def_readwrite("update_preconditioner", &SolverSettings::update_preconditioner)
+      .def_readwrite("eps_infeasible", &SolverSettings::eps_infeasible);
+
+  py::class_<Tick>(m, "Tick")
+      .def(py::init<std::shared_ptr<Kinematics>, int, std::vector<ContactSpec>, std::vector<Item>, int, int, double,
+                    const VectorXd&, double, const SolverSettings&>())
+      // one fresh array: [code, iterations, residual, clipped, t_model, t_assembly, t_solve, t_extract,
+      // tau (na), qdd (nv), lam (nlam), errors]; code 0 = solved and accepted, else see osc/core.py
+      .def("step",
+           [](Tick& tk, const py::array_t<double, py::array::c_style | py::array::forcecast>& q,
+              const py::array_t<double, py::array::c_style | py::array::forcecast>& v, double t) {
+             const int na = tk.na(), nv = tk.nv(), nlam = tk.nlam(), nerr = tk.n_errors();
+             py::array_t<double> out(static_cast<py::ssize_t>(8 + na + nv + nlam + nerr));
+             double* o = out.mutable_data();
+             if (q.ndim() != 1 || v.ndim() != 1 || q.shape(0) != tk.nq() || v.shape(0) != nv) {
+               o[0] = -10.0;
+               return out;
+             }
+             Eigen::Map<const VectorXd> mq(q.data(), tk.nq()), mv(v.data(), nv);
+             Eigen::Map<VectorXd> mtau(o + 8, na), mqdd(o + 8 + na, nv), mlam(o + 8 + na + nv, nlam),
+                 merr(o + 8 + na + nv + nlam, nerr);
+             TickOutput r = tk.step(mq, mv, t, mtau, mqdd, mlam, merr);
+             o[0] = r.code;
+             o[1] = r.iterations;
+             o[2] = r.residual;
+             o[3] = r.clipped ? 1.0 : 0.0;
+             o[4] = r.t_model;
+             o[5] = r.t_assembly;
+             o[6] = r.t_solve;
+             o[7] = r.t_extract;
+             return out;
+           })
+      .def("last_status", [](const Tick& tk) { return tk.last_status(); })
+      // fast reference setters (return False, changing nothing, if a value is not finite / outside the
+      // joint limits: the Python setter then runs its checked path and raises the error that names it)
+      .def("frame_position",
+           [](Tick& tk, int i, const Vector3d& p, const Vector3d& v, const Vector3d& a) {
+             if (!std::isfinite(p.squaredNorm() + v.squaredNorm() + a.squaredNorm())) return false;
+             Item& it = tk.item(i);
+             it.p_ref = p;
+             it.offset.head<3>() = a + it.kd.head<3>().cwiseProduct(v);
+             return true;
+           })
+      .def("posture_reference",
+           [](Tick& tk, int i, const RefV& q, const py::object& v, const py::object& a, const RefV& lo,
+              const RefV& hi) {
+             Item& it = tk.item(i);
+             const int na = tk.na();
+             const Eigen::Index nq = q.size();
+             if (nq != na && nq != tk.nq()) return false;
+             const auto qj = q.tail(na);
+             VectorXd vj = VectorXd::Zero(na), aj = VectorXd::Zero(na);
+             if (!v.is_none()) {
+               const VectorXd vv = v.cast<VectorXd>();
+               if (vv.size() != na && vv.size() != tk.nv()) return false;
+               vj = vv.tail(na);
+             }
+             if (!a.is_none()) {
+               const VectorXd aa = a.cast<VectorXd>();
+               if (aa.size() != na && aa.size() != tk.nv()) return false;
+               aj = aa.tail(na);
+             }
+             if (!std::isfinite(qj.squaredNorm() + vj.squaredNorm() + aj.squaredNorm())) return false;
+             if ((qj.array() < lo.array()).any() || (qj.array() > hi.array()).any()) return false;
+             it.q_ref = qj;
+             it.offset = aj + it.kd.cwiseProduct(vj);
+             return true;
+           })
+      .def("com_reference",
+           [](Tick& tk, int i, const Vector3d& c, const Vector3d& v, const Vector3d& a) {
+             if (!std::isfinite(c.squaredNorm() + v.squaredNorm() + a.squaredNorm())) return false;
+             Item& it = tk.item(i);
+             it.c_ref = c;
+             it.cv_ref = v;
+             it.ca_ref = a;
+             return true;
+           })
+      .def("force_reference",
+           [](Tick& tk, int i, const RefV& w) {
+             Item& it = tk.item(i);
+             if (w.size() != it.dim || !std::isfinite(w.squaredNorm())) return false;
+             it.b_const = it.scale.cwiseProduct(w);
+             return true;
+           })
+      .def("set_weight", [](Tick& tk, int i, double w) { tk.item(i).weight = w; tk.refresh_constants(); })
+      .def("set_gains",
+           [](Tick& tk, int i, const RefV& kp, const RefV& kd) {
+             Item& it = tk.item(i);
+             if (kp.size() != it.dim || kd.size() != it.dim) throw std::invalid_argument("qposc core: gain size");
+             it.kp = kp;
+             it.kd = kd;
+           })
+      .def("set_frame",
+           [](Tick& tk, int i, const RefV& offset, const Vector3d& p, const Matrix3d& R) {
+             Item& it = tk.item(i);
+             it.offset = offset;
+             it.p_ref = p;
+             it.R_ref = R;
+           })
+      .def("set_frame_position",
+           [](Tick& tk, int i, const RefV& offset, const Vector3d& p) {
+             Item& it = tk.item(i);
+             it.offset = offset;
+             it.p_ref = p;
+           })
+      .def("set_posture",
+           [](Tick& tk, int i, const RefV& offset, const RefV& q_ref) {
+             Item& it = tk.item(i);
+             it.offset = offset;
+             it.q_ref = q_ref;
+           })
+      .def("set_com",
+           [](Tick& tk, int i, const Vector3d& c, const Vector3d& v, const Vector3d& a) {
+             Item& it = tk.item(i);
+             it.c_ref = c;
+             it.cv_ref = v;
+             it.ca_ref = a;
+           })
+      .def("set_force_ref", [](Tick& tk, int i, const RefV& b) { tk.item(i).b_const = b; })
+      .def("set_ramp",
+           [](Tick& tk, int j, double t0, double a0, double slope, double ramp_force) {
+             ContactSpec& c = tk.contact(j);
+             c.t0 = t0;
+             c.a0 = a0;
+             c.slope = slope;
+             c.ramp_force = ramp_force;
+           })
+      .def("reset_motion_ref",
+           [](Tick& tk, int j) {
+             const int i = tk.contact_motion_item(j);
+             if (i >= 0) tk.item(i).has_ref = false;
+           })
+      .def("motion_ref",
+           [](Tick& tk, int j) -> py::object {
+             const int i = tk.contact_motion_item(j);
+             if (i < 0 || !tk.item(i).has_ref) return py::none();
+             return py::make_tuple(tk.item(i).R_ref, tk.item(i).p_ref);
+           })
+      .def("item_error", [](Tick& tk, int i) { return VectorXd(tk.item(i).error); })
+      .def("qp", [](const Tick& tk) {
+        return py::make_tuple(MatrixXd(tk.H()), VectorXd(tk.g()), MatrixXd(tk.A()), VectorXd(tk.b()),
+                              MatrixXd(tk.C()), VectorXd(tk.l()), VectorXd(tk.u()));
+      })
+      .def("torque", &Tick::torque)
+      .def("reset_solver", &Tick::reset_solver)
+      .def_property_readonly("n", &Tick::n)
+      .def_property_readonly("cold_retries", &Tick::cold_retries);
+}

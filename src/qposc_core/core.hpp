@@ -1,0 +1,204 @@
+// qposc compiled tick: the per-tick work of osc.Controller for the common task families,
+// in one call (pinocchio pass, task rows, QP assembly, ProxSuite solve, extraction).
+//
+// The Python classes in tasks/ and osc/formulation.py are the reference; this code follows
+// them line by line (same rows, same row order, same QP), and tests/test_core.py checks the
+// two against each other. Nothing here includes pinocchio or ProxSuite: kinematics.cpp and
+// tick.cpp do, so that the three translation units compile in parallel.
+#pragma once
+
+#include <Eigen/Dense>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace qposc {
+
+using Eigen::Matrix3d;
+using Eigen::MatrixXd;
+using Eigen::Vector3d;
+using Eigen::VectorXd;
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+using Matrix6Xd = Eigen::Matrix<double, 6, Eigen::Dynamic>;
+using Matrix3Xd = Eigen::Matrix<double, 3, Eigen::Dynamic>;
+
+// joint types understood by Kinematics (osc/core.py maps pinocchio's short names to them)
+enum JointType { RX = 0, RY, RZ, PX, PY, PZ, FREE_FLYER, REVOLUTE_UNALIGNED, PRISMATIC_UNALIGNED, RUBX, RUBY, RUBZ };
+
+struct JointSpec {
+  int type = RX;
+  Vector3d axis = Vector3d::UnitX();  // unaligned joints only
+  int parent = 0;
+  Matrix3d R = Matrix3d::Identity();  // placement in the parent joint
+  Vector3d p = Vector3d::Zero();
+  double mass = 0.0;  // body inertia attached to the joint (pinocchio model.inertias)
+  Vector3d lever = Vector3d::Zero();
+  Matrix3d inertia = Matrix3d::Zero();
+  std::string name;
+};
+
+struct FrameSpec {
+  std::string name;
+  int parent_joint = 0;
+  int parent_frame = 0;
+  Matrix3d R = Matrix3d::Identity();
+  Vector3d p = Vector3d::Zero();
+  int type = 0;  // pinocchio FrameType value
+};
+
+// One pinocchio model and data: the tick's computeAllTerms and the frame quantities read from it
+// (LOCAL_WORLD_ALIGNED: [linear; angular], world axes, at the frame origin), as osc/robot_data.py.
+class Kinematics {
+ public:
+  Kinematics(const std::vector<JointSpec>& joints, const std::vector<FrameSpec>& frames, const VectorXd& damping,
+             const VectorXd& armature, const Vector3d& gravity);
+  ~Kinematics();
+  int nq() const;
+  int nv() const;
+  int nframes() const;
+  // computeAllTerms; M made symmetric; h = nle + damping ∘ v
+  void compute(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v);
+  const MatrixXd& M() const;
+  const VectorXd& h() const;
+  void placement(int fid, Matrix3d& R, Vector3d& p);
+  void jacobian(int fid, Matrix6Xd& J);
+  Vector6d drift(int fid);  // classical acceleration of the frame origin at q̈ = 0
+  const Vector3d& com() const;
+  const Vector3d& com_velocity() const;
+  const Matrix3Xd& com_jacobian() const;
+  Vector3d com_drift();  // centre-of-mass acceleration at q̈ = 0 (once per tick)
+  static Vector3d log3(const Matrix3d& R);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// item kinds (osc/core.py builds them from the Python tasks)
+enum Kind { FRAME = 0, POSTURE, COM, FORCE_REF, TORQUE_LIMIT, JPOS_LIMIT, JVEL_LIMIT, CONE, MOTION };
+enum Role { SOFT = 0, HARD, CONSTRAINT };
+
+struct ContactSpec {
+  int fid = -1;
+  int dim = 3;
+  int lam0 = 0;  // first λ column (relative to the λ block)
+  double radius = 0.0;
+  Matrix3d rNx = Matrix3d::Zero();  // r [n]×
+  Vector3d normal = Vector3d::UnitZ();
+  // activation ramp α(t) = clip(a0 + slope (t − t0), 0, 1) and the force it scales
+  double t0 = 0.0, a0 = 1.0, slope = 0.0, ramp_force = 1000.0, f_min = 0.0, f_max = 1000.0;
+  // per tick
+  Matrix6Xd J6;
+  MatrixXd J;  // dim × nv
+  double activation(double t) const;
+};
+
+struct Item {
+  int kind = FRAME;
+  int role = SOFT;
+  int dim = 0;
+  int row = 0;  // first row in its block (equalities: after the dynamics rows)
+  double weight = 1.0;
+  int fid = -1;
+  int r0 = 0;  // FRAME: first of the 6 [lin; ang] rows kept
+  int contact = -1;
+  std::vector<int> axes;  // COM
+  VectorXd kp, kd, offset;
+  Vector3d p_ref = Vector3d::Zero();
+  Matrix3d R_ref = Matrix3d::Identity();
+  Vector3d c_ref = Vector3d::Zero(), cv_ref = Vector3d::Zero(), ca_ref = Vector3d::Zero();
+  VectorXd q_ref;
+  VectorXd b_const;  // FORCE_REF: scale ∘ λ_ref
+  VectorXd scale;    // FORCE_REF
+  VectorXd lim_a, lim_b;  // limits: bounds (torque ±τ_max, q_min/q_max, v_max)
+  double horizon = 0.0;
+  MatrixXd G;  // CONE rows on the contact's λ
+  int normal_row = 0;
+  bool has_ref = false;  // MOTION: placement held since the contact was (re)activated
+  // per tick
+  VectorXd error, b, lower, upper;
+  MatrixXd A;  // dim × nv rows on q̈
+};
+
+struct SolverSettings {
+  double eps_abs = 1e-7;
+  int max_iter = 1000;
+  int max_iter_in = 200;
+  double rho = 1e-8;
+  bool warm_start = true;
+  bool update_preconditioner = false;
+  double eps_infeasible = -1.0;  // < 0: ProxSuite's default
+};
+
+struct TickOutput {
+  // 0: solved and accepted; 1: solver failed; 2: solution not finite; 3: residual too large;
+  // 4: torque not finite; 5: state not finite
+  int code = 1;
+  bool solved = false;
+  std::string status;
+  int iterations = 0;
+  double residual = 0.0;
+  bool clipped = false;
+  double t_model = 0.0, t_assembly = 0.0, t_solve = 0.0, t_extract = 0.0;
+};
+
+class Tick {
+ public:
+  Tick(std::shared_ptr<Kinematics> kin, int na, std::vector<ContactSpec> contacts, std::vector<Item> items,
+       int m_eq, int m_in, double regularization, const VectorXd& tau_max, double residual_tol,
+       const SolverSettings& settings);
+  ~Tick();
+  // the whole tick; fills tau, qdd, lam, errors (concatenated in item order, tasks only)
+  TickOutput step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v, double t,
+                  Eigen::Ref<VectorXd> tau, Eigen::Ref<VectorXd> qdd, Eigen::Ref<VectorXd> lam,
+                  Eigen::Ref<VectorXd> errors);
+  // parameters (set by the Python tasks when they change)
+  Item& item(int i);
+  ContactSpec& contact(int j);
+  int contact_motion_item(int j) const;
+  void refresh_constants();  // after a weight / scale change of a constant soft row
+  // the QP of the last tick, for the Python failure policy and for tests
+  const MatrixXd& H() const { return H_; }
+  const VectorXd& g() const { return g_; }
+  const MatrixXd& A() const { return A_; }
+  const VectorXd& b() const { return b_; }
+  const MatrixXd& C() const { return C_; }
+  const VectorXd& l() const { return l_; }
+  const VectorXd& u() const { return u_; }
+  const VectorXd& x() const { return x_; }
+  int n() const { return n_; }
+  int nq() const { return kin_->nq(); }
+  int nv() const { return nv_; }
+  int na() const { return na_; }
+  int nlam() const { return nlam_; }
+  int n_errors() const { return n_errors_; }
+  const std::string& last_status() const { return last_status_; }
+  int cold_retries() const { return cold_retries_; }
+  void reset_solver();
+  // τ = M_a q̈ + h_a − J_aᵀ λ at the last tick's state, for a solution found elsewhere
+  VectorXd torque(const Eigen::Ref<const VectorXd>& x) const;
+
+ private:
+  void compute_item(Item& it, double t, const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v);
+  void assemble(double t, const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v);
+  std::shared_ptr<Kinematics> kin_;
+  int nv_, na_, nu_, nlam_, n_, m_eq_, m_in_;
+  int nq_base_;
+  double reg_;
+  std::vector<ContactSpec> contacts_;
+  std::vector<Item> items_;
+  std::vector<int> motion_of_contact_;
+  VectorXd tau_max_;
+  double residual_tol_;
+  SolverSettings settings_;
+  MatrixXd H_const_, H_, A_, C_, C_const_, Jc_;
+  VectorXd g_, b_, l_, u_, x_;
+  struct Solver;
+  std::unique_ptr<Solver> solver_;
+  int cold_retries_ = 0;
+  int n_errors_ = 0;
+  std::string last_status_;
+};
+
+}  // namespace qposc

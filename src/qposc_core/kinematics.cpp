@@ -1,0 +1,133 @@
+// The pinocchio side of the compiled tick (the only translation unit that includes pinocchio).
+#include "core.hpp"
+
+#include <pinocchio/algorithm/center-of-mass.hpp>
+#include <pinocchio/algorithm/compute-all-terms.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/model.hpp>
+#include <pinocchio/multibody.hpp>
+#include <pinocchio/spatial.hpp>
+
+#include <stdexcept>
+
+namespace qposc {
+
+namespace pin = pinocchio;
+
+struct Kinematics::Impl {
+  pin::Model model;
+  pin::Data data;
+  VectorXd damping;
+  bool has_damping = false;
+  MatrixXd M;
+  VectorXd h;
+  Vector3d com, vcom, acom;
+  Matrix3Xd Jcom;
+  bool com_drift_done = false;
+  pin::Data::Matrix6x J6;
+};
+
+static pin::JointModel make_joint(const JointSpec& s) {
+  switch (s.type) {
+    case RX: return pin::JointModelRX();
+    case RY: return pin::JointModelRY();
+    case RZ: return pin::JointModelRZ();
+    case PX: return pin::JointModelPX();
+    case PY: return pin::JointModelPY();
+    case PZ: return pin::JointModelPZ();
+    case FREE_FLYER: return pin::JointModelFreeFlyer();
+    case REVOLUTE_UNALIGNED: return pin::JointModelRevoluteUnaligned(s.axis);
+    case PRISMATIC_UNALIGNED: return pin::JointModelPrismaticUnaligned(s.axis);
+    case RUBX: return pin::JointModelRUBX();
+    case RUBY: return pin::JointModelRUBY();
+    case RUBZ: return pin::JointModelRUBZ();
+  }
+  throw std::invalid_argument("qposc core: unsupported joint type code " + std::to_string(s.type) + " for joint " +
+                              s.name);
+}
+
+Kinematics::Kinematics(const std::vector<JointSpec>& joints, const std::vector<FrameSpec>& frames,
+                       const VectorXd& damping, const VectorXd& armature, const Vector3d& gravity)
+    : impl_(new Impl) {
+  pin::Model& m = impl_->model;
+  for (const JointSpec& s : joints) {
+    const pin::JointIndex id = m.addJoint(s.parent, make_joint(s), pin::SE3(s.R, s.p), s.name);
+    m.appendBodyToJoint(id, pin::Inertia(s.mass, s.lever, pin::Symmetric3(s.inertia)), pin::SE3::Identity());
+  }
+  // frames in the Python model's order, so that frame ids agree (frame 0, "universe", exists)
+  for (size_t i = 1; i < frames.size(); ++i) {
+    const FrameSpec& f = frames[i];
+    const pin::FrameIndex id = m.addFrame(pin::Frame(f.name, f.parent_joint, f.parent_frame, pin::SE3(f.R, f.p),
+                                                     static_cast<pin::FrameType>(f.type)),
+                                          false);
+    if (static_cast<size_t>(id) != i)
+      throw std::invalid_argument("qposc core: frame " + f.name + " got id " + std::to_string(id) + ", expected " +
+                                  std::to_string(i) + " (duplicate frame name and type?)");
+  }
+  if (damping.size() != m.nv || armature.size() != m.nv)
+    throw std::invalid_argument("qposc core: damping and armature need nv entries");
+  m.armature = armature;
+  m.gravity.linear(gravity);
+  impl_->damping = damping;
+  impl_->has_damping = damping.cwiseAbs().maxCoeff() > 0.0;
+  impl_->data = pin::Data(m);
+  impl_->J6.setZero(6, m.nv);
+}
+
+Kinematics::~Kinematics() = default;
+int Kinematics::nq() const { return impl_->model.nq; }
+int Kinematics::nv() const { return impl_->model.nv; }
+int Kinematics::nframes() const { return static_cast<int>(impl_->model.nframes); }
+
+void Kinematics::compute(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v) {
+  Impl& k = *impl_;
+  pin::computeAllTerms(k.model, k.data, q, v);
+  k.M = k.data.M;
+  k.M.triangularView<Eigen::StrictlyLower>() = k.M.transpose();
+  k.h = k.data.nle;
+  if (k.has_damping) k.h += k.damping.cwiseProduct(v);
+  k.com = k.data.com[0];
+  k.vcom = k.data.vcom[0];
+  k.Jcom = k.data.Jcom;
+  k.com_drift_done = false;
+}
+
+const MatrixXd& Kinematics::M() const { return impl_->M; }
+const VectorXd& Kinematics::h() const { return impl_->h; }
+
+void Kinematics::placement(int fid, Matrix3d& R, Vector3d& p) {
+  const pin::SE3& oMf = pin::updateFramePlacement(impl_->model, impl_->data, static_cast<pin::FrameIndex>(fid));
+  R = oMf.rotation();
+  p = oMf.translation();
+}
+
+void Kinematics::jacobian(int fid, Matrix6Xd& J) {
+  Impl& k = *impl_;
+  k.J6.setZero();
+  pin::getFrameJacobian(k.model, k.data, static_cast<pin::FrameIndex>(fid), pin::LOCAL_WORLD_ALIGNED, k.J6);
+  J = k.J6;
+}
+
+Vector6d Kinematics::drift(int fid) {
+  return pin::getFrameClassicalAcceleration(impl_->model, impl_->data, static_cast<pin::FrameIndex>(fid),
+                                            pin::LOCAL_WORLD_ALIGNED)
+      .toVector();
+}
+
+const Vector3d& Kinematics::com() const { return impl_->com; }
+const Vector3d& Kinematics::com_velocity() const { return impl_->vcom; }
+const Matrix3Xd& Kinematics::com_jacobian() const { return impl_->Jcom; }
+
+Vector3d Kinematics::com_drift() {
+  Impl& k = *impl_;
+  if (!k.com_drift_done) {
+    pin::centerOfMass(k.model, k.data, pin::ACCELERATION, false);
+    k.acom = k.data.acom[0];
+    k.com_drift_done = true;
+  }
+  return k.acom;
+}
+
+Vector3d Kinematics::log3(const Matrix3d& R) { return pin::log3(R); }
+
+}  // namespace qposc

@@ -1,0 +1,427 @@
+// Task rows, QP assembly (the "reduced" formulation of osc/formulation.py), ProxSuite solve and
+// extraction. Row order and values follow the Python classes exactly.
+#include "core.hpp"
+
+#include <proxsuite/proxqp/dense/dense.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace qposc {
+
+namespace pq = proxsuite::proxqp;
+
+static inline double now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+double ContactSpec::activation(double t) const {
+  // as PointContact.activation: min(1, max(0, a0 + slope (t − t0))) (NaN from ±inf·0 gives 0)
+  const double a = a0 + slope * (t - t0);
+  return std::min(1.0, std::max(0.0, a));
+}
+
+struct Tick::Solver {
+  std::unique_ptr<pq::dense::QP<double>> qp;
+};
+
+Tick::Tick(std::shared_ptr<Kinematics> kin, int na, std::vector<ContactSpec> contacts, std::vector<Item> items,
+           int m_eq, int m_in, double regularization, const VectorXd& tau_max, double residual_tol,
+           const SolverSettings& settings)
+    : kin_(std::move(kin)),
+      nv_(kin_->nv()),
+      na_(na),
+      nu_(kin_->nv() - na),
+      m_eq_(m_eq),
+      m_in_(m_in),
+      nq_base_(kin_->nq() - na),
+      reg_(regularization),
+      contacts_(std::move(contacts)),
+      items_(std::move(items)),
+      tau_max_(tau_max),
+      residual_tol_(residual_tol),
+      settings_(settings),
+      solver_(new Solver) {
+  if (nu_ != 0 && nu_ != 6) throw std::invalid_argument("qposc core: expected 0 or 6 unactuated rows");
+  nlam_ = 0;
+  for (ContactSpec& c : contacts_) {
+    if (c.lam0 != nlam_) throw std::invalid_argument("qposc core: contact λ columns must be consecutive");
+    nlam_ += c.dim;
+    c.J6.setZero(6, nv_);
+    c.J.setZero(c.dim, nv_);
+  }
+  n_ = nv_ + nlam_;
+  if (tau_max_.size() != na_) throw std::invalid_argument("qposc core: tau_max needs na entries");
+  motion_of_contact_.assign(contacts_.size(), -1);
+  int m_eq_check = nu_, m_in_check = 0;
+  for (size_t i = 0; i < items_.size(); ++i) {
+    Item& it = items_[i];
+    if (it.contact >= static_cast<int>(contacts_.size())) throw std::invalid_argument("qposc core: bad contact index");
+    if (it.kind == MOTION) motion_of_contact_[it.contact] = static_cast<int>(i);
+    if (it.role != CONSTRAINT) n_errors_ += it.dim;
+    it.error.setZero(it.dim);
+    it.b.setZero(it.dim);
+    it.A.setZero(it.dim, nv_);
+    it.lower.setZero(it.dim);
+    it.upper.setZero(it.dim);
+    if (it.role == HARD) {
+      if (it.row != m_eq_check) throw std::invalid_argument("qposc core: equality rows out of order");
+      m_eq_check += it.dim;
+    } else if (it.role == CONSTRAINT) {
+      if (it.row != m_in_check) throw std::invalid_argument("qposc core: inequality rows out of order");
+      m_in_check += it.dim;
+    }
+    if (it.kind == CONE) {
+      it.lower.setConstant(-std::numeric_limits<double>::infinity());
+      it.upper.setZero();
+    }
+  }
+  if (m_eq_check != m_eq_ || m_in_check != m_in_) throw std::invalid_argument("qposc core: row counts disagree");
+  H_.setZero(n_, n_);
+  g_.setZero(n_);
+  A_.setZero(m_eq_, n_);
+  b_.setZero(m_eq_);
+  C_const_.setZero(m_in_, n_);
+  l_.setZero(m_in_);
+  u_.setZero(m_in_);
+  x_.setZero(n_);
+  Jc_.setZero(nlam_, nv_);
+  refresh_constants();
+}
+
+Tick::~Tick() = default;
+
+Item& Tick::item(int i) {
+  if (i < 0 || i >= static_cast<int>(items_.size())) throw std::out_of_range("qposc core: item index");
+  return items_[i];
+}
+
+ContactSpec& Tick::contact(int j) {
+  if (j < 0 || j >= static_cast<int>(contacts_.size())) throw std::out_of_range("qposc core: contact index");
+  return contacts_[j];
+}
+
+int Tick::contact_motion_item(int j) const { return motion_of_contact_.at(j); }
+
+void Tick::reset_solver() { solver_->qp.reset(); }
+
+// the parts of H and C that never change: ε I, posture / force-reference costs, joint limits and cones
+void Tick::refresh_constants() {
+  H_const_ = reg_ * MatrixXd::Identity(n_, n_);
+  C_const_.setZero();
+  for (Item& it : items_) {
+    if (it.role == SOFT && it.kind == POSTURE) {
+      H_const_.diagonal().segment(nu_, na_).array() += it.weight;
+    } else if (it.role == SOFT && it.kind == FORCE_REF) {
+      const int c0 = nv_ + contacts_[it.contact].lam0;
+      H_const_.diagonal().segment(c0, it.dim) += it.weight * it.scale.cwiseAbs2();
+    } else if (it.role == CONSTRAINT && (it.kind == JPOS_LIMIT || it.kind == JVEL_LIMIT)) {
+      for (int k = 0; k < na_; ++k) C_const_(it.row + k, nu_ + k) = 1.0;
+    } else if (it.role == CONSTRAINT && it.kind == CONE) {
+      const ContactSpec& c = contacts_[it.contact];
+      C_const_.block(it.row, nv_ + c.lam0, it.dim, c.dim) = it.G;
+    }
+  }
+}
+
+// the rows of one item for this tick: A (dim × nv, on q̈) and b, or the bounds of a constraint
+void Tick::compute_item(Item& it, double t, const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v) {
+  Kinematics& k = *kin_;
+  switch (it.kind) {
+    case FRAME: {  // tasks/frame.py
+      Matrix3d R;
+      Vector3d p;
+      k.placement(it.fid, R, p);
+      Matrix6Xd J6(6, nv_);
+      k.jacobian(it.fid, J6);
+      const Vector6d d = k.drift(it.fid);
+      Vector6d e;
+      if (it.r0 < 3) e.head<3>() = it.p_ref - p;
+      if (it.r0 + it.dim > 3) e.tail<3>() = Kinematics::log3(it.R_ref * R.transpose());
+      it.error = e.segment(it.r0, it.dim);
+      it.A = J6.middleRows(it.r0, it.dim);
+      // b = K_P e + (a_r + K_D v_r) − J̇ v − K_D (J v)
+      it.b = it.kp.cwiseProduct(it.error) + it.offset - d.segment(it.r0, it.dim) - it.kd.cwiseProduct(it.A * v);
+      break;
+    }
+    case POSTURE: {  // tasks/posture.py
+      it.error = it.q_ref - q.segment(nq_base_, na_);
+      it.b = it.kp.cwiseProduct(it.error) + it.offset - it.kd.cwiseProduct(v.segment(nu_, na_));
+      if (it.role == HARD) {
+        it.A.setZero();
+        for (int j = 0; j < na_; ++j) it.A(j, nu_ + j) = 1.0;
+      }
+      break;
+    }
+    case COM: {  // tasks/com.py
+      const Vector3d e = it.c_ref - k.com();
+      const Vector3d de = it.cv_ref - k.com_velocity();
+      const Vector3d acc = it.ca_ref - k.com_drift();
+      const Matrix3Xd& Jc = k.com_jacobian();
+      for (int r = 0; r < it.dim; ++r) {
+        const int ax = it.axes[r];
+        it.error(r) = e(ax);
+        it.A.row(r) = Jc.row(ax);
+        it.b(r) = acc(ax) + it.kp(r) * e(ax) + it.kd(r) * de(ax);
+      }
+      break;
+    }
+    case FORCE_REF:  // tasks/force.py ContactForceTask: constant rows, b = scale ∘ λ_ref
+      it.b = it.b_const;
+      it.error.setZero();
+      break;
+    case TORQUE_LIMIT:
+      break;
+    case JPOS_LIMIT: {  // tasks/limits.py
+      const double T = it.horizon, kk = 2.0 / (T * T);
+      const VectorXd drift = q.segment(nq_base_, na_) + v.segment(nu_, na_) * T;
+      it.lower = kk * (it.lim_a - drift);
+      it.upper = kk * (it.lim_b - drift);
+      break;
+    }
+    case JVEL_LIMIT: {
+      const double inv = 1.0 / it.horizon;
+      it.lower = (-it.lim_b - v.segment(nu_, na_)) * inv;
+      it.upper = (it.lim_b - v.segment(nu_, na_)) * inv;
+      break;
+    }
+    case CONE: {  // tasks/contact.py _ContactRows
+      const ContactSpec& c = contacts_[it.contact];
+      const double alpha = c.activation(t);
+      const int i = it.normal_row;
+      it.lower(i) = -std::numeric_limits<double>::infinity();
+      it.upper(i) = -c.f_min * alpha;
+      it.upper(i + 1) = (alpha >= 1.0 ? c.f_max : c.ramp_force) * alpha;
+      break;
+    }
+    case MOTION: {  // tasks/contact.py _ContactMotion
+      const ContactSpec& c = contacts_[it.contact];
+      Matrix3d R;
+      Vector3d p;
+      k.placement(c.fid, R, p);
+      if (!it.has_ref) {  // hold the placement of the first tick the contact is used
+        it.R_ref = R;
+        it.p_ref = p;
+        it.has_ref = true;
+      }
+      const Vector6d d6 = k.drift(c.fid);
+      if (it.dim == 3) {
+        Vector3d e = it.p_ref - p;
+        Vector3d drift = d6.head<3>();
+        if (c.radius != 0.0) {  // rolling: only the normal position is held
+          e = c.normal.dot(e) * c.normal;
+          drift += c.rNx * d6.tail<3>();
+        }
+        it.error = e;
+        it.b = it.kp.cwiseProduct(e) - it.kd.cwiseProduct(c.J * v) - drift;
+      } else {
+        Vector6d e;
+        e.head<3>() = it.p_ref - p;
+        e.tail<3>() = Kinematics::log3(it.R_ref * R.transpose());
+        it.error = e;
+        it.b = it.kp.cwiseProduct(e) - it.kd.cwiseProduct(c.J * v) - d6;
+      }
+      if (c.activation(t) > 0.0) {
+        it.A = c.J;
+      } else {  // released: 0 = 0
+        it.A.setZero();
+        it.b.setZero();
+      }
+      break;
+    }
+    default:
+      throw std::logic_error("qposc core: unknown item kind");
+  }
+}
+
+void Tick::assemble(double t, const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v) {
+  Kinematics& k = *kin_;
+  const MatrixXd& M = k.M();
+  const VectorXd& h = k.h();
+  for (ContactSpec& c : contacts_) {  // contact Jacobians first: λ columns and motion rows share them
+    k.jacobian(c.fid, c.J6);
+    if (c.dim == 6) {
+      c.J = c.J6;
+    } else if (c.radius == 0.0) {
+      c.J = c.J6.topRows<3>();
+    } else {  // sphere foot: the material point at the contact point, J_lin + r [n]× J_ang
+      c.J = c.J6.topRows<3>() + c.rNx * c.J6.bottomRows<3>();
+    }
+    Jc_.middleRows(c.lam0, c.dim) = c.J;
+  }
+  H_ = H_const_;
+  g_.setZero();
+  const int nl = nlam_;
+  for (Item& it : items_) {
+    compute_item(it, t, q, v);
+    if (it.role == SOFT) {
+      if (it.kind == POSTURE) {
+        g_.segment(nu_, na_).noalias() -= it.weight * it.b;
+      } else if (it.kind == FORCE_REF) {
+        g_.segment(nv_ + contacts_[it.contact].lam0, it.dim) -= it.weight * it.scale.cwiseProduct(it.b);
+      } else {  // rows on q̈: H += w AᵀA, g −= w Aᵀ b
+        H_.topLeftCorner(nv_, nv_).noalias() += it.weight * (it.A.transpose() * it.A);
+        g_.head(nv_).noalias() -= it.weight * (it.A.transpose() * it.b);
+      }
+    } else if (it.role == HARD) {
+      A_.block(it.row, 0, it.dim, nv_) = it.A;
+      b_.segment(it.row, it.dim) = it.b;
+    }
+  }
+  if (nu_) {  // the base rows of the dynamics: M_u q̈ − J_uᵀ λ = −h_u
+    A_.topLeftCorner(nu_, nv_) = M.topRows(nu_);
+    if (nl) A_.block(0, nv_, nu_, nl) = -Jc_.leftCols(nu_).transpose();
+    b_.head(nu_) = -h.head(nu_);
+  }
+  C_ = C_const_;
+  for (Item& it : items_) {
+    if (it.role != CONSTRAINT) continue;
+    if (it.kind == TORQUE_LIMIT) {  // τ = M_a q̈ + h_a − J_aᵀ λ within ±τ_max
+      C_.block(it.row, 0, na_, nv_) = M.bottomRows(na_);
+      if (nl) C_.block(it.row, nv_, na_, nl) = -Jc_.rightCols(na_).transpose();
+      l_.segment(it.row, na_) = -it.lim_b - h.tail(na_);
+      u_.segment(it.row, na_) = it.lim_b - h.tail(na_);
+    } else {
+      l_.segment(it.row, it.dim) = it.lower;
+      u_.segment(it.row, it.dim) = it.upper;
+    }
+  }
+}
+
+VectorXd Tick::torque(const Eigen::Ref<const VectorXd>& x) const {
+  const MatrixXd& M = kin_->M();
+  const VectorXd& h = kin_->h();
+  VectorXd tau = M.bottomRows(na_) * x.head(nv_) + h.tail(na_);
+  if (nlam_) tau.noalias() -= Jc_.rightCols(na_).transpose() * x.tail(nlam_);
+  return tau;
+}
+
+static bool finite(const Eigen::Ref<const VectorXd>& x) { return std::isfinite(x.squaredNorm()); }
+
+TickOutput Tick::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v, double t,
+                      Eigen::Ref<VectorXd> tau, Eigen::Ref<VectorXd> qdd, Eigen::Ref<VectorXd> lam,
+                      Eigen::Ref<VectorXd> errors) {
+  TickOutput out;
+  const double t0 = now();
+  kin_->compute(q, v);
+  if (!std::isfinite(kin_->h().squaredNorm())) {
+    out.status = last_status_ = "state not finite";
+    out.code = 5;
+    return out;
+  }
+  const double t1 = now();
+  assemble(t, q, v);
+  const double t2 = now();
+  // ProxSuite dense, kept alive and warm-started (osc/solvers.py ProxQPSolver)
+  auto& qp = solver_->qp;
+  const bool has_eq = m_eq_ > 0, has_in = m_in_ > 0;
+  using InitialGuess = pq::InitialGuessStatus;
+  const InitialGuess warm =
+      settings_.warm_start ? InitialGuess::WARM_START_WITH_PREVIOUS_RESULT : InitialGuess::NO_INITIAL_GUESS;
+  if (!qp) {
+    qp.reset(new pq::dense::QP<double>(n_, m_eq_, m_in_));
+    auto& s = qp->settings;
+    s.eps_abs = settings_.eps_abs;
+    s.eps_rel = 0.0;
+    s.max_iter = settings_.max_iter;
+    s.max_iter_in = settings_.max_iter_in;
+    s.default_rho = settings_.rho;
+    s.verbose = false;
+    s.compute_timings = false;
+    if (settings_.eps_infeasible >= 0) s.eps_primal_inf = s.eps_dual_inf = settings_.eps_infeasible;
+    s.initial_guess = warm;
+    if (has_eq && has_in)
+      qp->init(H_, g_, A_, b_, C_, l_, u_);
+    else if (has_eq)
+      qp->init(H_, g_, A_, b_, proxsuite::nullopt, proxsuite::nullopt, proxsuite::nullopt);
+    else if (has_in)
+      qp->init(H_, g_, proxsuite::nullopt, proxsuite::nullopt, C_, l_, u_);
+    else
+      qp->init(H_, g_, proxsuite::nullopt, proxsuite::nullopt, proxsuite::nullopt, proxsuite::nullopt,
+               proxsuite::nullopt);
+  } else {
+    const bool pre = settings_.update_preconditioner;
+    if (has_eq && has_in)
+      qp->update(H_, g_, A_, b_, C_, l_, u_, pre);
+    else if (has_eq)
+      qp->update(H_, g_, A_, b_, proxsuite::nullopt, proxsuite::nullopt, proxsuite::nullopt, pre);
+    else if (has_in)
+      qp->update(H_, g_, proxsuite::nullopt, proxsuite::nullopt, C_, l_, u_, pre);
+    else
+      qp->update(H_, g_, proxsuite::nullopt, proxsuite::nullopt, proxsuite::nullopt, proxsuite::nullopt,
+                 proxsuite::nullopt, pre);
+  }
+  qp->solve();
+  bool ok = qp->results.info.status == pq::QPSolverOutput::PROXQP_SOLVED;
+  auto status_name = [](pq::QPSolverOutput s) -> std::string {
+    switch (s) {
+      case pq::QPSolverOutput::PROXQP_SOLVED: return "PROXQP_SOLVED";
+      case pq::QPSolverOutput::PROXQP_MAX_ITER_REACHED: return "PROXQP_MAX_ITER_REACHED";
+      case pq::QPSolverOutput::PROXQP_PRIMAL_INFEASIBLE: return "PROXQP_PRIMAL_INFEASIBLE";
+      case pq::QPSolverOutput::PROXQP_DUAL_INFEASIBLE: return "PROXQP_DUAL_INFEASIBLE";
+      default: return "PROXQP_STATUS_" + std::to_string(static_cast<int>(s));
+    }
+  };
+  out.status = status_name(qp->results.info.status);
+  if (!ok && settings_.warm_start) {  // a warm start far from the answer: retry once cold
+    const std::string first = out.status;
+    qp->settings.initial_guess = InitialGuess::NO_INITIAL_GUESS;
+    qp->solve();
+    qp->settings.initial_guess = warm;
+    ++cold_retries_;
+    ok = qp->results.info.status == pq::QPSolverOutput::PROXQP_SOLVED;
+    out.status = ok ? status_name(qp->results.info.status)
+                    : first + ", cold retry " + status_name(qp->results.info.status);
+  }
+  out.iterations = static_cast<int>(qp->results.info.iter);
+  last_status_ = out.status;
+  const double t3 = now();
+  out.t_model = t1 - t0;
+  out.t_assembly = t2 - t1;
+  out.t_solve = t3 - t2;
+  if (!ok) return out;
+  x_ = qp->results.x;
+  if (!finite(x_)) {
+    out.code = 2;
+    return out;
+  }
+  // constraint residual (osc/safety.py constraint_violation)
+  double r = 0.0;
+  if (m_eq_) r = (A_ * x_ - b_).cwiseAbs().maxCoeff();
+  if (m_in_) {
+    const VectorXd c = C_ * x_;
+    const double ri = (c - u_).cwiseMax(l_ - c).maxCoeff();
+    if (!(ri <= r)) r = ri;
+  }
+  out.residual = r;
+  if (!(r <= residual_tol_)) {
+    out.code = 3;
+    return out;
+  }
+  qdd = x_.head(nv_);
+  if (nlam_) lam = x_.tail(nlam_);
+  tau = torque(x_);
+  if (!finite(tau)) {
+    out.code = 4;
+    return out;
+  }
+  // clamp to ±τ_max (osc/safety.py clamp_torque)
+  const VectorXd clamped = tau.cwiseMax(-tau_max_).cwiseMin(tau_max_);
+  out.clipped = (clamped - tau).cwiseAbs().maxCoeff() > residual_tol_;
+  tau = clamped;
+  int off = 0;
+  for (const Item& it : items_) {
+    if (it.role == CONSTRAINT) continue;
+    errors.segment(off, it.dim) = it.error;
+    off += it.dim;
+  }
+  out.solved = true;
+  out.code = 0;
+  out.t_extract = now() - t3;
+  return out;
+}
+
+}  // namespace qposc
