@@ -40,7 +40,13 @@ _JOINTS = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2, "JointModelP
            "JointModelPZ": 5, "JointModelFreeFlyer": 6, "JointModelRevoluteUnaligned": 7,
            "JointModelPrismaticUnaligned": 8, "JointModelRUBX": 9, "JointModelRUBY": 10, "JointModelRUBZ": 11}
 
-FRAME, POSTURE, COM, FORCE_REF, TORQUE_LIMIT, JPOS_LIMIT, JVEL_LIMIT, CONE, MOTION = range(9)
+#: the task, constraint and contact classes (exact types) the compiled tick implements; the rows of
+#: a contact (friction pyramid, normal and CoP bounds, rigid motion) come with it
+SUPPORTED = ("FrameTask", "PositionTask", "OrientationTask", "PostureTask", "CoMTask", "MomentumTask",
+             "ContactForceTask", "TorqueLimit", "JointPositionLimit", "JointVelocityLimit", "PointContact",
+             "SurfaceContact")
+
+FRAME, POSTURE, COM, FORCE_REF, TORQUE_LIMIT, JPOS_LIMIT, JVEL_LIMIT, CONE, MOTION, MOMENTUM = range(10)
 SOFT, HARD, CONSTRAINT = range(3)
 
 
@@ -144,6 +150,8 @@ class CompiledStack:
             tk.set_com(i, obj.c_ref, obj.v_ref, obj.a_ref)
         elif kind == FORCE_REF:
             tk.set_force_ref(i, obj.b)
+        elif kind == MOMENTUM:
+            tk.set_momentum(i, obj.h_ref, obj.dh_ref, obj.kd)
 
     def push_frame_position(self, obj) -> None:
         i, _ = self.index[id(obj)]
@@ -185,6 +193,7 @@ def compile_stack(ctrl) -> tuple[CompiledStack | None, str]:
     from tasks.force import ContactForceTask
     from tasks.frame import FrameTask, OrientationTask, PositionTask
     from tasks.limits import JointPositionLimit, JointVelocityLimit, TorqueLimit
+    from tasks.momentum import MomentumTask
     from tasks.posture import PostureTask
 
     from .solvers import ProxQPSolver
@@ -225,6 +234,9 @@ def compile_stack(ctrl) -> tuple[CompiledStack | None, str]:
             kind = COM
             it.axes, it.kp, it.kd = list(obj.axes), obj.kp, obj.kd
             it.c_ref, it.cv_ref, it.ca_ref = obj.c_ref, obj.v_ref, obj.a_ref
+        elif t is MomentumTask:
+            kind = MOMENTUM
+            it.r0, it.kd, it.h_ref, it.dh_ref = obj.rows.start, obj.kd, obj.h_ref, obj.dh_ref
         elif t is ContactForceTask:
             kind = FORCE_REF
             it.contact, it.scale, it.b_const = cidx[id(obj.contact)], obj.scale, obj.b

@@ -41,6 +41,8 @@ class MomentumTask(Task):
         """Momentum reference (``dim``) and its rate (default zero)."""
         self.h_ref = check_vector(f"{self.name} reference", h, self.dim)
         self.dh_ref = np.zeros(self.dim) if dh is None else check_vector(f"{self.name} reference rate", dh, self.dim)
+        if self._core is not None:
+            self._core.push(self)
 
     def bind(self, robot, dt: float) -> None:
         self.robot = robot

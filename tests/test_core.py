@@ -64,7 +64,7 @@ def test_kinematics_match_pinocchio(name):
 
 # ----------------------------------------------------------------------------- whole stacks
 # every scenario whose stack is made of supported items (the others run the Python path)
-COMPILED = ["s1", "s2", "s3", "panda-reach", "talos-stand", "g1-stand", "go2-stand", "go2-lift-leg"]
+COMPILED = ["s1", "s2", "s3", "panda-reach", "hold", "talos-stand", "g1-stand", "g1-push", "go2-stand", "go2-lift-leg"]
 
 
 def _replay_both(name, duration, overrides=None):

@@ -64,7 +64,10 @@ PYBIND11_MODULE(_core, m) {
       .def("com", &Kinematics::com)
       .def("com_velocity", &Kinematics::com_velocity)
       .def("com_jacobian", [](const Kinematics& k) { return MatrixXd(k.com_jacobian()); })
-      .def("com_drift", &Kinematics::com_drift);
+      .def("com_drift", &Kinematics::com_drift)
+      .def("centroidal_matrix", &Kinematics::centroidal_matrix)
+      .def("centroidal_momentum", &Kinematics::centroidal_momentum)
+      .def("centroidal_drift", &Kinematics::centroidal_drift);
 
   py::class_<ContactSpec>(m, "ContactSpec")
       .def(py::init<>())
@@ -101,6 +104,8 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("cv_ref", &Item::cv_ref)
       .def_readwrite("ca_ref", &Item::ca_ref)
       .def_readwrite("q_ref", &Item::q_ref)
+      .def_readwrite("h_ref", &Item::h_ref)
+      .def_readwrite("dh_ref", &Item::dh_ref)
       .def_readwrite("b_const", &Item::b_const)
       .def_readwrite("scale", &Item::scale)
       .def_readwrite("lim_a", &Item::lim_a)
@@ -234,6 +239,15 @@ PYBIND11_MODULE(_core, m) {
              it.c_ref = c;
              it.cv_ref = v;
              it.ca_ref = a;
+           })
+      .def("set_momentum",
+           [](Tick& tk, int i, const RefV& h, const RefV& dh, const RefV& kd) {
+             Item& it = tk.item(i);
+             if (h.size() != it.dim || dh.size() != it.dim || kd.size() != it.dim)
+               throw std::invalid_argument("qposc core: momentum reference size");
+             it.h_ref = h;
+             it.dh_ref = dh;
+             it.kd = kd;
            })
       .def("set_force_ref", [](Tick& tk, int i, const RefV& b) { tk.item(i).b_const = b; })
       .def("set_ramp",

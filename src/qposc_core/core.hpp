@@ -68,6 +68,9 @@ class Kinematics {
   const Vector3d& com_velocity() const;
   const Matrix3Xd& com_jacobian() const;
   Vector3d com_drift();  // centre-of-mass acceleration at q̈ = 0 (once per tick)
+  const MatrixXd& centroidal_matrix() const;  // A_G (6 × nv): h_G = A_G v = [m ċ; k_G]
+  const Vector6d& centroidal_momentum() const;
+  const Vector6d& centroidal_drift();  // Ȧ_G v (once per tick)
   static Vector3d log3(const Matrix3d& R);
 
  private:
@@ -76,7 +79,7 @@ class Kinematics {
 };
 
 // item kinds (osc/core.py builds them from the Python tasks)
-enum Kind { FRAME = 0, POSTURE, COM, FORCE_REF, TORQUE_LIMIT, JPOS_LIMIT, JVEL_LIMIT, CONE, MOTION };
+enum Kind { FRAME = 0, POSTURE, COM, FORCE_REF, TORQUE_LIMIT, JPOS_LIMIT, JVEL_LIMIT, CONE, MOTION, MOMENTUM };
 enum Role { SOFT = 0, HARD, CONSTRAINT };
 
 struct ContactSpec {
@@ -109,6 +112,7 @@ struct Item {
   Matrix3d R_ref = Matrix3d::Identity();
   Vector3d c_ref = Vector3d::Zero(), cv_ref = Vector3d::Zero(), ca_ref = Vector3d::Zero();
   VectorXd q_ref;
+  VectorXd h_ref, dh_ref;  // MOMENTUM (rows r0 … r0 + dim of [linear; angular])
   VectorXd b_const;  // FORCE_REF: scale ∘ λ_ref
   VectorXd scale;    // FORCE_REF
   VectorXd lim_a, lim_b;  // limits: bounds (torque ±τ_max, q_min/q_max, v_max)

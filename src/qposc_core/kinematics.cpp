@@ -2,6 +2,7 @@
 #include "core.hpp"
 
 #include <pinocchio/algorithm/center-of-mass.hpp>
+#include <pinocchio/algorithm/centroidal.hpp>
 #include <pinocchio/algorithm/compute-all-terms.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/model.hpp>
@@ -24,6 +25,9 @@ struct Kinematics::Impl {
   Vector3d com, vcom, acom;
   Matrix3Xd Jcom;
   bool com_drift_done = false;
+  MatrixXd Ag;
+  Vector6d hg, dhg;
+  bool dhg_done = false;
   pin::Data::Matrix6x J6;
 };
 
@@ -90,6 +94,21 @@ void Kinematics::compute(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<c
   k.vcom = k.data.vcom[0];
   k.Jcom = k.data.Jcom;
   k.com_drift_done = false;
+  k.Ag = k.data.Ag;
+  k.hg = k.data.hg.toVector();
+  k.dhg_done = false;
+}
+
+const MatrixXd& Kinematics::centroidal_matrix() const { return impl_->Ag; }
+const Vector6d& Kinematics::centroidal_momentum() const { return impl_->hg; }
+
+const Vector6d& Kinematics::centroidal_drift() {
+  Impl& k = *impl_;
+  if (!k.dhg_done) {  // as RobotData.centroidal_drift: from this tick's zero-q̈ accelerations
+    k.dhg = pin::computeCentroidalMomentumTimeVariation(k.model, k.data).toVector();
+    k.dhg_done = true;
+  }
+  return k.dhg;
 }
 
 const MatrixXd& Kinematics::M() const { return impl_->M; }

@@ -169,6 +169,12 @@ void Tick::compute_item(Item& it, double t, const Eigen::Ref<const VectorXd>& q,
       }
       break;
     }
+    case MOMENTUM: {  // tasks/momentum.py
+      it.error = it.h_ref - k.centroidal_momentum().segment(it.r0, it.dim);
+      it.A = k.centroidal_matrix().middleRows(it.r0, it.dim);
+      it.b = it.dh_ref + it.kd.cwiseProduct(it.error) - k.centroidal_drift().segment(it.r0, it.dim);
+      break;
+    }
     case FORCE_REF:  // tasks/force.py ContactForceTask: constant rows, b = scale ∘ λ_ref
       it.b = it.b_const;
       it.error.setZero();
