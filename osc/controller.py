@@ -365,11 +365,19 @@ class Controller:
         """
         t0 = _perf()
         core = self._core
-        if core is not None and (sensors is None or "ft_force" not in sensors):
+        if core is not None:
             out = self._compiled_step(core, q, v, sensors, t, t0)
             if out is not None:
                 return out
             core.sync_to_python()  # the Python path runs this tick (checks, failure policy)
+            try:
+                return self._python_step(q, v, sensors, t, t0)
+            finally:
+                core.sync_from_python(self._rd)
+        return self._python_step(q, v, sensors, t, t0)
+
+    def _python_step(self, q, v, sensors, t, t0):
+        """One tick through the Python path (:mod:`osc.formulation`, :mod:`osc.safety`)."""
         q, v = self._check_state(q, v)
         rd = self._rd
         rd.t = self._next_t if t is None else float(t)
@@ -448,20 +456,47 @@ class Controller:
 
     def _compiled_step(self, core, q, v, sensors, t, t0):
         """One tick through the compiled stack (:mod:`osc.core`); ``None`` if this tick must run
-        through the Python path (bad input, solver failure, residual: the Python path then checks
-        the input and applies the failure policy)."""
+        through the Python path (bad input, no or stale F/T reading, solver failure, residual: the
+        Python path then checks the input and applies the failure policy)."""
         rd = self._rd
         tt = self._next_t if t is None else float(t)
+        mode, f, m, stale = 0, None, None, rd.wrench_stale
         if sensors is not None:
-            rd.sensors = sensors
-            self._read_wrench(rd, sensors)
-        out = core.tick.step(q, v, tt)
+            if "ft_force" in sensors:
+                f = sensors["ft_force"]
+                m = sensors["ft_torque"] if "ft_torque" in sensors else _ZERO3
+                if type(f) is not np.ndarray or type(m) is not np.ndarray or f.shape != (3,) or m.shape != (3,):
+                    return None  # the Python path converts or names the bad shape
+                if not core.has_estimator:
+                    return None  # the Python path names the missing sensor
+                if math.isfinite(f @ f + m @ m):
+                    mode, stale = 1, 0
+                else:
+                    mode, stale = 3, stale + 1
+            elif "wrench" in sensors:
+                f = sensors["wrench"]
+                if type(f) is not np.ndarray or f.shape != (6,):
+                    return None
+                if math.isfinite(f @ f):
+                    mode, stale, m, f = 2, 0, f[3:], f[:3]
+                else:
+                    mode, stale = 3, stale + 1
+            elif core.needs_wrench:
+                return None  # the Python path raises: no F/T entry
+        if core.needs_wrench and stale and (rd.wrench is None or stale > self._stale_ticks):
+            return None  # the Python path holds
+        out = core.tick.step(q, v, tt, mode, f, m, self._prev_v, stale)
         if out[0] != 0.0:
             return None
         self._next_t = tt + self.dt
         rd.t = tt
         rd.q, rd.v = q, v
         self._rd_pending = (q, v)
+        if sensors is not None:
+            rd.sensors = sensors
+            if mode == 1 or mode == 2:
+                rd.wrench = out[8:14]
+            rd.wrench_stale = stale
         self._prev_v = v
         s = core.slices
         tau, qdd, lam, err = out[s[0]], out[s[1]], out[s[2]], out[s[3]]
@@ -470,7 +505,7 @@ class Controller:
         errors = {}
         for task, es in core.error_slices:
             errors[task.name] = task.error = err[es]
-        tm, ta, ts, te = out[4], out[5], out[6], out[7]
+        ta, ts, te = out[5], out[6], out[7]
         total = _perf() - t0
         # t_model: the pinocchio pass and the Python around the call (checks, unpacking)
         return tau, StepResult(tau, qdd, lam, errors, True, "PROXQP_SOLVED", int(out[1]), None,

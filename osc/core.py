@@ -43,10 +43,35 @@ _JOINTS = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2, "JointModelP
 #: the task, constraint and contact classes (exact types) the compiled tick implements; the rows of
 #: a contact (friction pyramid, normal and CoP bounds, rigid motion) come with it
 SUPPORTED = ("FrameTask", "PositionTask", "OrientationTask", "PostureTask", "CoMTask", "MomentumTask",
-             "ContactForceTask", "TorqueLimit", "JointPositionLimit", "JointVelocityLimit", "PointContact",
-             "SurfaceContact")
+             "ContactForceTask", "ForceTask", "HybridTask", "TorqueLimit", "JointPositionLimit",
+             "JointVelocityLimit", "PointContact", "SurfaceContact")
 
-FRAME, POSTURE, COM, FORCE_REF, TORQUE_LIMIT, JPOS_LIMIT, JVEL_LIMIT, CONE, MOTION, MOMENTUM = range(10)
+FRAME, POSTURE, COM, FORCE_REF, TORQUE_LIMIT, JPOS_LIMIT, JVEL_LIMIT, CONE, MOTION, MOMENTUM, FORCE, HYBRID = range(12)
+_LAWS = {"explicit": 0, "fe": 1, "fd": 2}
+_STATUS = ("contact", "searching", "no_contact")
+_STATUS_CODE = {s: k for k, s in enumerate(_STATUS)}
+
+
+def _force_law(task):
+    """The ``_core.ForceLawState`` of a :class:`~tasks.ForceTask` (parameters and state)."""
+    s = _core.ForceLawState()
+    s.law, s.d = _LAWS[task.law], task.d
+    s.f_d, s.fdot_d, s.fddot_d = task.f_d, task.fdot_d, task.fddot_d
+    s.kp, s.ki, s.damping, s.integral_limit = task.kp_f, task.ki_f, task.damping, task.integral_limit
+    s.speed_limit, s.k_speed, s.search_distance = task.speed_limit, task.k_speed, task.search_distance
+    s.contact_threshold, s.k_e, s.kpf, s.kvf = task.contact_threshold, task.k_e or 0.0, task.kpf, task.kvf
+    s.dt, s.derivative_velocity = task.dt, task.derivative == "velocity"
+    s.compensate_tangential = task.compensate_tangential
+    return s
+
+
+def _force_state(task) -> tuple:
+    """The law state of a :class:`~tasks.ForceTask` as ``Tick.set_force_state`` takes it."""
+    start, hold, fp, vp = task._search_start, task._hold, task._f_prev, task._vel_prev
+    return (float(task._integral), _STATUS_CODE[task._status], bool(task._limited), start is not None,
+            0.0 if start is None else float(start), hold is not None, np.zeros(3) if hold is None else hold,
+            fp is not None, 0.0 if fp is None else float(fp), vp is not None, 0.0 if vp is None else float(vp),
+            float(task._command), float(task._force))
 SOFT, HARD, CONSTRAINT = range(3)
 
 
@@ -119,13 +144,35 @@ class CompiledStack:
         off = 0
         for obj, it in items:
             if it.role != CONSTRAINT:
-                self.error_slices.append((obj, slice(off, off + it.dim)))
-                off += it.dim
+                k = it.err_dim if it.err_dim >= 0 else it.dim
+                self.error_slices.append((obj, slice(off, off + k)))
+                off += k
         self.n_errors = off
         na, nv, nl = self.na, self.nv, self.nlam
-        #: slices of the step output: τ, q̈, λ, task errors (after 8 status entries)
-        self.slices = (slice(8, 8 + na), slice(8 + na, 8 + na + nv), slice(8 + na + nv, 8 + na + nv + nl),
-                       slice(8 + na + nv + nl, 8 + na + nv + nl + off))
+        #: slices of the step output: τ, q̈, λ, task errors (after 8 status entries and the wrench)
+        o = 14
+        self.slices = (slice(o, o + na), slice(o + na, o + na + nv), slice(o + na + nv, o + na + nv + nl),
+                       slice(o + na + nv + nl, o + na + nv + nl + off))
+        #: the force tasks (ForceTask objects, also those inside a HybridTask) and their item index
+        self.force_tasks = []
+        #: a Python-path tick is running: the force tasks' state lives in Python meanwhile
+        self.python_tick = False
+        self.needs_wrench = False
+        for obj, it in items:
+            if it.kind in (FORCE, HYBRID):
+                self.force_tasks.append((obj if it.kind == FORCE else obj.force, index[id(obj)][0]))
+                self.needs_wrench = True
+        #: the F/T payload compensation runs in the compiled tick (the robot has a wrist sensor)
+        self.has_estimator = robot.ft_sensor_link is not None and robot.payload is not None
+        if self.has_estimator:
+            from .sensing import WrenchEstimator
+
+            est = WrenchEstimator(robot)
+            pl = robot.payload
+            self.tick.set_estimator(est.sensor_id, est.tool_id, float(pl.mass), np.asarray(pl.com, dtype=float),
+                                    np.asarray(pl.inertia, dtype=float), float(ctrl.dt))
+        if ctrl._rd.wrench is not None:
+            self.tick.set_wrench(ctrl._rd.wrench, int(ctrl._rd.wrench_stale))
         self.lam_slices = [(c, c.lam_slice) for c in self.contacts]
         self._contact_index = {id(c): j for j, (c, _) in enumerate(contacts)}
 
@@ -152,6 +199,29 @@ class CompiledStack:
             tk.set_force_ref(i, obj.b)
         elif kind == MOMENTUM:
             tk.set_momentum(i, obj.h_ref, obj.dh_ref, obj.kd)
+        elif kind == FORCE:
+            tk.set_force_reference(i, obj.f_d, obj.fdot_d, obj.fddot_d)
+            tk.set_force_state(i, *_force_state(obj))
+        elif kind == HYBRID:
+            tk.set_hybrid(i, obj._x_ref, obj._v6_ref, obj._a6_ref, obj._R_ref)
+
+    def push_force(self, task) -> None:
+        """A ForceTask's (also inside a HybridTask) reference and law state."""
+        i = task._core_i
+        self.tick.set_force_reference(i, task.f_d, task.fdot_d, task.fddot_d)
+        self.tick.set_force_state(i, *_force_state(task))
+
+    def pull_force(self, task) -> None:
+        """Copy the law state the compiled stack holds into the Python ForceTask."""
+        if self.python_tick:
+            return
+        (task._integral, status, task._limited, has_start, start, has_hold, hold, has_fp, fp, has_vp, vp,
+         task._command, task._force) = self.tick.get_force_state(task._core_i)
+        task._status = _STATUS[status]
+        task._search_start = start if has_start else None
+        task._hold = np.array(hold) if has_hold else None
+        task._f_prev = fp if has_fp else None
+        task._vel_prev = vp if has_vp else None
 
     def push_frame_position(self, obj) -> None:
         i, _ = self.index[id(obj)]
@@ -166,16 +236,34 @@ class CompiledStack:
         self.tick.reset_motion_ref(self._contact_index[id(contact)])
 
     def sync_to_python(self) -> None:
-        """Hand the state the compiled stack keeps (held contact placements) to the Python tasks,
-        before a tick runs through the Python path."""
+        """Hand the state the compiled stack keeps (held contact placements, force-law state) to the
+        Python tasks, before a tick runs through the Python path (:meth:`sync_from_python` after)."""
         import pinocchio as pin
 
+        for task, _ in self.force_tasks:
+            self.pull_force(task)
+        self.python_tick = True
         for j, c in enumerate(self.contacts):
             motion = getattr(c, "_motion", None)
             if motion is None:
                 continue
             ref = self.tick.motion_ref(j)
             motion._ref = None if ref is None else pin.SE3(ref[0], ref[1])
+
+    def sync_from_python(self, rd) -> None:
+        """After a Python-path tick: its force-law state, held placements and wrench back to the
+        compiled stack."""
+        self.python_tick = False
+        for task, _ in self.force_tasks:
+            self.push_force(task)
+        for j, c in enumerate(self.contacts):
+            motion = getattr(c, "_motion", None)
+            if motion is not None and motion._ref is None:
+                self.tick.reset_motion_ref(j)
+            elif motion is not None:
+                self.tick.set_motion_ref(j, np.array(motion._ref.rotation), np.array(motion._ref.translation))
+        if rd.wrench is not None:
+            self.tick.set_wrench(rd.wrench, int(rd.wrench_stale))
 
     def detach(self) -> None:
         """Stop receiving parameter pushes (the controller was rebuilt)."""
@@ -190,7 +278,8 @@ def compile_stack(ctrl) -> tuple[CompiledStack | None, str]:
         return None, why
     from tasks.com import CoMTask
     from tasks.contact import PointContact, SurfaceContact, _ContactMotion, _ContactRows
-    from tasks.force import ContactForceTask
+    from tasks.force import ContactForceTask, ForceTask
+    from tasks.hybrid import HybridTask
     from tasks.frame import FrameTask, OrientationTask, PositionTask
     from tasks.limits import JointPositionLimit, JointVelocityLimit, TorqueLimit
     from tasks.momentum import MomentumTask
@@ -206,8 +295,10 @@ def compile_stack(ctrl) -> tuple[CompiledStack | None, str]:
     if form.nu not in (0, 6):
         return None, f"{form.nu} unactuated rows"
     contacts = []
+    owned = {id(t.contact) for t in form.soft + form.hard if type(t) is ForceTask}
+    owned |= {id(t.force.contact) for t in form.soft + form.hard if type(t) is HybridTask}
     for c in ctrl.contacts:
-        if type(c) not in (PointContact, SurfaceContact) or c.pinned:
+        if type(c) not in (PointContact, SurfaceContact) or (c.pinned and id(c) not in owned):
             return None, f"contact {c.name!r} ({type(c).__name__}{', pinned' if c.pinned else ''}) is not supported"
         s = _core.ContactSpec()
         s.fid, s.dim, s.lam0, s.radius = c.frame_id, c.dim, c.lam_slice.start, c.radius
@@ -237,6 +328,18 @@ def compile_stack(ctrl) -> tuple[CompiledStack | None, str]:
         elif t is MomentumTask:
             kind = MOMENTUM
             it.r0, it.kd, it.h_ref, it.dh_ref = obj.rows.start, obj.kd, obj.h_ref, obj.dh_ref
+        elif t is ForceTask:
+            kind = FORCE
+            it.fid, it.contact, it.B, it.err_dim = obj.frame_id, cidx[id(obj.contact)], obj.lam_blocks[0][1], 1
+            it.fl = _force_law(obj)
+        elif t is HybridTask:
+            kind = HYBRID
+            it.fid, it.contact = obj.frame_id, cidx[id(obj.force.contact)]
+            it.B, it.err_dim, it.n_motion = obj.lam_blocks[0][1], obj.n_motion + 1, obj.n_motion
+            it.P, it.kp_m, it.kd6 = obj._P, obj._kp_m, obj._kd6
+            it.v6_ref, it.a6_ref, it.p_ref, it.R_ref = obj._v6_ref, obj._a6_ref, obj._x_ref, obj._R_ref
+            it.hold_orientation = obj.hold_orientation
+            it.fl = _force_law(obj.force)
         elif t is ContactForceTask:
             kind = FORCE_REF
             it.contact, it.scale, it.b_const = cidx[id(obj.contact)], obj.scale, obj.b
@@ -284,4 +387,8 @@ def compile_stack(ctrl) -> tuple[CompiledStack | None, str]:
         obj._core = stack
     for obj, (i, _) in ((o, index[id(o)]) for o, _ in items):
         obj._core_i = i
+    for task, i in stack.force_tasks:  # a HybridTask's inner ForceTask talks to the hybrid item
+        task._core, task._core_i = stack, i
+        stack._objects.append(task)
+        stack.tick.set_force_state(i, *_force_state(task))
     return stack, ""

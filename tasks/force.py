@@ -112,6 +112,25 @@ class ForceTask(Task):
             if not math.isfinite(float(val)):
                 raise ValueError(f"{self.name}: {label} must be finite, got {val!r}")
         self.f_d, self.fdot_d, self.fddot_d = float(f_d), float(fdot), float(fddot)
+        if self._core is not None:
+            self._core.tick.set_force_reference(self._core_i, self.f_d, self.fdot_d, self.fddot_d)
+
+    # the law's state: held by the compiled stack (osc.core) while one runs the ticks, read from it here
+    def _state(self, name: str):
+        core = self._core
+        if core is not None:
+            core.pull_force(self)
+        return getattr(self, name)
+
+    status = property(lambda self: self._state("_status"),
+                      lambda self, v: setattr(self, "_status", v),
+                      doc='"contact", "searching" (explicit law, no force felt yet) or "no_contact" (the search stopped)')
+    integral = property(lambda self: self._state("_integral"), lambda self, v: setattr(self, "_integral", v),
+                        doc="∫(f_d − f) dt of the explicit law [N·s] (anti-windup clamped)")
+    command = property(lambda self: self._state("_command"), lambda self, v: setattr(self, "_command", v),
+                       doc="force fed forward as λ at the last tick [N]")
+    force = property(lambda self: self._state("_force"), lambda self, v: setattr(self, "_force", v),
+                     doc="measured force along d at the last tick [N]")
 
     def reset(self) -> None:
         """Clear the integrator and the contact-search state."""
@@ -124,6 +143,8 @@ class ForceTask(Task):
         self._vel_prev: float | None = None
         self.command = 0.0
         self.force = 0.0
+        if self._core is not None:
+            self._core.push_force(self)
 
     def bind(self, robot, dt: float) -> None:
         self.frame_id = robot.frame_id(self.frame)

@@ -79,10 +79,14 @@ class HybridTask(Task):
         if hasattr(self, "_v6_ref"):
             self._v6_ref[:3] = self._v_ref
             self._a6_ref[:3] = self._a_ref
+        if self._core is not None:
+            self._core.push(self)
 
     def set_orientation_reference(self, rotation) -> None:
         """Orientation held by the task: a 3×3 rotation matrix or a unit ``pinocchio.Quaternion`` (world)."""
         self._R_ref = check_rotation(f"{self.name} orientation reference", rotation)
+        if self._core is not None:
+            self._core.push(self)
 
     def set_force_reference(self, f_d: float, fdot: float = 0.0, fddot: float = 0.0) -> None:
         self.force.set_force_reference(f_d, fdot, fddot)

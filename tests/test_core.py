@@ -64,7 +64,9 @@ def test_kinematics_match_pinocchio(name):
 
 # ----------------------------------------------------------------------------- whole stacks
 # every scenario whose stack is made of supported items (the others run the Python path)
-COMPILED = ["s1", "s2", "s3", "panda-reach", "hold", "talos-stand", "g1-stand", "g1-push", "go2-stand", "go2-lift-leg"]
+COMPILED = ["s1", "s2", "s3", "panda-reach", "hold", "talos-stand", "g1-stand", "g1-push", "go2-stand", "go2-lift-leg",
+            "panda-wipe", "panda-force-pi", "panda-push-free", "slider-force", "g1-wall-push", "fault-sensor",
+            "fault-contact-loss", "fault-delay", "fault-push", "fault-stiff", "fault-mass"]
 
 
 def _replay_both(name, duration, overrides=None):
@@ -112,8 +114,8 @@ def test_contact_switching_reaches_the_compiled_stack():
 
 def test_unsupported_stacks_run_the_python_path():
     panda = robots.load("panda")
-    hybrid = osc.Controller(panda, [tasks.HybridTask("panda_hand_tcp"), tasks.PostureTask()])
-    assert not hybrid.compiled and "HybridTask" in hybrid.core_status
+    imp = osc.Controller(panda, [tasks.ImpedanceTask("panda_hand_tcp", 500.0), tasks.PostureTask()])
+    assert not imp.compiled and "ImpedanceTask" in imp.core_status
     full = osc.Controller(panda, [tasks.FrameTask("panda_hand_tcp"), tasks.PostureTask()], formulation="full")
     assert not full.compiled and "full" in full.core_status
     other = osc.Controller(panda, [tasks.FrameTask("panda_hand_tcp"), tasks.PostureTask()], solver="daqp")

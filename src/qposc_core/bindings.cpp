@@ -84,6 +84,28 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("f_min", &ContactSpec::f_min)
       .def_readwrite("f_max", &ContactSpec::f_max);
 
+  py::class_<ForceLawState>(m, "ForceLawState")
+      .def(py::init<>())
+      .def_readwrite("law", &ForceLawState::law)
+      .def_readwrite("d", &ForceLawState::d)
+      .def_readwrite("f_d", &ForceLawState::f_d)
+      .def_readwrite("fdot_d", &ForceLawState::fdot_d)
+      .def_readwrite("fddot_d", &ForceLawState::fddot_d)
+      .def_readwrite("kp", &ForceLawState::kp)
+      .def_readwrite("ki", &ForceLawState::ki)
+      .def_readwrite("damping", &ForceLawState::damping)
+      .def_readwrite("integral_limit", &ForceLawState::integral_limit)
+      .def_readwrite("speed_limit", &ForceLawState::speed_limit)
+      .def_readwrite("k_speed", &ForceLawState::k_speed)
+      .def_readwrite("search_distance", &ForceLawState::search_distance)
+      .def_readwrite("contact_threshold", &ForceLawState::contact_threshold)
+      .def_readwrite("k_e", &ForceLawState::k_e)
+      .def_readwrite("kpf", &ForceLawState::kpf)
+      .def_readwrite("kvf", &ForceLawState::kvf)
+      .def_readwrite("dt", &ForceLawState::dt)
+      .def_readwrite("derivative_velocity", &ForceLawState::derivative_velocity)
+      .def_readwrite("compensate_tangential", &ForceLawState::compensate_tangential);
+
   py::class_<Item>(m, "Item")
       .def(py::init<>())
       .def_readwrite("kind", &Item::kind)
@@ -113,7 +135,17 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("horizon", &Item::horizon)
       .def_readwrite("G", &Item::G)
       .def_readwrite("normal_row", &Item::normal_row)
-      .def_readwrite("has_ref", &Item::has_ref);
+      .def_readwrite("has_ref", &Item::has_ref)
+      .def_readwrite("fl", &Item::fl)
+      .def_readwrite("B", &Item::B)
+      .def_readwrite("err_dim", &Item::err_dim)
+      .def_readwrite("n_motion", &Item::n_motion)
+      .def_readwrite("P", &Item::P)
+      .def_readwrite("kp_m", &Item::kp_m)
+      .def_readwrite("kd6", &Item::kd6)
+      .def_readwrite("v6_ref", &Item::v6_ref)
+      .def_readwrite("a6_ref", &Item::a6_ref)
+      .def_readwrite("hold_orientation", &Item::hold_orientation);
 
   py::class_<SolverSettings>(m, "SolverSettings")
       .def(py::init<>())
@@ -129,21 +161,38 @@ PYBIND11_MODULE(_core, m) {
       .def(py::init<std::shared_ptr<Kinematics>, int, std::vector<ContactSpec>, std::vector<Item>, int, int, double,
                     const VectorXd&, double, const SolverSettings&>())
       // one fresh array: [code, iterations, residual, clipped, t_model, t_assembly, t_solve, t_extract,
-      // tau (na), qdd (nv), lam (nlam), errors]; code 0 = solved and accepted, else see osc/core.py
+      // wrench (6), tau (na), qdd (nv), lam (nlam), errors]; code 0 = solved and accepted, else see core.hpp.
+      // Sensor: mode 0 none; 1 raw F/T (force, torque, prev_v or None); 2 wrench given (force = f,
+      // torque = m of it); 3 no new reading (stale ticks)
       .def("step",
            [](Tick& tk, const py::array_t<double, py::array::c_style | py::array::forcecast>& q,
-              const py::array_t<double, py::array::c_style | py::array::forcecast>& v, double t) {
+              const py::array_t<double, py::array::c_style | py::array::forcecast>& v, double t, int mode,
+              const py::object& force, const py::object& torque, const py::object& prev_v, int stale) {
              const int na = tk.na(), nv = tk.nv(), nlam = tk.nlam(), nerr = tk.n_errors();
-             py::array_t<double> out(static_cast<py::ssize_t>(8 + na + nv + nlam + nerr));
+             py::array_t<double> out(static_cast<py::ssize_t>(14 + na + nv + nlam + nerr));
              double* o = out.mutable_data();
              if (q.ndim() != 1 || v.ndim() != 1 || q.shape(0) != tk.nq() || v.shape(0) != nv) {
                o[0] = -10.0;
                return out;
              }
              Eigen::Map<const VectorXd> mq(q.data(), tk.nq()), mv(v.data(), nv);
-             Eigen::Map<VectorXd> mtau(o + 8, na), mqdd(o + 8 + na, nv), mlam(o + 8 + na + nv, nlam),
-                 merr(o + 8 + na + nv + nlam, nerr);
-             TickOutput r = tk.step(mq, mv, t, mtau, mqdd, mlam, merr);
+             double* p = o + 14;
+             Eigen::Map<VectorXd> mtau(p, na), mqdd(p + na, nv), mlam(p + na + nv, nlam), merr(p + na + nv + nlam, nerr);
+             SensorInput in;
+             VectorXd pv;
+             in.mode = mode;
+             in.stale = stale;
+             if (mode == 1 || mode == 2) {
+               const Vector3d f = force.cast<Vector3d>(), m = torque.cast<Vector3d>();
+               in.force = f;
+               in.torque = m;
+               in.wrench << f, m;
+               if (mode == 1 && !prev_v.is_none()) {
+                 pv = prev_v.cast<VectorXd>();
+                 if (pv.size() == nv) in.prev_v = &pv;
+               }
+             }
+             TickOutput r = tk.step(mq, mv, t, mtau, mqdd, mlam, merr, mode ? &in : nullptr);
              o[0] = r.code;
              o[1] = r.iterations;
              o[2] = r.residual;
@@ -152,7 +201,63 @@ PYBIND11_MODULE(_core, m) {
              o[5] = r.t_assembly;
              o[6] = r.t_solve;
              o[7] = r.t_extract;
+             Eigen::Map<Vector6d>(o + 8) = tk.wrench();
              return out;
+           },
+           py::arg("q"), py::arg("v"), py::arg("t"), py::arg("mode") = 0, py::arg("force") = py::none(),
+           py::arg("torque") = py::none(), py::arg("prev_v") = py::none(), py::arg("stale") = 0)
+      .def("set_estimator",
+           [](Tick& tk, int sensor_fid, int tool_fid, double mass, const Vector3d& com, const Matrix3d& inertia,
+              double dt) {
+             Estimator& e = tk.estimator;
+             e.on = true;
+             e.sensor_fid = sensor_fid;
+             e.tool_fid = tool_fid;
+             e.mass = mass;
+             e.com = com;
+             e.inertia = inertia;
+             e.dt = dt;
+           })
+      .def("set_wrench", [](Tick& tk, const Vector6d& w, int stale) { tk.set_wrench(w, stale); })
+      .def("get_force_state",
+           [](Tick& tk, int i) {
+             const ForceLawState& s = tk.item(i).fl;
+             return py::make_tuple(s.integral, s.status, s.limited, s.has_search_start, s.search_start, s.has_hold,
+                                   s.hold, s.has_f_prev, s.f_prev, s.has_vel_prev, s.vel_prev, s.command, s.force);
+           })
+      .def("set_force_state",
+           [](Tick& tk, int i, double integral, int status, bool limited, bool has_search_start, double search_start,
+              bool has_hold, const Vector3d& hold, bool has_f_prev, double f_prev, bool has_vel_prev, double vel_prev,
+              double command, double force) {
+             ForceLawState& s = tk.item(i).fl;
+             s.integral = integral;
+             s.status = status;
+             s.limited = limited;
+             s.has_search_start = has_search_start;
+             s.search_start = search_start;
+             s.has_hold = has_hold;
+             s.hold = hold;
+             s.has_f_prev = has_f_prev;
+             s.f_prev = f_prev;
+             s.has_vel_prev = has_vel_prev;
+             s.vel_prev = vel_prev;
+             s.command = command;
+             s.force = force;
+           })
+      .def("set_force_reference",
+           [](Tick& tk, int i, double f_d, double fdot, double fddot) {
+             ForceLawState& s = tk.item(i).fl;
+             s.f_d = f_d;
+             s.fdot_d = fdot;
+             s.fddot_d = fddot;
+           })
+      .def("set_hybrid",
+           [](Tick& tk, int i, const Vector3d& x, const Vector6d& v6, const Vector6d& a6, const Matrix3d& R) {
+             Item& it = tk.item(i);
+             it.p_ref = x;
+             it.v6_ref = v6;
+             it.a6_ref = a6;
+             it.R_ref = R;
            })
       .def("last_status", [](const Tick& tk) { return tk.last_status(); })
       // fast reference setters (return False, changing nothing, if a value is not finite / outside the
@@ -257,6 +362,15 @@ PYBIND11_MODULE(_core, m) {
              c.a0 = a0;
              c.slope = slope;
              c.ramp_force = ramp_force;
+           })
+      .def("set_motion_ref",
+           [](Tick& tk, int j, const Matrix3d& R, const Vector3d& p) {
+             const int i = tk.contact_motion_item(j);
+             if (i < 0) return;
+             Item& it = tk.item(i);
+             it.R_ref = R;
+             it.p_ref = p;
+             it.has_ref = true;
            })
       .def("reset_motion_ref",
            [](Tick& tk, int j) {

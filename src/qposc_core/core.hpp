@@ -72,6 +72,11 @@ class Kinematics {
   const Vector6d& centroidal_momentum() const;
   const Vector6d& centroidal_drift();  // Ȧ_G v (once per tick)
   static Vector3d log3(const Matrix3d& R);
+  // the wrench the robot applies to the environment, world axes at the tool frame origin, from a
+  // wrist F/T reading in the sensor frame with the payload beyond it compensated (osc/sensing.py)
+  Vector6d payload_compensated_wrench(int sensor_fid, int tool_fid, double mass, const Vector3d& com,
+                                      const Matrix3d& inertia, const Vector3d& force, const Vector3d& torque,
+                                      const VectorXd* qdd_est);
 
  private:
   struct Impl;
@@ -79,7 +84,32 @@ class Kinematics {
 };
 
 // item kinds (osc/core.py builds them from the Python tasks)
-enum Kind { FRAME = 0, POSTURE, COM, FORCE_REF, TORQUE_LIMIT, JPOS_LIMIT, JVEL_LIMIT, CONE, MOTION, MOMENTUM };
+enum Kind { FRAME = 0, POSTURE, COM, FORCE_REF, TORQUE_LIMIT, JPOS_LIMIT, JVEL_LIMIT, CONE, MOTION, MOMENTUM, FORCE, HYBRID };
+enum ForceLaw { EXPLICIT = 0, LAW_FE, LAW_FD };
+enum ForceStatus { CONTACT = 0, SEARCHING, NO_CONTACT };
+
+// tasks/force.py ForceTask: parameters and the state of its law (integrator, contact search)
+struct ForceLawState {
+  int law = EXPLICIT;
+  Vector3d d = -Vector3d::UnitZ();
+  double f_d = 0, fdot_d = 0, fddot_d = 0;
+  double kp = 0, ki = 0, damping = 0, integral_limit = 0, speed_limit = 0, k_speed = 0, search_distance = 0,
+         contact_threshold = 0, k_e = 0, kpf = 0, kvf = 0, dt = 1e-3;
+  bool derivative_velocity = true, compensate_tangential = true;
+  // state
+  double integral = 0;
+  int status = CONTACT;
+  bool limited = false;
+  bool has_search_start = false;
+  double search_start = 0;
+  bool has_hold = false;
+  Vector3d hold = Vector3d::Zero();
+  bool has_f_prev = false;
+  double f_prev = 0;
+  bool has_vel_prev = false;
+  double vel_prev = 0;
+  double command = 0, force = 0;
+};
 enum Role { SOFT = 0, HARD, CONSTRAINT };
 
 struct ContactSpec {
@@ -113,6 +143,16 @@ struct Item {
   Vector3d c_ref = Vector3d::Zero(), cv_ref = Vector3d::Zero(), ca_ref = Vector3d::Zero();
   VectorXd q_ref;
   VectorXd h_ref, dh_ref;  // MOMENTUM (rows r0 … r0 + dim of [linear; angular])
+  // FORCE / HYBRID: the law, rows on the pinned contact's λ (B, dim × 3), error size
+  ForceLawState fl;
+  MatrixXd B;
+  int err_dim = -1;  // −1: dim
+  // HYBRID: motion rows P (n_motion × 6) on [linear; angular], gains, references
+  int n_motion = 0;
+  MatrixXd P;
+  VectorXd kp_m;
+  Vector6d kd6 = Vector6d::Zero(), v6_ref = Vector6d::Zero(), a6_ref = Vector6d::Zero();
+  bool hold_orientation = false;
   VectorXd b_const;  // FORCE_REF: scale ∘ λ_ref
   VectorXd scale;    // FORCE_REF
   VectorXd lim_a, lim_b;  // limits: bounds (torque ±τ_max, q_min/q_max, v_max)
@@ -137,7 +177,7 @@ struct SolverSettings {
 
 struct TickOutput {
   // 0: solved and accepted; 1: solver failed; 2: solution not finite; 3: residual too large;
-  // 4: torque not finite; 5: state not finite
+  // 4: torque not finite; 5: state not finite; 6: a force task has no wrench reading yet
   int code = 1;
   bool solved = false;
   std::string status;
@@ -145,6 +185,23 @@ struct TickOutput {
   double residual = 0.0;
   bool clipped = false;
   double t_model = 0.0, t_assembly = 0.0, t_solve = 0.0, t_extract = 0.0;
+};
+
+// what the F/T sensor gave this tick (osc/controller.py _read_wrench)
+struct SensorInput {
+  int mode = 0;  // 0: no reading; 1: raw F/T (payload compensated here); 2: wrench given; 3: stale (keep last)
+  Vector3d force = Vector3d::Zero(), torque = Vector3d::Zero();
+  const VectorXd* prev_v = nullptr;  // for q̈ ≈ (v − v_prev)/dt in the compensation
+  Vector6d wrench = Vector6d::Zero();
+  int stale = 0;
+};
+
+struct Estimator {
+  bool on = false;
+  int sensor_fid = -1, tool_fid = -1;
+  double mass = 0.0, dt = 1e-3;
+  Vector3d com = Vector3d::Zero();
+  Matrix3d inertia = Matrix3d::Zero();
 };
 
 class Tick {
@@ -156,7 +213,8 @@ class Tick {
   // the whole tick; fills tau, qdd, lam, errors (concatenated in item order, tasks only)
   TickOutput step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v, double t,
                   Eigen::Ref<VectorXd> tau, Eigen::Ref<VectorXd> qdd, Eigen::Ref<VectorXd> lam,
-                  Eigen::Ref<VectorXd> errors);
+                  Eigen::Ref<VectorXd> errors, const SensorInput* sensor = nullptr);
+  Estimator estimator;
   // parameters (set by the Python tasks when they change)
   Item& item(int i);
   ContactSpec& contact(int j);
@@ -180,11 +238,24 @@ class Tick {
   const std::string& last_status() const { return last_status_; }
   int cold_retries() const { return cold_retries_; }
   void reset_solver();
+  // the measured wrench for the force laws: [f; m] robot on environment, world axes at the tool
+  // frame origin, and how many ticks it is old (0: fresh)
+  void set_wrench(const Vector6d& w, int stale) {
+    wrench_ = w;
+    has_wrench_ = true;
+    wrench_stale_ = stale;
+  }
+  void set_wrench_stale(int stale) { wrench_stale_ = stale; }
+  const Vector6d& wrench() const { return wrench_; }
+  bool has_wrench() const { return has_wrench_; }
+  Kinematics& kinematics() { return *kin_; }
   // τ = M_a q̈ + h_a − J_aᵀ λ at the last tick's state, for a solution found elsewhere
   VectorXd torque(const Eigen::Ref<const VectorXd>& x) const;
 
  private:
   void compute_item(Item& it, double t, const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v);
+  void force_rows(Item& it, int row0, const Matrix6Xd& J6, const Vector6d& twist, const Vector3d& x,
+                  const Vector6d& drift);
   void assemble(double t, const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v);
   std::shared_ptr<Kinematics> kin_;
   int nv_, na_, nu_, nlam_, n_, m_eq_, m_in_;
@@ -202,6 +273,10 @@ class Tick {
   std::unique_ptr<Solver> solver_;
   int cold_retries_ = 0;
   int n_errors_ = 0;
+  Vector6d wrench_ = Vector6d::Zero();
+  bool has_wrench_ = false;
+  int wrench_stale_ = 0;
+  bool needs_wrench_ = false;
   std::string last_status_;
 };
 

@@ -149,4 +149,27 @@ Vector3d Kinematics::com_drift() {
 
 Vector3d Kinematics::log3(const Matrix3d& R) { return pin::log3(R); }
 
+Vector6d Kinematics::payload_compensated_wrench(int sensor_fid, int tool_fid, double mass, const Vector3d& com,
+                                                const Matrix3d& inertia, const Vector3d& force,
+                                                const Vector3d& torque, const VectorXd* qdd_est) {
+  Impl& k = *impl_;
+  const auto sid = static_cast<pin::FrameIndex>(sensor_fid);
+  const pin::SE3 oMs = pin::updateFramePlacement(k.model, k.data, sid);
+  pin::Force w(force, torque);
+  if (mass > 0.0) {  // w_s = F_sensor − Y (a − a_g) − v ×* (Y v), sensor frame
+    const pin::Inertia Y(mass, com, pin::Symmetric3(inertia));
+    const pin::Motion vs = pin::getFrameVelocity(k.model, k.data, sid, pin::LOCAL);
+    pin::Motion as = pin::getFrameAcceleration(k.model, k.data, sid, pin::LOCAL);
+    if (qdd_est != nullptr) {
+      k.J6.setZero();
+      pin::getFrameJacobian(k.model, k.data, sid, pin::LOCAL, k.J6);
+      as = as + pin::Motion(Vector6d(k.J6 * *qdd_est));
+    }
+    const pin::Motion ag(Vector3d(oMs.rotation().transpose() * k.model.gravity.linear()), Vector3d::Zero());
+    w = w - Y * (as - ag) - vs.cross(Y * vs);
+  }
+  const Vector3d p = pin::updateFramePlacement(k.model, k.data, static_cast<pin::FrameIndex>(tool_fid)).translation();
+  return pin::SE3(Matrix3d::Identity(), -p).act(oMs.act(w)).toVector();
+}
+
 }  // namespace qposc

@@ -61,8 +61,14 @@ Tick::Tick(std::shared_ptr<Kinematics> kin, int na, std::vector<ContactSpec> con
     Item& it = items_[i];
     if (it.contact >= static_cast<int>(contacts_.size())) throw std::invalid_argument("qposc core: bad contact index");
     if (it.kind == MOTION) motion_of_contact_[it.contact] = static_cast<int>(i);
-    if (it.role != CONSTRAINT) n_errors_ += it.dim;
-    it.error.setZero(it.dim);
+    if (it.err_dim < 0) it.err_dim = it.dim;
+    if (it.role != CONSTRAINT) n_errors_ += it.err_dim;
+    if (it.kind == FORCE || it.kind == HYBRID) {
+      needs_wrench_ = true;
+      if (it.contact < 0 || it.B.rows() != it.dim || it.B.cols() != contacts_[it.contact].dim)
+        throw std::invalid_argument("qposc core: force rows need their pinned contact's λ block");
+    }
+    it.error.setZero(it.err_dim < 0 ? it.dim : it.err_dim);
     it.b.setZero(it.dim);
     it.A.setZero(it.dim, nv_);
     it.lower.setZero(it.dim);
@@ -127,6 +133,95 @@ void Tick::refresh_constants() {
   }
 }
 
+// tasks/force.py ForceTask.compute_from: row0 (motion along d) and rows row0+1 … row0+3 (λ pinned)
+void Tick::force_rows(Item& it, int row0, const Matrix6Xd& J6, const Vector6d& twist, const Vector3d& x,
+                      const Vector6d& drift) {
+  ForceLawState& s = it.fl;
+  const Vector3d& d = s.d;
+  const double vel = d.dot(twist.head<3>());
+  const Vector3d f_vec = wrench_.head<3>();
+  const double f = d.dot(f_vec);
+  s.force = f;
+  const double e_f = s.f_d - f;
+  it.error(it.err_dim - 1) = e_f;
+  double a = 0.0, ff = 0.0;
+  if (s.law == EXPLICIT) {
+    const double dt = s.dt;
+    bool done = false;
+    if (s.status == NO_CONTACT) {  // hold where the search stopped; command no force
+      const double err = d.dot(s.hold - x);
+      a = 100.0 * err - 20.0 * vel;
+      ff = f;
+      done = true;
+    }
+    if (!done) {
+      const bool touching = f >= s.contact_threshold;
+      if (touching) {
+        s.has_search_start = false;
+      } else if (!s.has_search_start) {
+        s.search_start = d.dot(x);
+        s.has_search_start = true;
+      }
+      const double travelled = s.has_search_start ? d.dot(x) - s.search_start : 0.0;
+      if (!touching && travelled > s.search_distance) {
+        s.status = NO_CONTACT;
+        s.hold = x;
+        s.has_hold = true;
+        s.integral = 0.0;
+        a = -20.0 * vel;
+        ff = f;
+        done = true;
+      }
+      if (!done) {
+        const double v_reg = 0.9 * s.speed_limit;
+        const double acc = s.has_vel_prev ? (vel - s.vel_prev) / dt : 0.0;
+        s.vel_prev = vel;
+        s.has_vel_prev = true;
+        const double v_ahead = vel + 2.0 * dt * std::max(acc, 0.0);
+        if (s.limited)
+          s.limited = v_ahead > 0.7 * s.speed_limit;
+        else
+          s.limited = v_ahead > v_reg;
+        s.status = touching ? CONTACT : SEARCHING;
+        if (s.limited) {  // runaway protection: regulate the speed, assume only the measured force
+          s.command = f;
+          a = s.k_speed * (v_reg - vel);
+          ff = f;
+        } else {
+          if (touching && wrench_stale_ == 0) s.integral += e_f * dt;
+          const double lim = s.integral_limit;
+          if (s.integral > lim)
+            s.integral = lim;
+          else if (s.integral < -lim)
+            s.integral = -lim;
+          const double F_cmd = s.f_d + s.kp * e_f + s.ki * s.integral;
+          s.command = F_cmd;
+          a = -s.damping * vel;
+          ff = F_cmd;
+        }
+      }
+    }
+  } else {  // environment-model laws "fe" / "fd"
+    double fdot;
+    if (s.derivative_velocity)
+      fdot = s.k_e * vel;
+    else
+      fdot = s.has_f_prev ? (f - s.f_prev) / s.dt : 0.0;
+    s.f_prev = f;
+    s.has_f_prev = true;
+    const double edot = s.fdot_d - fdot;
+    a = (s.fddot_d + s.kvf * edot + s.kpf * e_f) / s.k_e;
+    ff = s.law == LAW_FE ? f : s.f_d;
+    s.command = ff;
+  }
+  it.A.row(row0) = d.transpose() * J6.topRows<3>();
+  it.b(row0) = a - d.dot(drift.head<3>());
+  if (s.compensate_tangential)
+    it.b.segment<3>(row0 + 1) = (f - ff) * d - f_vec;
+  else
+    it.b.segment<3>(row0 + 1) = -ff * d;
+}
+
 // the rows of one item for this tick: A (dim × nv, on q̈) and b, or the bounds of a constraint
 void Tick::compute_item(Item& it, double t, const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v) {
   Kinematics& k = *kin_;
@@ -173,6 +268,36 @@ void Tick::compute_item(Item& it, double t, const Eigen::Ref<const VectorXd>& q,
       it.error = it.h_ref - k.centroidal_momentum().segment(it.r0, it.dim);
       it.A = k.centroidal_matrix().middleRows(it.r0, it.dim);
       it.b = it.dh_ref + it.kd.cwiseProduct(it.error) - k.centroidal_drift().segment(it.r0, it.dim);
+      break;
+    }
+    case FORCE: {  // tasks/force.py ForceTask.compute
+      Matrix3d R;
+      Vector3d p;
+      k.placement(it.fid, R, p);
+      Matrix6Xd J6(6, nv_);
+      k.jacobian(it.fid, J6);
+      const Vector6d twist = J6 * v;
+      force_rows(it, 0, J6, twist, p, k.drift(it.fid));
+      break;
+    }
+    case HYBRID: {  // tasks/hybrid.py HybridTask.compute
+      Matrix3d R;
+      Vector3d p;
+      k.placement(it.fid, R, p);
+      Matrix6Xd J6(6, nv_);
+      k.jacobian(it.fid, J6);
+      const Vector6d drift = k.drift(it.fid);
+      const Vector6d twist = J6 * v;
+      Vector6d e6 = Vector6d::Zero();
+      e6.head<3>() = it.p_ref - p;
+      if (it.hold_orientation) e6.tail<3>() = Kinematics::log3(it.R_ref * R.transpose());
+      const int m = it.n_motion;
+      const VectorXd e = it.P * e6;
+      it.A.topRows(m) = it.P * J6;
+      const Vector6d w6 = it.kd6.cwiseProduct(it.v6_ref - twist) + it.a6_ref - drift;
+      it.b.head(m) = it.kp_m.cwiseProduct(e) + it.P * w6;
+      it.error.head(m) = e;
+      force_rows(it, m, J6, twist, p, drift);
       break;
     }
     case FORCE_REF:  // tasks/force.py ContactForceTask: constant rows, b = scale ∘ λ_ref
@@ -271,9 +396,22 @@ void Tick::assemble(double t, const Eigen::Ref<const VectorXd>& q, const Eigen::
       } else {  // rows on q̈: H += w AᵀA, g −= w Aᵀ b
         H_.topLeftCorner(nv_, nv_).noalias() += it.weight * (it.A.transpose() * it.A);
         g_.head(nv_).noalias() -= it.weight * (it.A.transpose() * it.b);
+        if (it.contact >= 0 && it.B.size()) {  // rows [A  B] with B on the contact's λ
+          const ContactSpec& c = contacts_[it.contact];
+          const int c0 = nv_ + c.lam0;
+          const MatrixXd AtB = it.weight * (it.A.transpose() * it.B);
+          H_.block(0, c0, nv_, c.dim) += AtB;
+          H_.block(c0, 0, c.dim, nv_) += AtB.transpose();
+          H_.block(c0, c0, c.dim, c.dim).noalias() += it.weight * (it.B.transpose() * it.B);
+          g_.segment(c0, c.dim).noalias() -= it.weight * (it.B.transpose() * it.b);
+        }
       }
     } else if (it.role == HARD) {
       A_.block(it.row, 0, it.dim, nv_) = it.A;
+      if (it.contact >= 0 && it.B.size()) {
+        const ContactSpec& c = contacts_[it.contact];
+        A_.block(it.row, nv_ + c.lam0, it.dim, c.dim) = it.B;
+      }
       b_.segment(it.row, it.dim) = it.b;
     }
   }
@@ -309,13 +447,31 @@ static bool finite(const Eigen::Ref<const VectorXd>& x) { return std::isfinite(x
 
 TickOutput Tick::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v, double t,
                       Eigen::Ref<VectorXd> tau, Eigen::Ref<VectorXd> qdd, Eigen::Ref<VectorXd> lam,
-                      Eigen::Ref<VectorXd> errors) {
+                      Eigen::Ref<VectorXd> errors, const SensorInput* sensor) {
   TickOutput out;
   const double t0 = now();
   kin_->compute(q, v);
   if (!std::isfinite(kin_->h().squaredNorm())) {
     out.status = last_status_ = "state not finite";
     out.code = 5;
+    return out;
+  }
+  if (sensor != nullptr) {
+    if (sensor->mode == 1 && estimator.on) {
+      VectorXd qdd_est;
+      if (sensor->prev_v != nullptr) qdd_est = (v - *sensor->prev_v) / estimator.dt;
+      set_wrench(kin_->payload_compensated_wrench(estimator.sensor_fid, estimator.tool_fid, estimator.mass,
+                                                  estimator.com, estimator.inertia, sensor->force, sensor->torque,
+                                                  sensor->prev_v != nullptr ? &qdd_est : nullptr),
+                 0);
+    } else if (sensor->mode == 2) {
+      set_wrench(sensor->wrench, 0);
+    } else if (sensor->mode == 3) {
+      wrench_stale_ = sensor->stale;
+    }
+  }
+  if (needs_wrench_ && !has_wrench_) {
+    out.code = 6;
     return out;
   }
   const double t1 = now();
@@ -421,8 +577,8 @@ TickOutput Tick::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<cons
   int off = 0;
   for (const Item& it : items_) {
     if (it.role == CONSTRAINT) continue;
-    errors.segment(off, it.dim) = it.error;
-    off += it.dim;
+    errors.segment(off, it.err_dim) = it.error;
+    off += it.err_dim;
   }
   out.solved = true;
   out.code = 0;
