@@ -460,32 +460,17 @@ class Controller:
         Python path then checks the input and applies the failure policy)."""
         rd = self._rd
         tt = self._next_t if t is None else float(t)
-        mode, f, m, stale = 0, None, None, rd.wrench_stale
-        if sensors is not None:
-            if "ft_force" in sensors:
-                f = sensors["ft_force"]
-                m = sensors["ft_torque"] if "ft_torque" in sensors else _ZERO3
-                if type(f) is not np.ndarray or type(m) is not np.ndarray or f.shape != (3,) or m.shape != (3,):
-                    return None  # the Python path converts or names the bad shape
-                if not core.has_estimator:
-                    return None  # the Python path names the missing sensor
-                if math.isfinite(f @ f + m @ m):
-                    mode, stale = 1, 0
-                else:
-                    mode, stale = 3, stale + 1
-            elif "wrench" in sensors:
-                f = sensors["wrench"]
-                if type(f) is not np.ndarray or f.shape != (6,):
-                    return None
-                if math.isfinite(f @ f):
-                    mode, stale, m, f = 2, 0, f[3:], f[:3]
-                else:
-                    mode, stale = 3, stale + 1
-            elif core.needs_wrench:
-                return None  # the Python path raises: no F/T entry
-        if core.needs_wrench and stale and (rd.wrench is None or stale > self._stale_ticks):
-            return None  # the Python path holds
-        out = core.tick.step(q, v, tt, mode, f, m, self._prev_v, stale)
+        if sensors is None:
+            out = core.tick.step(q, v, tt, 0, None, None, None, rd.wrench_stale)
+        else:
+            f = sensors.get("ft_force")
+            if f is not None:
+                out = core.tick.step(q, v, tt, 1, f, sensors.get("ft_torque"), self._prev_v, rd.wrench_stale)
+            else:
+                f = sensors.get("wrench")
+                if f is None and core.needs_wrench:
+                    return None  # the Python path raises: no F/T entry
+                out = core.tick.step(q, v, tt, 0 if f is None else 2, f, None, None, rd.wrench_stale)
         if out[0] != 0.0:
             return None
         self._next_t = tt + self.dt
@@ -494,9 +479,9 @@ class Controller:
         self._rd_pending = (q, v)
         if sensors is not None:
             rd.sensors = sensors
-            if mode == 1 or mode == 2:
+            rd.wrench_stale = int(out[14])
+            if out[15] != 0.0:
                 rd.wrench = out[8:14]
-            rd.wrench_stale = stale
         self._prev_v = v
         s = core.slices
         tau, qdd, lam, err = out[s[0]], out[s[1]], out[s[2]], out[s[3]]

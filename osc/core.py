@@ -149,8 +149,8 @@ class CompiledStack:
                 off += k
         self.n_errors = off
         na, nv, nl = self.na, self.nv, self.nlam
-        #: slices of the step output: τ, q̈, λ, task errors (after 8 status entries and the wrench)
-        o = 14
+        #: slices of the step output: τ, q̈, λ, task errors (after 8 status entries, the wrench, 2 more)
+        o = 16
         self.slices = (slice(o, o + na), slice(o + na, o + na + nv), slice(o + na + nv, o + na + nv + nl),
                        slice(o + na + nv + nl, o + na + nv + nl + off))
         #: the force tasks (ForceTask objects, also those inside a HybridTask) and their item index
@@ -171,6 +171,7 @@ class CompiledStack:
             pl = robot.payload
             self.tick.set_estimator(est.sensor_id, est.tool_id, float(pl.mass), np.asarray(pl.com, dtype=float),
                                     np.asarray(pl.inertia, dtype=float), float(ctrl.dt))
+        self.tick.stale_ticks = int(ctrl._stale_ticks)
         if ctrl._rd.wrench is not None:
             self.tick.set_wrench(ctrl._rd.wrench, int(ctrl._rd.wrench_stale))
         self.lam_slices = [(c, c.lam_slice) for c in self.contacts]

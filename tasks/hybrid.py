@@ -24,6 +24,9 @@ from .force import ForceTask
 
 __all__ = ["HybridTask", "selection_matrices"]
 
+_ZERO3 = np.zeros(3)
+_ZERO3.flags.writeable = False
+
 
 def selection_matrices(force_axes, n: int = 3) -> tuple[np.ndarray, np.ndarray]:
     """Complementary diagonal selections ``(S_f, S_m)`` with ``S_f + S_m = I``."""
@@ -73,6 +76,21 @@ class HybridTask(Task):
 
     def set_reference(self, position, velocity=None, acceleration=None) -> None:
         """Position reference (world) — only its free-axis components are used."""
+        core = self._core
+        if core is not None:  # compiled stack: it checks the values and takes them in one call
+            z = _ZERO3
+            v = z if velocity is None else velocity
+            a = z if acceleration is None else acceleration
+            if (type(position) is np.ndarray and type(v) is np.ndarray and type(a) is np.ndarray
+                    and position.dtype == v.dtype == a.dtype == np.float64
+                    and position.shape == v.shape == a.shape == (3,)
+                    and core.tick.hybrid_position(self._core_i, position, v, a)):
+                self._x_ref = position.copy()
+                self._v_ref = v.copy()
+                self._a_ref = a.copy()
+                self._v6_ref[:3] = v
+                self._a6_ref[:3] = a
+                return
         self._x_ref = check_vector(f"{self.name} position", position, 3)
         self._v_ref = np.zeros(3) if velocity is None else check_vector(f"{self.name} velocity", velocity, 3)
         self._a_ref = np.zeros(3) if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 3)

@@ -161,38 +161,48 @@ PYBIND11_MODULE(_core, m) {
       .def(py::init<std::shared_ptr<Kinematics>, int, std::vector<ContactSpec>, std::vector<Item>, int, int, double,
                     const VectorXd&, double, const SolverSettings&>())
       // one fresh array: [code, iterations, residual, clipped, t_model, t_assembly, t_solve, t_extract,
-      // wrench (6), tau (na), qdd (nv), lam (nlam), errors]; code 0 = solved and accepted, else see core.hpp.
-      // Sensor: mode 0 none; 1 raw F/T (force, torque, prev_v or None); 2 wrench given (force = f,
-      // torque = m of it); 3 no new reading (stale ticks)
+      // wrench (6), stale, fresh, tau (na), qdd (nv), lam (nlam), errors]; code 0 = solved and accepted,
+      // else see core.hpp. Sensor mode: 0 none; 1 raw F/T (force, torque; prev_v or None for the
+      // payload's acceleration); 2 a wrench [f; m] given as force (6,). stale: ticks since the last
+      // valid reading before this one.
       .def("step",
            [](Tick& tk, const py::array_t<double, py::array::c_style | py::array::forcecast>& q,
               const py::array_t<double, py::array::c_style | py::array::forcecast>& v, double t, int mode,
               const py::object& force, const py::object& torque, const py::object& prev_v, int stale) {
              const int na = tk.na(), nv = tk.nv(), nlam = tk.nlam(), nerr = tk.n_errors();
-             py::array_t<double> out(static_cast<py::ssize_t>(14 + na + nv + nlam + nerr));
+             constexpr int H = 16;
+             py::array_t<double> out(static_cast<py::ssize_t>(H + na + nv + nlam + nerr));
              double* o = out.mutable_data();
-             if (q.ndim() != 1 || v.ndim() != 1 || q.shape(0) != tk.nq() || v.shape(0) != nv) {
-               o[0] = -10.0;
-               return out;
-             }
-             Eigen::Map<const VectorXd> mq(q.data(), tk.nq()), mv(v.data(), nv);
-             double* p = o + 14;
-             Eigen::Map<VectorXd> mtau(p, na), mqdd(p + na, nv), mlam(p + na + nv, nlam), merr(p + na + nv + nlam, nerr);
+             o[0] = -10.0;
+             if (q.ndim() != 1 || v.ndim() != 1 || q.shape(0) != tk.nq() || v.shape(0) != nv) return out;
              SensorInput in;
              VectorXd pv;
-             in.mode = mode;
-             in.stale = stale;
-             if (mode == 1 || mode == 2) {
-               const Vector3d f = force.cast<Vector3d>(), m = torque.cast<Vector3d>();
-               in.force = f;
-               in.torque = m;
-               in.wrench << f, m;
+             if (mode == 1 || mode == 2) {  // wrong types or shapes: the Python path names them
+               if (mode == 1 && !tk.estimator.on) return out;
+               const auto f = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(force);
+               if (!f || f.ndim() != 1 || f.shape(0) != (mode == 1 ? 3 : 6)) return out;
+               in.force = Eigen::Map<const Vector3d>(f.data());
+               if (mode == 2) {
+                 in.torque = Eigen::Map<const Vector3d>(f.data() + 3);
+               } else if (!torque.is_none()) {
+                 const auto m = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(torque);
+                 if (!m || m.ndim() != 1 || m.shape(0) != 3) return out;
+                 in.torque = Eigen::Map<const Vector3d>(m.data());
+               }
                if (mode == 1 && !prev_v.is_none()) {
-                 pv = prev_v.cast<VectorXd>();
-                 if (pv.size() == nv) in.prev_v = &pv;
+                 const auto p = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(prev_v);
+                 if (p && p.ndim() == 1 && p.shape(0) == nv) {
+                   pv = Eigen::Map<const VectorXd>(p.data(), nv);
+                   in.prev_v = &pv;
+                 }
                }
              }
-             TickOutput r = tk.step(mq, mv, t, mtau, mqdd, mlam, merr, mode ? &in : nullptr);
+             in.mode = mode;
+             in.stale = stale;
+             Eigen::Map<const VectorXd> mq(q.data(), tk.nq()), mv(v.data(), nv);
+             double* p = o + H;
+             Eigen::Map<VectorXd> mtau(p, na), mqdd(p + na, nv), mlam(p + na + nv, nlam), merr(p + na + nv + nlam, nerr);
+             TickOutput r = tk.step(mq, mv, t, mtau, mqdd, mlam, merr, &in);
              o[0] = r.code;
              o[1] = r.iterations;
              o[2] = r.residual;
@@ -202,10 +212,20 @@ PYBIND11_MODULE(_core, m) {
              o[6] = r.t_solve;
              o[7] = r.t_extract;
              Eigen::Map<Vector6d>(o + 8) = tk.wrench();
+             o[14] = in.stale_out;
+             o[15] = in.fresh ? 1.0 : 0.0;
              return out;
-           },
-           py::arg("q"), py::arg("v"), py::arg("t"), py::arg("mode") = 0, py::arg("force") = py::none(),
-           py::arg("torque") = py::none(), py::arg("prev_v") = py::none(), py::arg("stale") = 0)
+           })
+      .def_readwrite("stale_ticks", &Tick::stale_ticks)
+      .def("hybrid_position",
+           [](Tick& tk, int i, const Vector3d& x, const Vector3d& v, const Vector3d& a) {
+             if (!std::isfinite(x.squaredNorm() + v.squaredNorm() + a.squaredNorm())) return false;
+             Item& it = tk.item(i);
+             it.p_ref = x;
+             it.v6_ref.head<3>() = v;
+             it.a6_ref.head<3>() = a;
+             return true;
+           })
       .def("set_estimator",
            [](Tick& tk, int sensor_fid, int tool_fid, double mass, const Vector3d& com, const Matrix3d& inertia,
               double dt) {

@@ -177,7 +177,8 @@ struct SolverSettings {
 
 struct TickOutput {
   // 0: solved and accepted; 1: solver failed; 2: solution not finite; 3: residual too large;
-  // 4: torque not finite; 5: state not finite; 6: a force task has no wrench reading yet
+  // 4: torque not finite; 5: state not finite; 6: a force task has no wrench reading yet;
+  // 7: the F/T reading is stale beyond the timeout (the Python path holds)
   int code = 1;
   bool solved = false;
   std::string status;
@@ -189,11 +190,13 @@ struct TickOutput {
 
 // what the F/T sensor gave this tick (osc/controller.py _read_wrench)
 struct SensorInput {
-  int mode = 0;  // 0: no reading; 1: raw F/T (payload compensated here); 2: wrench given; 3: stale (keep last)
-  Vector3d force = Vector3d::Zero(), torque = Vector3d::Zero();
+  int mode = 0;  // 0: no reading; 1: raw F/T (payload compensated here); 2: wrench given
+  Vector3d force = Vector3d::Zero(), torque = Vector3d::Zero();  // mode 2: the wrench's [f; m]
   const VectorXd* prev_v = nullptr;  // for q̈ ≈ (v − v_prev)/dt in the compensation
-  Vector6d wrench = Vector6d::Zero();
-  int stale = 0;
+  int stale = 0;  // ticks since the last valid reading, before this one
+  // out: ticks since the last valid reading after this one, and whether this one was valid
+  int stale_out = 0;
+  bool fresh = false;
 };
 
 struct Estimator {
@@ -213,8 +216,9 @@ class Tick {
   // the whole tick; fills tau, qdd, lam, errors (concatenated in item order, tasks only)
   TickOutput step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v, double t,
                   Eigen::Ref<VectorXd> tau, Eigen::Ref<VectorXd> qdd, Eigen::Ref<VectorXd> lam,
-                  Eigen::Ref<VectorXd> errors, const SensorInput* sensor = nullptr);
+                  Eigen::Ref<VectorXd> errors, SensorInput* sensor = nullptr);
   Estimator estimator;
+  int stale_ticks = 100;  // wrench_timeout / dt
   // parameters (set by the Python tasks when they change)
   Item& item(int i);
   ContactSpec& contact(int j);

@@ -447,7 +447,7 @@ static bool finite(const Eigen::Ref<const VectorXd>& x) { return std::isfinite(x
 
 TickOutput Tick::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v, double t,
                       Eigen::Ref<VectorXd> tau, Eigen::Ref<VectorXd> qdd, Eigen::Ref<VectorXd> lam,
-                      Eigen::Ref<VectorXd> errors, const SensorInput* sensor) {
+                      Eigen::Ref<VectorXd> errors, SensorInput* sensor) {
   TickOutput out;
   const double t0 = now();
   kin_->compute(q, v);
@@ -456,18 +456,27 @@ TickOutput Tick::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<cons
     out.code = 5;
     return out;
   }
-  if (sensor != nullptr) {
-    if (sensor->mode == 1 && estimator.on) {
+  if (sensor != nullptr) {  // osc/controller.py _read_wrench: a non-finite reading keeps the last one
+    SensorInput& s = *sensor;
+    s.fresh = s.mode != 0 && std::isfinite(s.force.squaredNorm() + s.torque.squaredNorm());
+    s.stale_out = s.fresh ? 0 : (s.mode != 0 ? s.stale + 1 : s.stale);
+    if (s.fresh && s.mode == 1) {
       VectorXd qdd_est;
-      if (sensor->prev_v != nullptr) qdd_est = (v - *sensor->prev_v) / estimator.dt;
+      if (s.prev_v != nullptr) qdd_est = (v - *s.prev_v) / estimator.dt;
       set_wrench(kin_->payload_compensated_wrench(estimator.sensor_fid, estimator.tool_fid, estimator.mass,
-                                                  estimator.com, estimator.inertia, sensor->force, sensor->torque,
-                                                  sensor->prev_v != nullptr ? &qdd_est : nullptr),
+                                                  estimator.com, estimator.inertia, s.force, s.torque,
+                                                  s.prev_v != nullptr ? &qdd_est : nullptr),
                  0);
-    } else if (sensor->mode == 2) {
-      set_wrench(sensor->wrench, 0);
-    } else if (sensor->mode == 3) {
-      wrench_stale_ = sensor->stale;
+    } else if (s.fresh) {
+      Vector6d w;
+      w << s.force, s.torque;
+      set_wrench(w, 0);
+    } else {
+      wrench_stale_ = s.stale_out;
+    }
+    if (needs_wrench_ && s.stale_out && (!has_wrench_ || s.stale_out > stale_ticks)) {
+      out.code = 7;
+      return out;
     }
   }
   if (needs_wrench_ && !has_wrench_) {
