@@ -471,30 +471,28 @@ class Controller:
                 if f is None and core.needs_wrench:
                     return None  # the Python path raises: no F/T entry
                 out = core.tick.step(q, v, tt, 0 if f is None else 2, f, None, None, rd.wrench_stale)
-        if out[0] != 0.0:
+        if out[0]:
             return None
+        (_, iters, residual, clipped, _tm, ta, ts, te, wrench, stale, tau, qdd, lam, lams, errs) = out
         self._next_t = tt + self.dt
         rd.t = tt
         rd.q, rd.v = q, v
         self._rd_pending = (q, v)
         if sensors is not None:
             rd.sensors = sensors
-            rd.wrench_stale = int(out[14])
-            if out[15] != 0.0:
-                rd.wrench = out[8:14]
+            rd.wrench_stale = stale
+            if wrench is not None:
+                rd.wrench = wrench
         self._prev_v = v
-        s = core.slices
-        tau, qdd, lam, err = out[s[0]], out[s[1]], out[s[2]], out[s[3]]
-        for c, cs in core.lam_slices:
-            c.last_lambda = lam[cs]
+        for c, l in zip(self.contacts, lams):
+            c.last_lambda = l
         errors = {}
-        for task, es in core.error_slices:
-            errors[task.name] = task.error = err[es]
-        ta, ts, te = out[5], out[6], out[7]
+        for task, e in zip(core.error_tasks, errs):
+            errors[task.name] = task.error = e
         total = _perf() - t0
         # t_model: the pinocchio pass and the Python around the call (checks, unpacking)
-        return tau, StepResult(tau, qdd, lam, errors, True, "PROXQP_SOLVED", int(out[1]), None,
-                               total - ta - ts - te, ta, ts, total, False, out[3] != 0.0, out[2])
+        return tau, StepResult(tau, qdd, lam, errors, True, "PROXQP_SOLVED", iters, None,
+                               total - ta - ts - te, ta, ts, total, False, clipped, residual)
 
     def _hold_result(self, rd, v, fallback, status, iterations, t0, t1, t2, t3):
         """The safe hold torque and its :class:`StepResult` (level 2 of the failure policy)."""

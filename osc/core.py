@@ -114,13 +114,6 @@ def kinematics(model):
                             np.array(model.armature, dtype=float), np.array(model.gravity.linear, dtype=float))
 
 
-def _vec(x, n=None) -> np.ndarray:
-    a = np.array(x, dtype=float).reshape(-1)
-    if n is not None and a.shape != (n,):
-        raise ValueError(f"expected {n} entries, got {a.shape}")
-    return a
-
-
 class CompiledStack:
     """A controller's stack as one ``_core.Tick``; built by :func:`compile_stack`."""
 
@@ -139,20 +132,8 @@ class CompiledStack:
         self.contacts = [c for c, _ in contacts]
         #: Python item -> index in the compiled stack
         self.index = index
-        #: (task, slice of the errors vector) in the order the core writes them
-        self.error_slices = []
-        off = 0
-        for obj, it in items:
-            if it.role != CONSTRAINT:
-                k = it.err_dim if it.err_dim >= 0 else it.dim
-                self.error_slices.append((obj, slice(off, off + k)))
-                off += k
-        self.n_errors = off
-        na, nv, nl = self.na, self.nv, self.nlam
-        #: slices of the step output: τ, q̈, λ, task errors (after 8 status entries, the wrench, 2 more)
-        o = 16
-        self.slices = (slice(o, o + na), slice(o + na, o + na + nv), slice(o + na + nv, o + na + nv + nl),
-                       slice(o + na + nv + nl, o + na + nv + nl + off))
+        #: the tasks whose errors the step returns, in its order (the constraints have none)
+        self.error_tasks = [obj for obj, it in items if it.role != CONSTRAINT]
         #: the force tasks (ForceTask objects, also those inside a HybridTask) and their item index
         self.force_tasks = []
         #: a Python-path tick is running: the force tasks' state lives in Python meanwhile
@@ -174,7 +155,6 @@ class CompiledStack:
         self.tick.stale_ticks = int(ctrl._stale_ticks)
         if ctrl._rd.wrench is not None:
             self.tick.set_wrench(ctrl._rd.wrench, int(ctrl._rd.wrench_stale))
-        self.lam_slices = [(c, c.lam_slice) for c in self.contacts]
         self._contact_index = {id(c): j for j, (c, _) in enumerate(contacts)}
 
     # ------------------------------------------------------------------ parameter pushes

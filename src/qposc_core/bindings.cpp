@@ -12,7 +12,11 @@ namespace py = pybind11;
 using namespace qposc;
 using RefV = Eigen::Ref<const VectorXd>;
 
+using Arr = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
 static py::array_t<double> new_vec(Eigen::Index n) { return py::array_t<double>(static_cast<py::ssize_t>(n)); }
+static bool is3(const Arr& a) { return a.ndim() == 1 && a.shape(0) == 3; }
+static Eigen::Map<const VectorXd> vec(const Arr& a) { return Eigen::Map<const VectorXd>(a.data(), a.shape(0)); }
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "qposc compiled tick (see osc/core.py)";
@@ -160,72 +164,81 @@ PYBIND11_MODULE(_core, m) {
   py::class_<Tick>(m, "Tick")
       .def(py::init<std::shared_ptr<Kinematics>, int, std::vector<ContactSpec>, std::vector<Item>, int, int, double,
                     const VectorXd&, double, const SolverSettings&>())
-      // one fresh array: [code, iterations, residual, clipped, t_model, t_assembly, t_solve, t_extract,
-      // wrench (6), stale, fresh, tau (na), qdd (nv), lam (nlam), errors]; code 0 = solved and accepted,
-      // else see core.hpp. Sensor mode: 0 none; 1 raw F/T (force, torque; prev_v or None for the
-      // payload's acceleration); 2 a wrench [f; m] given as force (6,). stale: ticks since the last
-      // valid reading before this one.
+      // (code,) if the tick is not accepted (see core.hpp), else (0, iterations, residual, clipped, t_model,
+      // t_assembly, t_solve, t_extract, wrench or None, stale, tau, qdd, lam, λ per contact, error per task).
+      // Sensor mode: 0 none; 1 raw F/T (force, torque; prev_v or None for the payload's acceleration);
+      // 2 a wrench [f; m] given as force (6,). stale: ticks since the last valid reading before this one.
       .def("step",
-           [](Tick& tk, const py::array_t<double, py::array::c_style | py::array::forcecast>& q,
-              const py::array_t<double, py::array::c_style | py::array::forcecast>& v, double t, int mode,
-              const py::object& force, const py::object& torque, const py::object& prev_v, int stale) {
-             const int na = tk.na(), nv = tk.nv(), nlam = tk.nlam(), nerr = tk.n_errors();
-             constexpr int H = 16;
-             py::array_t<double> out(static_cast<py::ssize_t>(H + na + nv + nlam + nerr));
-             double* o = out.mutable_data();
-             o[0] = -10.0;
-             if (q.ndim() != 1 || v.ndim() != 1 || q.shape(0) != tk.nq() || v.shape(0) != nv) return out;
+           [](Tick& tk, const Arr& q, const Arr& v, double t, int mode, const py::object& force,
+              const py::object& torque, const py::object& prev_v, int stale) -> py::tuple {
+             const int na = tk.na(), nv = tk.nv(), nlam = tk.nlam();
+             const py::tuple refused = py::make_tuple(-10);
+             if (q.ndim() != 1 || v.ndim() != 1 || q.shape(0) != tk.nq() || v.shape(0) != nv) return refused;
              SensorInput in;
              VectorXd pv;
              if (mode == 1 || mode == 2) {  // wrong types or shapes: the Python path names them
-               if (mode == 1 && !tk.estimator.on) return out;
-               const auto f = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(force);
-               if (!f || f.ndim() != 1 || f.shape(0) != (mode == 1 ? 3 : 6)) return out;
+               if (mode == 1 && !tk.estimator.on) return refused;
+               const Arr f = Arr::ensure(force);
+               if (!f || f.ndim() != 1 || f.shape(0) != (mode == 1 ? 3 : 6)) {
+                 PyErr_Clear();
+                 return refused;
+               }
                in.force = Eigen::Map<const Vector3d>(f.data());
                if (mode == 2) {
                  in.torque = Eigen::Map<const Vector3d>(f.data() + 3);
                } else if (!torque.is_none()) {
-                 const auto m = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(torque);
-                 if (!m || m.ndim() != 1 || m.shape(0) != 3) return out;
+                 const Arr m = Arr::ensure(torque);
+                 if (!m || m.ndim() != 1 || m.shape(0) != 3) {
+                   PyErr_Clear();
+                   return refused;
+                 }
                  in.torque = Eigen::Map<const Vector3d>(m.data());
                }
                if (mode == 1 && !prev_v.is_none()) {
-                 const auto p = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(prev_v);
+                 const Arr p = Arr::ensure(prev_v);
                  if (p && p.ndim() == 1 && p.shape(0) == nv) {
-                   pv = Eigen::Map<const VectorXd>(p.data(), nv);
+                   pv = vec(p);
                    in.prev_v = &pv;
                  }
+                 PyErr_Clear();
                }
              }
              in.mode = mode;
              in.stale = stale;
-             Eigen::Map<const VectorXd> mq(q.data(), tk.nq()), mv(v.data(), nv);
-             double* p = o + H;
-             Eigen::Map<VectorXd> mtau(p, na), mqdd(p + na, nv), mlam(p + na + nv, nlam), merr(p + na + nv + nlam, nerr);
-             TickOutput r = tk.step(mq, mv, t, mtau, mqdd, mlam, merr, &in);
-             o[0] = r.code;
-             o[1] = r.iterations;
-             o[2] = r.residual;
-             o[3] = r.clipped ? 1.0 : 0.0;
-             o[4] = r.t_model;
-             o[5] = r.t_assembly;
-             o[6] = r.t_solve;
-             o[7] = r.t_extract;
-             Eigen::Map<Vector6d>(o + 8) = tk.wrench();
-             o[14] = in.stale_out;
-             o[15] = in.fresh ? 1.0 : 0.0;
-             return out;
+             py::array_t<double> tau = new_vec(na), qdd = new_vec(nv), lam = new_vec(nlam);
+             Eigen::Map<VectorXd> mtau(tau.mutable_data(), na), mqdd(qdd.mutable_data(), nv),
+                 mlam(lam.mutable_data(), nlam);
+             VectorXd& err = tk.error_buffer();
+             TickOutput r = tk.step(vec(q), vec(v), t, mtau, mqdd, mlam, err, &in);
+             if (r.code != 0) return py::make_tuple(r.code);
+             const std::vector<int>& ed = tk.error_dims();
+             py::tuple errs(ed.size());
+             int off = 0;
+             for (size_t k = 0; k < ed.size(); ++k) {
+               py::array_t<double> e = new_vec(ed[k]);
+               Eigen::Map<VectorXd>(e.mutable_data(), ed[k]) = err.segment(off, ed[k]);
+               off += ed[k];
+               errs[k] = std::move(e);
+             }
+             const std::vector<int>& cd = tk.contact_dims();
+             py::tuple lams(cd.size());
+             off = 0;
+             for (size_t k = 0; k < cd.size(); ++k) {
+               py::array_t<double> l = new_vec(cd[k]);
+               Eigen::Map<VectorXd>(l.mutable_data(), cd[k]) = mlam.segment(off, cd[k]);
+               off += cd[k];
+               lams[k] = std::move(l);
+             }
+             py::object w = py::none();
+             if (in.fresh) {
+               py::array_t<double> wa = new_vec(6);
+               Eigen::Map<Vector6d>(wa.mutable_data()) = tk.wrench();
+               w = std::move(wa);
+             }
+             return py::make_tuple(0, r.iterations, r.residual, r.clipped, r.t_model, r.t_assembly, r.t_solve,
+                                   r.t_extract, w, in.stale_out, tau, qdd, lam, lams, errs);
            })
       .def_readwrite("stale_ticks", &Tick::stale_ticks)
-      .def("hybrid_position",
-           [](Tick& tk, int i, const Vector3d& x, const Vector3d& v, const Vector3d& a) {
-             if (!std::isfinite(x.squaredNorm() + v.squaredNorm() + a.squaredNorm())) return false;
-             Item& it = tk.item(i);
-             it.p_ref = x;
-             it.v6_ref.head<3>() = v;
-             it.a6_ref.head<3>() = a;
-             return true;
-           })
       .def("set_estimator",
            [](Tick& tk, int sensor_fid, int tool_fid, double mass, const Vector3d& com, const Matrix3d& inertia,
               double dt) {
@@ -283,52 +296,65 @@ PYBIND11_MODULE(_core, m) {
       // fast reference setters (return False, changing nothing, if a value is not finite / outside the
       // joint limits: the Python setter then runs its checked path and raises the error that names it)
       .def("frame_position",
-           [](Tick& tk, int i, const Vector3d& p, const Vector3d& v, const Vector3d& a) {
-             if (!std::isfinite(p.squaredNorm() + v.squaredNorm() + a.squaredNorm())) return false;
+           [](Tick& tk, int i, const Arr& p, const Arr& v, const Arr& a) {
+             if (!is3(p) || !is3(v) || !is3(a)) return false;
+             const auto P = vec(p), V = vec(v), A = vec(a);
+             if (!std::isfinite(P.squaredNorm() + V.squaredNorm() + A.squaredNorm())) return false;
              Item& it = tk.item(i);
-             it.p_ref = p;
-             it.offset.head<3>() = a + it.kd.head<3>().cwiseProduct(v);
+             it.p_ref = P;
+             it.offset.head<3>() = A + it.kd.head<3>().cwiseProduct(V);
              return true;
            })
       .def("posture_reference",
-           [](Tick& tk, int i, const RefV& q, const py::object& v, const py::object& a, const RefV& lo,
-              const RefV& hi) {
+           [](Tick& tk, int i, const Arr& q, const py::object& v, const py::object& a, const Arr& lo,
+              const Arr& hi) {
              Item& it = tk.item(i);
              const int na = tk.na();
-             const Eigen::Index nq = q.size();
-             if (nq != na && nq != tk.nq()) return false;
-             const auto qj = q.tail(na);
+             if (q.ndim() != 1 || (q.shape(0) != na && q.shape(0) != tk.nq())) return false;
+             const auto qj = vec(q).tail(na);
              VectorXd vj = VectorXd::Zero(na), aj = VectorXd::Zero(na);
-             if (!v.is_none()) {
-               const VectorXd vv = v.cast<VectorXd>();
-               if (vv.size() != na && vv.size() != tk.nv()) return false;
-               vj = vv.tail(na);
-             }
-             if (!a.is_none()) {
-               const VectorXd aa = a.cast<VectorXd>();
-               if (aa.size() != na && aa.size() != tk.nv()) return false;
-               aj = aa.tail(na);
+             for (int k = 0; k < 2; ++k) {
+               const py::object& o = k == 0 ? v : a;
+               if (o.is_none()) continue;
+               const Arr x = Arr::ensure(o);
+               if (!x || x.ndim() != 1 || (x.shape(0) != na && x.shape(0) != tk.nv())) return false;
+               (k == 0 ? vj : aj) = vec(x).tail(na);
              }
              if (!std::isfinite(qj.squaredNorm() + vj.squaredNorm() + aj.squaredNorm())) return false;
-             if ((qj.array() < lo.array()).any() || (qj.array() > hi.array()).any()) return false;
+             if ((qj.array() < vec(lo).array()).any() || (qj.array() > vec(hi).array()).any()) return false;
              it.q_ref = qj;
              it.offset = aj + it.kd.cwiseProduct(vj);
              return true;
            })
       .def("com_reference",
-           [](Tick& tk, int i, const Vector3d& c, const Vector3d& v, const Vector3d& a) {
-             if (!std::isfinite(c.squaredNorm() + v.squaredNorm() + a.squaredNorm())) return false;
+           [](Tick& tk, int i, const Arr& c, const Arr& v, const Arr& a) {
+             if (!is3(c) || !is3(v) || !is3(a)) return false;
+             const auto C = vec(c), V = vec(v), A = vec(a);
+             if (!std::isfinite(C.squaredNorm() + V.squaredNorm() + A.squaredNorm())) return false;
              Item& it = tk.item(i);
-             it.c_ref = c;
-             it.cv_ref = v;
-             it.ca_ref = a;
+             it.c_ref = C;
+             it.cv_ref = V;
+             it.ca_ref = A;
              return true;
            })
       .def("force_reference",
-           [](Tick& tk, int i, const RefV& w) {
+           [](Tick& tk, int i, const Arr& w) {
              Item& it = tk.item(i);
-             if (w.size() != it.dim || !std::isfinite(w.squaredNorm())) return false;
-             it.b_const = it.scale.cwiseProduct(w);
+             if (w.ndim() != 1 || w.shape(0) != it.dim) return false;
+             const auto W = vec(w);
+             if (!std::isfinite(W.squaredNorm())) return false;
+             it.b_const = it.scale.cwiseProduct(W);
+             return true;
+           })
+      .def("hybrid_position",
+           [](Tick& tk, int i, const Arr& x, const Arr& v, const Arr& a) {
+             if (!is3(x) || !is3(v) || !is3(a)) return false;
+             const auto X = vec(x), V = vec(v), A = vec(a);
+             if (!std::isfinite(X.squaredNorm() + V.squaredNorm() + A.squaredNorm())) return false;
+             Item& it = tk.item(i);
+             it.p_ref = X;
+             it.v6_ref.head<3>() = V;
+             it.a6_ref.head<3>() = A;
              return true;
            })
       .def("set_weight", [](Tick& tk, int i, double w) { tk.item(i).weight = w; tk.refresh_constants(); })

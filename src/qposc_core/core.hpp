@@ -240,6 +240,9 @@ class Tick {
   int nlam() const { return nlam_; }
   int n_errors() const { return n_errors_; }
   const std::string& last_status() const { return last_status_; }
+  const std::vector<int>& error_dims() const { return error_dims_; }  // tasks, in item order
+  const std::vector<int>& contact_dims() const { return contact_dims_; }
+  VectorXd& error_buffer() { return error_buffer_; }
   int cold_retries() const { return cold_retries_; }
   void reset_solver();
   // the measured wrench for the force laws: [f; m] robot on environment, world axes at the tool
@@ -277,6 +280,8 @@ class Tick {
   std::unique_ptr<Solver> solver_;
   int cold_retries_ = 0;
   int n_errors_ = 0;
+  std::vector<int> error_dims_, contact_dims_;
+  VectorXd error_buffer_;
   Vector6d wrench_ = Vector6d::Zero();
   bool has_wrench_ = false;
   int wrench_stale_ = 0;

@@ -54,6 +54,7 @@ Tick::Tick(std::shared_ptr<Kinematics> kin, int na, std::vector<ContactSpec> con
     c.J.setZero(c.dim, nv_);
   }
   n_ = nv_ + nlam_;
+  for (const ContactSpec& c : contacts_) contact_dims_.push_back(c.dim);
   if (tau_max_.size() != na_) throw std::invalid_argument("qposc core: tau_max needs na entries");
   motion_of_contact_.assign(contacts_.size(), -1);
   int m_eq_check = nu_, m_in_check = 0;
@@ -62,7 +63,10 @@ Tick::Tick(std::shared_ptr<Kinematics> kin, int na, std::vector<ContactSpec> con
     if (it.contact >= static_cast<int>(contacts_.size())) throw std::invalid_argument("qposc core: bad contact index");
     if (it.kind == MOTION) motion_of_contact_[it.contact] = static_cast<int>(i);
     if (it.err_dim < 0) it.err_dim = it.dim;
-    if (it.role != CONSTRAINT) n_errors_ += it.err_dim;
+    if (it.role != CONSTRAINT) {
+      n_errors_ += it.err_dim;
+      error_dims_.push_back(it.err_dim);
+    }
     if (it.kind == FORCE || it.kind == HYBRID) {
       needs_wrench_ = true;
       if (it.contact < 0 || it.B.rows() != it.dim || it.B.cols() != contacts_[it.contact].dim)
@@ -95,6 +99,7 @@ Tick::Tick(std::shared_ptr<Kinematics> kin, int na, std::vector<ContactSpec> con
   u_.setZero(m_in_);
   x_.setZero(n_);
   Jc_.setZero(nlam_, nv_);
+  error_buffer_.setZero(n_errors_);
   refresh_constants();
 }
 
