@@ -1,12 +1,14 @@
 """The compiled tick: :class:`~osc.Controller`'s per-tick work in one C++ call.
 
 ``osc._core`` (built from ``src/qposc_core`` by ``pip install``) runs, for one state, the
-pinocchio pass, every task's rows, the QP assembly of the ``"reduced"`` formulation, the
-ProxSuite solve (same settings, warm start and cold retry as :class:`~osc.solvers.ProxQPSolver`),
-the residual check, the torque extraction and the clamp: the same QP as the Python path
-(:mod:`osc.formulation`, :mod:`tasks`), row for row, in one call instead of about a hundred
-numpy / pinocchio calls. ``tests/test_core.py`` checks the two paths against each other on
-every supported stack (τ within 1e-6 relative).
+pinocchio pass, the wrist F/T payload compensation and reading checks (finite, stale,
+timeout), every task's rows (with the force laws' state: integrator, contact search, runaway
+protection), the QP assembly of the ``"reduced"`` formulation, the ProxSuite solve (same
+settings, warm start and cold retry as :class:`~osc.solvers.ProxQPSolver`), the residual check,
+the torque extraction and the clamp: the same QP as the Python path (:mod:`osc.formulation`,
+:mod:`tasks`), row for row, in one call instead of about a hundred numpy / pinocchio calls.
+``tests/test_core.py`` replays every supported scenario through both paths side by side
+(τ and λ within 1e-6 relative; measured ≤ 1e-10).
 
 The controller uses it when every item of its stack is one of :data:`SUPPORTED` (exact
 types), the formulation is ``"reduced"``, the solver is a :class:`~osc.solvers.ProxQPSolver`
@@ -15,9 +17,14 @@ environment, or when the extension was not built, it runs the Python path.
 ``Controller.core_status`` says which and why.
 
 Parameters stay owned by the Python tasks: their setters (references, gains, weights,
-contact ramps) push the new values to the compiled stack (:meth:`CompiledStack.push`).
-A tick the compiled stack cannot accept (solver failure, residual, non-finite result) is
-handed whole to the Python path, which applies the failure policy of :mod:`osc.safety`.
+contact ramps, force references, ``ForceTask.reset``) push the new values to the compiled
+stack (:meth:`CompiledStack.push`); the per-tick reference setters have a one-call fast path
+that checks the values in C++ (a refused value goes through the Python checks, which name
+it). The force laws' parameters (gains, limits, law) are read when the controller is built.
+A tick the compiled stack cannot accept (bad input, solver failure, residual, missing or stale
+F/T reading) is handed whole to the Python path, which applies the failure policy of
+:mod:`osc.safety`; the state the compiled stack keeps (held contact placements, force-law
+state, last wrench) moves to the Python tasks before that tick and back after it.
 """
 
 from __future__ import annotations
@@ -34,7 +41,7 @@ except ImportError as exc:  # not built (no compiler at install time)
 else:
     _IMPORT_ERROR = ""
 
-__all__ = ["available", "kinematics", "CompiledStack", "compile_stack", "SUPPORTED"]
+__all__ = ["SUPPORTED", "CompiledStack", "available", "compile_stack", "kinematics"]
 
 _JOINTS = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2, "JointModelPX": 3, "JointModelPY": 4,
            "JointModelPZ": 5, "JointModelFreeFlyer": 6, "JointModelRevoluteUnaligned": 7,
@@ -260,8 +267,8 @@ def compile_stack(ctrl) -> tuple[CompiledStack | None, str]:
     from tasks.com import CoMTask
     from tasks.contact import PointContact, SurfaceContact, _ContactMotion, _ContactRows
     from tasks.force import ContactForceTask, ForceTask
-    from tasks.hybrid import HybridTask
     from tasks.frame import FrameTask, OrientationTask, PositionTask
+    from tasks.hybrid import HybridTask
     from tasks.limits import JointPositionLimit, JointVelocityLimit, TorqueLimit
     from tasks.momentum import MomentumTask
     from tasks.posture import PostureTask

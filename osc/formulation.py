@@ -24,6 +24,9 @@ Costs: ``Σ w_i ‖A_i x − b_i‖² + ε ‖x‖²`` assembled as ``H = εI + 
 friction cones) has its matrix computed once. Hard tasks become equality rows,
 constraints inequality rows. Tasks write λ columns as ``lam_blocks``: a list of
 ``(contact, block)`` pairs, ``block`` being ``dim × contact.dim``.
+
+This is the reference implementation: the compiled tick (:mod:`osc.core`) builds the same
+``"reduced"`` QP in C++, row for row, for the task families it implements.
 """
 
 from __future__ import annotations
