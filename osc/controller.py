@@ -235,6 +235,12 @@ class Controller:
         self.rebuild()
 
     @property
+    def cold_retries(self) -> int:
+        """Nominal solves that failed warm-started and were retried from scratch (both paths)."""
+        core = 0 if self._core is None else self._core.tick.cold_retries
+        return core + getattr(self._solver, "cold_retries", 0)
+
+    @property
     def compiled(self) -> bool:
         """Whether ticks run through the compiled tick (:mod:`osc.core`); see :attr:`core_status`."""
         return self._core is not None

@@ -124,6 +124,27 @@ def test_unsupported_stacks_run_the_python_path():
     assert ok.compiled and ok.core_status == "compiled"
 
 
+def test_rebuild_and_solver_switch():
+    panda = robots.load("panda")
+    ee = tasks.FrameTask("panda_hand_tcp", name="ee")
+    a = osc.Controller(panda, [ee, tasks.PostureTask(), tasks.TorqueLimit()])
+    b = python_path(osc.Controller(panda, [tasks.FrameTask("panda_hand_tcp", name="ee"), tasks.PostureTask(),
+                                           tasks.TorqueLimit()]))
+    q, v = panda.q_home + 0.02, np.full(7, 0.05)
+    _same(a, b, q, v, 0.0)
+    for c in (a, b):  # hard/soft changes the QP's structure: rebuild, compiled again
+        c.task("ee").configure("hard")
+        c.rebuild()
+    assert a.compiled and a.qp_size["equalities"] == 6
+    b._core.detach()
+    b._core = None
+    _same(a, b, q, v, 0.001)
+    a.solver = "daqp"  # another solver: the Python path
+    assert not a.compiled and "daqp" in a.core_status
+    a.solver = "proxsuite"
+    assert a.compiled and a.cold_retries == 0
+
+
 def test_disabled_by_environment(monkeypatch):
     monkeypatch.setenv("QPOSC_CORE", "0")
     ctrl = osc.Controller(robots.load("panda"), [tasks.PostureTask()])
