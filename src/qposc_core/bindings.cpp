@@ -14,7 +14,16 @@ using RefV = Eigen::Ref<const VectorXd>;
 
 using Arr = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
-static py::array_t<double> new_vec(Eigen::Index n) { return py::array_t<double>(static_cast<py::ssize_t>(n)); }
+// a new 1-D float64 array, straight through numpy's C API (pybind11's array_t constructor costs
+// several times more, and the tick returns a handful of these)
+static py::array_t<double> new_vec(Eigen::Index n) {
+  const auto& api = py::detail::npy_api::get();
+  const Py_intptr_t dims[1] = {static_cast<Py_intptr_t>(n)};
+  PyObject* descr = api.PyArray_DescrFromType_(py::detail::npy_api::NPY_DOUBLE_);  // new reference, stolen below
+  PyObject* arr = api.PyArray_NewFromDescr_(api.PyArray_Type_, descr, 1, dims, nullptr, nullptr, 0, nullptr);
+  if (arr == nullptr) throw py::error_already_set();
+  return py::reinterpret_steal<py::array_t<double>>(arr);
+}
 static bool is3(const Arr& a) { return a.ndim() == 1 && a.shape(0) == 3; }
 static Eigen::Map<const VectorXd> vec(const Arr& a) { return Eigen::Map<const VectorXd>(a.data(), a.shape(0)); }
 
