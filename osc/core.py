@@ -20,7 +20,9 @@ Parameters stay owned by the Python tasks: their setters (references, gains, wei
 contact ramps, force references, ``ForceTask.reset``) push the new values to the compiled
 stack (:meth:`CompiledStack.push`); the per-tick reference setters have a one-call fast path
 that checks the values in C++ (a refused value goes through the Python checks, which name
-it). The force laws' parameters (gains, limits, law) are read when the controller is built.
+it). Parameters without a setter (the force laws' gains, limits and law; an impedance's
+stiffness, damping and inertia; ``MomentumTask.kd``) are read when the controller is built:
+assign one of them, then call ``Controller.rebuild()``.
 A tick the compiled stack cannot accept (bad input, solver failure, residual, missing or stale
 F/T reading) is handed whole to the Python path, which applies the failure policy of
 :mod:`osc.safety`; the state the compiled stack keeps (held contact placements, force-law
@@ -50,10 +52,12 @@ _JOINTS = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2, "JointModelP
 #: the task, constraint and contact classes (exact types) the compiled tick implements; the rows of
 #: a contact (friction pyramid, normal and CoP bounds, rigid motion) come with it
 SUPPORTED = ("FrameTask", "PositionTask", "OrientationTask", "PostureTask", "CoMTask", "MomentumTask",
-             "ContactForceTask", "ForceTask", "HybridTask", "TorqueLimit", "JointPositionLimit",
-             "JointVelocityLimit", "PointContact", "SurfaceContact")
+             "ContactForceTask", "ForceTask", "HybridTask", "ImpedanceTask", "StiffnessTask",
+             "JointImpedanceTask", "TorqueLimit", "JointPositionLimit", "JointVelocityLimit", "PointContact",
+             "SurfaceContact")
 
-FRAME, POSTURE, COM, FORCE_REF, TORQUE_LIMIT, JPOS_LIMIT, JVEL_LIMIT, CONE, MOTION, MOMENTUM, FORCE, HYBRID = range(12)
+(FRAME, POSTURE, COM, FORCE_REF, TORQUE_LIMIT, JPOS_LIMIT, JVEL_LIMIT, CONE, MOTION, MOMENTUM, FORCE, HYBRID,
+ IMPEDANCE, JOINT_IMPEDANCE) = range(14)
 _LAWS = {"explicit": 0, "fe": 1, "fd": 2}
 _STATUS = ("contact", "searching", "no_contact")
 _STATUS_CODE = {s: k for k, s in enumerate(_STATUS)}
@@ -150,6 +154,8 @@ class CompiledStack:
             if it.kind in (FORCE, HYBRID):
                 self.force_tasks.append((obj if it.kind == FORCE else obj.force, index[id(obj)][0]))
                 self.needs_wrench = True
+            elif it.kind == IMPEDANCE and obj.shaping:
+                self.needs_wrench = True
         #: the F/T payload compensation runs in the compiled tick (the robot has a wrist sensor)
         self.has_estimator = robot.ft_sensor_link is not None and robot.payload is not None
         if self.has_estimator:
@@ -192,6 +198,10 @@ class CompiledStack:
             tk.set_force_state(i, *_force_state(obj))
         elif kind == HYBRID:
             tk.set_hybrid(i, obj._x_ref, obj._v6_ref, obj._a6_ref, obj._R_ref)
+        elif kind == IMPEDANCE:
+            tk.set_impedance(i, obj._x_ref, obj._v_ref, obj._a_ref)
+        elif kind == JOINT_IMPEDANCE:
+            tk.set_joint_impedance(i, obj.q_ref, obj.v_ref, obj.a_ref)
 
     def push_force(self, task) -> None:
         """A ForceTask's (also inside a HybridTask) reference and law state."""
@@ -269,6 +279,7 @@ def compile_stack(ctrl) -> tuple[CompiledStack | None, str]:
     from tasks.force import ContactForceTask, ForceTask
     from tasks.frame import FrameTask, OrientationTask, PositionTask
     from tasks.hybrid import HybridTask
+    from tasks.impedance import ImpedanceTask, JointImpedanceTask, StiffnessTask
     from tasks.limits import JointPositionLimit, JointVelocityLimit, TorqueLimit
     from tasks.momentum import MomentumTask
     from tasks.posture import PostureTask
@@ -285,6 +296,7 @@ def compile_stack(ctrl) -> tuple[CompiledStack | None, str]:
     contacts = []
     owned = {id(t.contact) for t in form.soft + form.hard if type(t) is ForceTask}
     owned |= {id(t.force.contact) for t in form.soft + form.hard if type(t) is HybridTask}
+    owned |= {id(t.contacts[0]) for t in form.soft + form.hard if type(t) in (ImpedanceTask, StiffnessTask) and t.shaping}
     for c in ctrl.contacts:
         if type(c) not in (PointContact, SurfaceContact) or (c.pinned and id(c) not in owned):
             return None, f"contact {c.name!r} ({type(c).__name__}{', pinned' if c.pinned else ''}) is not supported"
@@ -328,6 +340,18 @@ def compile_stack(ctrl) -> tuple[CompiledStack | None, str]:
             it.v6_ref, it.a6_ref, it.p_ref, it.R_ref = obj._v6_ref, obj._a6_ref, obj._x_ref, obj._R_ref
             it.hold_orientation = obj.hold_orientation
             it.fl = _force_law(obj.force)
+        elif t in (ImpedanceTask, StiffnessTask):
+            kind = IMPEDANCE
+            it.fid, it.D, it.stiffness, it.err_dim = obj.frame_id, obj.D, obj.stiffness, obj.k
+            it.damping = np.zeros(0) if obj.damping is None else obj.damping
+            it.inertia = obj.inertia if obj.shaping else np.zeros(0)
+            it.damping_ratio = obj.damping_ratio
+            it.p_ref, it.cv_ref, it.ca_ref = obj._x_ref, obj._v_ref, obj._a_ref
+            if obj.shaping:
+                it.contact, it.B = cidx[id(obj.contacts[0])], obj.lam_blocks[0][1]
+        elif t is JointImpedanceTask:
+            kind = JOINT_IMPEDANCE
+            it.kp, it.kd, it.q_ref, it.lim_a, it.lim_b = obj.kp, obj.kd, obj.q_ref, obj.v_ref, obj.a_ref
         elif t is ContactForceTask:
             kind = FORCE_REF
             it.contact, it.scale, it.b_const = cidx[id(obj.contact)], obj.scale, obj.b

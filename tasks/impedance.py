@@ -96,6 +96,8 @@ class ImpedanceTask(Task):
         self._x_ref = check_vector(f"{self.name} position", position, 3)
         self._v_ref = np.zeros(3) if velocity is None else check_vector(f"{self.name} velocity", velocity, 3)
         self._a_ref = np.zeros(3) if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 3)
+        if self._core is not None:
+            self._core.push(self)
 
     @property
     def reference(self) -> np.ndarray | None:
@@ -198,6 +200,8 @@ class JointImpedanceTask(Task):
         self.q_ref = check_joint_reference(f"{self.name} q", self.robot, q)
         self.v_ref = np.zeros(self.dim) if v is None else check_vector(f"{self.name} v", v, self.dim)
         self.a_ref = np.zeros(self.dim) if a is None else check_vector(f"{self.name} a", a, self.dim)
+        if self._core is not None:
+            self._core.push(self)
 
     def compute(self, rd) -> None:
         e = self.q_ref - rd.q

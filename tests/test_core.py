@@ -66,7 +66,8 @@ def test_kinematics_match_pinocchio(name):
 # every scenario whose stack is made of supported items (the others run the Python path)
 COMPILED = ["s1", "s2", "s3", "panda-reach", "hold", "talos-stand", "g1-stand", "g1-push", "go2-stand", "go2-lift-leg",
             "panda-wipe", "panda-force-pi", "panda-push-free", "slider-force", "g1-wall-push", "fault-sensor",
-            "fault-contact-loss", "fault-delay", "fault-push", "fault-stiff", "fault-mass"]
+            "fault-contact-loss", "fault-delay", "fault-push", "fault-stiff", "fault-mass", "panda-impedance",
+            "slider-stiffness", "cartesian2d-slope"]
 
 
 def _replay_both(name, duration, overrides=None):
@@ -105,6 +106,28 @@ def test_compiled_tick_equals_python_path(name):
     assert worst["err"] < 1e-9, worst
 
 
+def test_inertia_shaping_equals_python_path():
+    worst = _replay_both("panda-impedance", 0.6, {"inertia_shaping": "1"})
+    assert worst["tau"] < 1e-6 and worst["lam"] < 1e-6 and worst["err"] < 1e-9, worst
+
+
+def test_joint_impedance_equals_python_path():
+    panda = robots.load("panda")
+
+    def make():
+        return [tasks.JointImpedanceTask(stiffness=80.0, reference=panda.q_home + 0.05), tasks.TorqueLimit()]
+
+    a, b = _pair(panda, make)
+    rng = np.random.default_rng(5)
+    for k in range(5):
+        q = panda.q_home + rng.normal(scale=0.1, size=7)
+        v = rng.normal(scale=0.3, size=7)
+        _same(a, b, q, v, 0.001 * k)
+    for c in (a, b):
+        c.task("joint_impedance").set_reference(panda.q_home - 0.05, np.full(7, 0.1), np.full(7, -0.2))
+    _same(a, b, q, v, 0.01)
+
+
 @pytest.mark.slow
 def test_contact_switching_reaches_the_compiled_stack():
     # go2-lift-leg over its whole run: force ramp down, lift, touch-down, ramp up (activate/deactivate)
@@ -112,10 +135,18 @@ def test_contact_switching_reaches_the_compiled_stack():
     assert worst["tau"] < 1e-6 and worst["lam"] < 1e-6, worst
 
 
+class _Unknown(tasks.PostureTask):
+    """A user's task class (a subclass may compute other rows): never compiled."""
+
+    def __init__(self):
+        super().__init__(name="unknown")
+
+
 def test_unsupported_stacks_run_the_python_path():
     panda = robots.load("panda")
-    imp = osc.Controller(panda, [tasks.ImpedanceTask("panda_hand_tcp", 500.0), tasks.PostureTask()])
-    assert not imp.compiled and "ImpedanceTask" in imp.core_status
+    spring = osc.Controller(panda, [tasks.FrameTask("panda_hand_tcp"), tasks.PostureTask(),
+                                    tasks.JointVelocityLimit(), _Unknown()])
+    assert not spring.compiled and "_Unknown" in spring.core_status
     full = osc.Controller(panda, [tasks.FrameTask("panda_hand_tcp"), tasks.PostureTask()], formulation="full")
     assert not full.compiled and "full" in full.core_status
     other = osc.Controller(panda, [tasks.FrameTask("panda_hand_tcp"), tasks.PostureTask()], solver="daqp")

@@ -158,7 +158,12 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("kd6", &Item::kd6)
       .def_readwrite("v6_ref", &Item::v6_ref)
       .def_readwrite("a6_ref", &Item::a6_ref)
-      .def_readwrite("hold_orientation", &Item::hold_orientation);
+      .def_readwrite("hold_orientation", &Item::hold_orientation)
+      .def_readwrite("D", &Item::D)
+      .def_readwrite("stiffness", &Item::stiffness)
+      .def_readwrite("damping", &Item::damping)
+      .def_readwrite("inertia", &Item::inertia)
+      .def_readwrite("damping_ratio", &Item::damping_ratio);
 
   py::class_<SolverSettings>(m, "SolverSettings")
       .def(py::init<>())
@@ -408,6 +413,22 @@ PYBIND11_MODULE(_core, m) {
              it.h_ref = h;
              it.dh_ref = dh;
              it.kd = kd;
+           })
+      .def("set_impedance",
+           [](Tick& tk, int i, const Vector3d& x, const Vector3d& v, const Vector3d& a) {
+             Item& it = tk.item(i);
+             it.p_ref = x;
+             it.cv_ref = v;
+             it.ca_ref = a;
+           })
+      .def("set_joint_impedance",
+           [](Tick& tk, int i, const RefV& q, const RefV& v, const RefV& a) {
+             Item& it = tk.item(i);
+             if (q.size() != it.dim || v.size() != it.dim || a.size() != it.dim)
+               throw std::invalid_argument("qposc core: joint impedance reference size");
+             it.q_ref = q;
+             it.lim_a = v;
+             it.lim_b = a;
            })
       .def("set_force_ref", [](Tick& tk, int i, const RefV& b) { tk.item(i).b_const = b; })
       .def("set_ramp",

@@ -84,7 +84,10 @@ class Kinematics {
 };
 
 // item kinds (osc/core.py builds them from the Python tasks)
-enum Kind { FRAME = 0, POSTURE, COM, FORCE_REF, TORQUE_LIMIT, JPOS_LIMIT, JVEL_LIMIT, CONE, MOTION, MOMENTUM, FORCE, HYBRID };
+enum Kind {
+  FRAME = 0, POSTURE, COM, FORCE_REF, TORQUE_LIMIT, JPOS_LIMIT, JVEL_LIMIT, CONE, MOTION, MOMENTUM, FORCE, HYBRID,
+  IMPEDANCE, JOINT_IMPEDANCE
+};
 enum ForceLaw { EXPLICIT = 0, LAW_FE, LAW_FD };
 enum ForceStatus { CONTACT = 0, SEARCHING, NO_CONTACT };
 
@@ -153,6 +156,12 @@ struct Item {
   VectorXd kp_m;
   Vector6d kd6 = Vector6d::Zero(), v6_ref = Vector6d::Zero(), a6_ref = Vector6d::Zero();
   bool hold_orientation = false;
+  // IMPEDANCE (tasks/impedance.py): axes D (3 × k), K_P, K_D (empty: from damping_ratio), M_d (empty:
+  // no inertia shaping); references in p_ref, cv_ref, ca_ref
+  MatrixXd D;
+  VectorXd stiffness, damping, inertia;
+  double damping_ratio = 1.0;
+  // JOINT_IMPEDANCE: q_ref, and v_ref / a_ref in lim_a / lim_b
   VectorXd b_const;  // FORCE_REF: scale ∘ λ_ref
   VectorXd scale;    // FORCE_REF
   VectorXd lim_a, lim_b;  // limits: bounds (torque ±τ_max, q_min/q_max, v_max)

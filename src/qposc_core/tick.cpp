@@ -67,6 +67,10 @@ Tick::Tick(std::shared_ptr<Kinematics> kin, int na, std::vector<ContactSpec> con
       n_errors_ += it.err_dim;
       error_dims_.push_back(it.err_dim);
     }
+    const bool shaped = it.kind == IMPEDANCE && it.inertia.size() > 0;
+    if (shaped) needs_wrench_ = true;
+    if (shaped && (it.contact < 0 || it.B.rows() != it.dim || it.B.cols() != 3))
+      throw std::invalid_argument("qposc core: inertia shaping needs its pinned contact's λ block");
     if (it.kind == FORCE || it.kind == HYBRID) {
       needs_wrench_ = true;
       if (it.contact < 0 || it.B.rows() != it.dim || it.B.cols() != contacts_[it.contact].dim)
@@ -303,6 +307,56 @@ void Tick::compute_item(Item& it, double t, const Eigen::Ref<const VectorXd>& q,
       it.b.head(m) = it.kp_m.cwiseProduct(e) + it.P * w6;
       it.error.head(m) = e;
       force_rows(it, m, J6, twist, p, drift);
+      break;
+    }
+    case IMPEDANCE: {  // tasks/impedance.py ImpedanceTask.compute
+      Matrix3d R;
+      Vector3d x;
+      k.placement(it.fid, R, x);
+      Matrix6Xd J6(6, nv_);
+      k.jacobian(it.fid, J6);
+      const int kk = static_cast<int>(it.D.cols());
+      const MatrixXd JD = it.D.transpose() * J6.topRows<3>();
+      const VectorXd e = it.D.transpose() * (x - it.p_ref);
+      const VectorXd edot = it.D.transpose() * (J6.topRows<3>() * v - it.cv_ref);
+      it.error.head(kk) = -e;  // reference − measured
+      const VectorXd a_ref = it.D.transpose() * it.ca_ref;
+      VectorXd a;
+      const bool shaping = it.inertia.size() > 0;
+      if (shaping) {
+        const Vector3d F_ext = -wrench_.head<3>();  // environment on robot
+        a = a_ref + (it.D.transpose() * F_ext - it.damping.cwiseProduct(edot) - it.stiffness.cwiseProduct(e))
+                        .cwiseQuotient(it.inertia);
+      } else {
+        const MatrixXd Minv_JT = k.M().partialPivLu().solve(JD.transpose());
+        const MatrixXd Linv = JD * Minv_JT;  // Λ⁻¹ along the axes
+        VectorXd damp;
+        if (it.damping.size() == 0) {  // K_D = ζ (Λ^½ K_P^½ + K_P^½ Λ^½)
+          Eigen::SelfAdjointEigenSolver<MatrixXd> eig(Linv);
+          const VectorXd& w = eig.eigenvalues();
+          const double wmax = std::max(w.maxCoeff(), 1e-300);
+          VectorXd s(kk);
+          for (int j = 0; j < kk; ++j) s(j) = w(j) > 1e-12 * wmax ? 1.0 / std::sqrt(std::max(w(j), 1e-300)) : 0.0;
+          const MatrixXd L_half = eig.eigenvectors() * s.asDiagonal() * eig.eigenvectors().transpose();
+          const VectorXd kp_half = it.stiffness.cwiseSqrt();
+          const MatrixXd KD = it.damping_ratio * (L_half * kp_half.asDiagonal() + kp_half.asDiagonal() * L_half);
+          damp = KD * edot;
+        } else {
+          damp = it.damping.cwiseProduct(edot);
+        }
+        a = a_ref - Linv * (damp + it.stiffness.cwiseProduct(e));
+      }
+      const VectorXd drift = it.D.transpose() * k.drift(it.fid).head<3>();
+      it.A.topRows(kk) = JD;
+      it.b.head(kk) = a - drift;
+      if (shaping) it.b.tail<3>() = -wrench_.head<3>();
+      break;
+    }
+    case JOINT_IMPEDANCE: {  // tasks/impedance.py JointImpedanceTask.compute
+      const MatrixXd& M = k.M();
+      it.error = it.q_ref - q;
+      it.A = M;
+      it.b = M * it.lim_b + it.kd.cwiseProduct(it.lim_a - v) + it.kp.cwiseProduct(it.error);
       break;
     }
     case FORCE_REF:  // tasks/force.py ContactForceTask: constant rows, b = scale ∘ λ_ref
