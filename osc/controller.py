@@ -234,6 +234,14 @@ class Controller:
         self._solver = make_solver(value)
         self.rebuild()
 
+    def _weight_changed(self, task) -> None:
+        """Called by ``Task.weight``'s setter: the new weight reaches both paths."""
+        form = getattr(self, "formulation", None)
+        if form is not None:
+            form.weight_changed(task)
+        if self._core is not None:
+            self._core.push_weight(task)
+
     @property
     def cold_retries(self) -> int:
         """Nominal solves that failed warm-started and were retried from scratch (both paths)."""
@@ -466,17 +474,19 @@ class Controller:
         Python path then checks the input and applies the failure policy)."""
         rd = self._rd
         tt = self._next_t if t is None else float(t)
-        if sensors is None:
-            out = core.tick.step(q, v, tt, 0, None, None, None, rd.wrench_stale)
-        else:
+        # sensor mode: 0 none, 1 raw F/T (compensated in C++), 2 a compensated wrench
+        mode, f, m, prev_v = 0, None, None, None
+        if sensors is not None:
             f = sensors.get("ft_force")
             if f is not None:
-                out = core.tick.step(q, v, tt, 1, f, sensors.get("ft_torque"), self._prev_v, rd.wrench_stale)
+                mode, m, prev_v = 1, sensors.get("ft_torque"), self._prev_v
             else:
                 f = sensors.get("wrench")
-                if f is None and core.needs_wrench:
+                if f is not None:
+                    mode = 2
+                elif core.needs_wrench:
                     return None  # the Python path raises: no F/T entry
-                out = core.tick.step(q, v, tt, 0 if f is None else 2, f, None, None, rd.wrench_stale)
+        out = core.tick.step(q, v, tt, mode, f, m, prev_v, rd.wrench_stale)
         if out[0]:
             return None
         (_, iters, residual, clipped, _tm, ta, ts, te, wrench, stale, tau, qdd, lam, lams, errs) = out

@@ -58,6 +58,7 @@ SUPPORTED = ("FrameTask", "PositionTask", "OrientationTask", "PostureTask", "CoM
 
 (FRAME, POSTURE, COM, FORCE_REF, TORQUE_LIMIT, JPOS_LIMIT, JVEL_LIMIT, CONE, MOTION, MOMENTUM, FORCE, HYBRID,
  IMPEDANCE, JOINT_IMPEDANCE) = range(14)
+SOFT, HARD, CONSTRAINT = range(3)
 _LAWS = {"explicit": 0, "fe": 1, "fd": 2}
 _STATUS = ("contact", "searching", "no_contact")
 _STATUS_CODE = {s: k for k, s in enumerate(_STATUS)}
@@ -83,7 +84,6 @@ def _force_state(task) -> tuple:
             0.0 if start is None else float(start), hold is not None, np.zeros(3) if hold is None else hold,
             fp is not None, 0.0 if fp is None else float(fp), vp is not None, 0.0 if vp is None else float(vp),
             float(task._command), float(task._force))
-SOFT, HARD, CONSTRAINT = range(3)
 
 
 def available() -> tuple[bool, str]:
@@ -128,7 +128,7 @@ def kinematics(model):
 class CompiledStack:
     """A controller's stack as one ``_core.Tick``; built by :func:`compile_stack`."""
 
-    def __init__(self, ctrl, form, contacts, items, index) -> None:
+    def __init__(self, ctrl, form, contacts, items) -> None:
         robot = ctrl.robot
         solver = ctrl.solver
         s = _core.SolverSettings()
@@ -141,8 +141,8 @@ class CompiledStack:
                                ctrl.residual_tol, s)
         self.na, self.nv, self.nlam = robot.na, robot.nv, form.nlam
         self.contacts = [c for c, _ in contacts]
-        #: Python item -> index in the compiled stack
-        self.index = index
+        #: the item kind of each item index (a stack item knows its index as ``_core_i``)
+        self.kinds = [it.kind for _, it in items]
         #: the tasks whose errors the step returns, in its order (the constraints have none)
         self.error_tasks = [obj for obj, it in items if it.role != CONSTRAINT]
         #: the force tasks (ForceTask objects, also those inside a HybridTask) and their item index
@@ -150,9 +150,9 @@ class CompiledStack:
         #: a Python-path tick is running: the force tasks' state lives in Python meanwhile
         self.python_tick = False
         self.needs_wrench = False
-        for obj, it in items:
+        for i, (obj, it) in enumerate(items):
             if it.kind in (FORCE, HYBRID):
-                self.force_tasks.append((obj if it.kind == FORCE else obj.force, index[id(obj)][0]))
+                self.force_tasks.append((obj if it.kind == FORCE else obj.force, i))
                 self.needs_wrench = True
             elif it.kind == IMPEDANCE and obj.shaping:
                 self.needs_wrench = True
@@ -178,7 +178,8 @@ class CompiledStack:
             t0, a0, slope = obj._ramp
             self.tick.set_ramp(j, float(t0), float(a0), float(slope), float(obj.ramp_force))
             return
-        i, kind = self.index[id(obj)]
+        i = obj._core_i
+        kind = self.kinds[i]
         tk = self.tick
         if kind == FRAME:
             tk.set_gains(i, obj.kp, obj.kd)
@@ -222,13 +223,11 @@ class CompiledStack:
         task._vel_prev = vp if has_vp else None
 
     def push_frame_position(self, obj) -> None:
-        i, _ = self.index[id(obj)]
-        self.tick.set_frame_position(i, obj._offset, obj._p_ref)
+        self.tick.set_frame_position(obj._core_i, obj._offset, obj._p_ref)
 
-    def push_weight(self, obj) -> None:
-        entry = self.index.get(id(obj))
-        if entry is not None:
-            self.tick.set_weight(entry[0], float(obj.weight))
+    def push_weight(self, task) -> None:
+        """A stack task's weight (``Controller._weight_changed``)."""
+        self.tick.set_weight(task._core_i, float(task.weight))
 
     def reset_motion(self, contact) -> None:
         self.tick.reset_motion_ref(self._contact_index[id(contact)])
@@ -294,9 +293,8 @@ def compile_stack(ctrl) -> tuple[CompiledStack | None, str]:
     if form.nu not in (0, 6):
         return None, f"{form.nu} unactuated rows"
     contacts = []
-    owned = {id(t.contact) for t in form.soft + form.hard if type(t) is ForceTask}
-    owned |= {id(t.force.contact) for t in form.soft + form.hard if type(t) is HybridTask}
-    owned |= {id(t.contacts[0]) for t in form.soft + form.hard if type(t) in (ImpedanceTask, StiffnessTask) and t.shaping}
+    # pinned contacts are the ones a task owns (its ``contacts``, as the controller adds them)
+    owned = {id(c) for t in form.soft + form.hard for c in getattr(t, "contacts", ())}
     for c in ctrl.contacts:
         if type(c) not in (PointContact, SurfaceContact) or (c.pinned and id(c) not in owned):
             return None, f"contact {c.name!r} ({type(c).__name__}{', pinned' if c.pinned else ''}) is not supported"
@@ -308,7 +306,7 @@ def compile_stack(ctrl) -> tuple[CompiledStack | None, str]:
         s.f_min, s.f_max = c.f_min, c.f_max
         contacts.append((c, s))
     cidx = {id(c): j for j, (c, _) in enumerate(contacts)}
-    items, index = [], {}
+    items = []
 
     def add(obj, role, row):
         it = _core.Item()
@@ -378,7 +376,6 @@ def compile_stack(ctrl) -> tuple[CompiledStack | None, str]:
         if role == SOFT:
             it.weight = float(obj.weight)
         it.kind = kind
-        index[id(obj)] = (len(items), kind)
         items.append((obj, it))
 
     try:
@@ -391,13 +388,13 @@ def compile_stack(ctrl) -> tuple[CompiledStack | None, str]:
     except TypeError as exc:
         return None, f"{exc} is not supported by the compiled tick"
     try:
-        stack = CompiledStack(ctrl, form, contacts, items, index)
+        stack = CompiledStack(ctrl, form, contacts, items)
     except ValueError as exc:
         return None, str(exc)
     stack._objects = [obj for obj, _ in items] + [c for c, _ in contacts]
     for obj in stack._objects:
         obj._core = stack
-    for obj, (i, _) in ((o, index[id(o)]) for o, _ in items):
+    for i, (obj, _) in enumerate(items):
         obj._core_i = i
     for task, i in stack.force_tasks:  # a HybridTask's inner ForceTask talks to the hybrid item
         task._core, task._core_i = stack, i

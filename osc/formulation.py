@@ -180,8 +180,8 @@ class Formulation:
                 self._soft_plan.append((task, True, -task.weight * A.T))
             else:
                 self._soft_plan.append((task, False, None))
-        #: (task, weight) of the constant soft rows baked into H_const: a weight change re-prepares
-        self._const_weights = [(t, t.weight) for t, const, _ in self._soft_plan if const]
+        #: the constant soft rows, whose weights are baked into H_const (see :meth:`weight_changed`)
+        self._const_soft = {id(t) for t, const, _ in self._soft_plan if const}
         off = self.m_dyn
         self._hard_plan = []
         for task, rows in zip(self.hard, self.hard_rows):
@@ -199,6 +199,11 @@ class Formulation:
         self._single_constraint = self.constraints[0] if len(self.constraints) == 1 else None
         self._single_const = bool(self._cons_plan and self._cons_plan[0][2])
 
+    def weight_changed(self, task) -> None:
+        """``task``'s weight changed: recompute the precomputed parts if they hold it."""
+        if id(task) in self._const_soft:
+            self.prepare()
+
     def update_contacts(self, rd) -> None:
         """Stack the contact Jacobians of this tick (before the tasks are computed)."""
         for c in self.contacts:
@@ -211,10 +216,6 @@ class Formulation:
         their precomputed ``w AᵀA`` and only a matrix–vector product to ``g`` per tick.
         """
         M, h = rd.M, rd.h
-        for task, w in self._const_weights:
-            if task.weight != w:  # a weight changed since H_const was computed
-                self.prepare()
-                break
         if self.nlam:
             self.update_contacts(rd)
         H = self.H_const

@@ -28,6 +28,19 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["Task", "Constraint", "check_gain", "check_vector", "check_rotation", "check_joint_reference"]
 
+#: a read-only zero 3-vector (default velocities and accelerations of references)
+ZERO3 = np.zeros(3)
+ZERO3.flags.writeable = False
+
+
+def plain3(*vectors) -> bool:
+    """True if every argument is a float64 numpy array of shape ``(3,)``: the input the compiled
+    stack's one-call reference setters take (anything else goes through the checked path)."""
+    for x in vectors:
+        if type(x) is not np.ndarray or x.dtype != np.float64 or x.shape != (3,):
+            return False
+    return True
+
 #: tolerance of the unit-norm test of a quaternion and of ``RᵀR = I`` for a rotation matrix
 ROTATION_TOL = 1e-6
 
@@ -178,8 +191,10 @@ class Task(_Rows):
         if not (math.isfinite(value) and value > 0):
             raise ValueError(f"task {self.name!r}: weight must be finite and > 0, got {value!r}")
         self._weight = value
-        if self._core is not None:
-            self._core.push_weight(self)
+        owner = getattr(self, "_controller", None)
+        ctrl = owner() if owner is not None else None
+        if ctrl is not None:  # both paths of the controller that owns the task
+            ctrl._weight_changed(self)
 
     def configure(self, mode: str, weight: float | None = None) -> "Task":
         """PlaCo-style switch: ``configure("hard")`` or ``configure("soft", 10.0)``.

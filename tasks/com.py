@@ -14,13 +14,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Task, check_gain, check_vector
+from .base import ZERO3, Task, check_gain, check_vector, plain3
 
 __all__ = ["CoMTask"]
 
 _AXES = {"x": 0, "y": 1, "z": 2}
-_Z3 = np.zeros(3)
-_Z3.flags.writeable = False
 
 
 class CoMTask(Task):
@@ -64,14 +62,12 @@ class CoMTask(Task):
     def set_reference(self, c, v=None, a=None) -> None:
         """CoM position [m], velocity [m/s] and acceleration [m/s²] references (world, 3 each)."""
         core = self._core
-        if (core is not None and type(c) is np.ndarray and c.dtype == np.float64 and c.shape == (3,)
-                and (v is None or type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (3,))
-                and (a is None or type(a) is np.ndarray and a.dtype == np.float64 and a.shape == (3,))
-                and core.tick.com_reference(self._core_i, c, _Z3 if v is None else v, _Z3 if a is None else a)):
-            self.c_ref = c.copy()
-            self.v_ref = np.zeros(3) if v is None else v.copy()
-            self.a_ref = np.zeros(3) if a is None else a.copy()
-            return
+        if core is not None:  # compiled stack: it checks the values and takes them in one call
+            vv = ZERO3 if v is None else v
+            aa = ZERO3 if a is None else a
+            if plain3(c, vv, aa) and core.tick.com_reference(self._core_i, c, vv, aa):
+                self.c_ref, self.v_ref, self.a_ref = c.copy(), vv.copy(), aa.copy()
+                return
         self.c_ref = check_vector(f"{self.name} reference", c, 3)
         self.v_ref = np.zeros(3) if v is None else check_vector(f"{self.name} reference velocity", v, 3)
         self.a_ref = np.zeros(3) if a is None else check_vector(f"{self.name} reference acceleration", a, 3)

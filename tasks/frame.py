@@ -21,12 +21,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .base import Task, check_gain, check_rotation, check_vector
+from .base import ZERO3, Task, check_gain, check_rotation, check_vector, plain3
 
 __all__ = ["FrameTask", "PositionTask", "OrientationTask"]
-
-_ZERO3 = np.zeros(3)
-_ZERO3.flags.writeable = False
 
 
 class _FrameMotionTask(Task):
@@ -88,20 +85,17 @@ class _FrameMotionTask(Task):
             raise TypeError(f"{self.name}: an orientation task has no position reference")
         core = self._core
         if core is not None:  # compiled stack: it checks the values and updates its copy in one call
-            v = _ZERO3 if velocity is None else velocity
-            a = _ZERO3 if acceleration is None else acceleration
-            if (type(position) is np.ndarray and type(v) is np.ndarray and type(a) is np.ndarray
-                    and position.dtype == v.dtype == a.dtype == np.float64
-                    and position.shape == v.shape == a.shape == (3,)
-                    and core.tick.frame_position(self._core_i, position, v, a)):
+            v = ZERO3 if velocity is None else velocity
+            a = ZERO3 if acceleration is None else acceleration
+            if plain3(position, v, a) and core.tick.frame_position(self._core_i, position, v, a):
                 self._p_ref = position.copy()
                 self._vel_ref[:3] = v
                 self._acc_ref[:3] = a
                 self._offset_stale = True
                 return
         p = check_vector(f"{self.name} position", position, 3)
-        v = _ZERO3 if velocity is None else check_vector(f"{self.name} velocity", velocity, 3)
-        a = _ZERO3 if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 3)
+        v = ZERO3 if velocity is None else check_vector(f"{self.name} velocity", velocity, 3)
+        a = ZERO3 if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 3)
         self._p_ref = p
         self._vel_ref[:3] = v
         self._acc_ref[:3] = a
@@ -119,8 +113,8 @@ class _FrameMotionTask(Task):
         if self._p_ref is None:
             raise RuntimeError(f"{self.name}: bind the task to a controller (or set a full reference) first")
         R = check_rotation(f"{self.name} orientation", rotation)
-        w = _ZERO3 if angular_velocity is None else check_vector(f"{self.name} angular velocity", angular_velocity, 3)
-        dw = _ZERO3 if angular_acceleration is None else check_vector(f"{self.name} angular acceleration",
+        w = ZERO3 if angular_velocity is None else check_vector(f"{self.name} angular velocity", angular_velocity, 3)
+        dw = ZERO3 if angular_acceleration is None else check_vector(f"{self.name} angular acceleration",
                                                                        angular_acceleration, 3)
         self._R_ref = np.ascontiguousarray(R)
         self._vel_ref[3:] = w
@@ -130,18 +124,19 @@ class _FrameMotionTask(Task):
     def _update_offset(self) -> None:
         # b = (a_r + K_D v_r) + K_P e − K_D J v − J̇ v: the bracket changes only with reference/gains
         if self._acc_ref is not None and hasattr(self, "kd"):
-            rows = self._rows
-            self._offset = self._acc_ref[rows] + self.kd * self._vel_ref[rows]
-            self._offset_stale = False
+            self._refresh_offset()
             if self._core is not None:
                 self._core.push(self)
+
+    def _refresh_offset(self) -> None:
+        rows = self._rows
+        self._offset = self._acc_ref[rows] + self.kd * self._vel_ref[rows]
+        self._offset_stale = False
 
     def _fresh_offset(self) -> np.ndarray:
         """``a_r + K_D v_r`` (rows of the task), recomputed if a fast update left it behind."""
         if self._offset_stale:
-            rows = self._rows
-            self._offset = self._acc_ref[rows] + self.kd * self._vel_ref[rows]
-            self._offset_stale = False
+            self._refresh_offset()
         return self._offset
 
     @property

@@ -19,13 +19,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .base import Task, check_gain, check_rotation, check_vector
+from .base import ZERO3, Task, check_gain, check_rotation, check_vector, plain3
 from .force import ForceTask
 
 __all__ = ["HybridTask", "selection_matrices"]
-
-_ZERO3 = np.zeros(3)
-_ZERO3.flags.writeable = False
 
 
 def selection_matrices(force_axes, n: int = 3) -> tuple[np.ndarray, np.ndarray]:
@@ -78,13 +75,9 @@ class HybridTask(Task):
         """Position reference (world) — only its free-axis components are used."""
         core = self._core
         if core is not None:  # compiled stack: it checks the values and takes them in one call
-            z = _ZERO3
-            v = z if velocity is None else velocity
-            a = z if acceleration is None else acceleration
-            if (type(position) is np.ndarray and type(v) is np.ndarray and type(a) is np.ndarray
-                    and position.dtype == v.dtype == a.dtype == np.float64
-                    and position.shape == v.shape == a.shape == (3,)
-                    and core.tick.hybrid_position(self._core_i, position, v, a)):
+            v = ZERO3 if velocity is None else velocity
+            a = ZERO3 if acceleration is None else acceleration
+            if plain3(position, v, a) and core.tick.hybrid_position(self._core_i, position, v, a):
                 self._x_ref = position.copy()
                 self._v_ref = v.copy()
                 self._a_ref = a.copy()

@@ -135,16 +135,18 @@ class PostureTask(Task):
     def _update_offset(self) -> None:
         # b = (q̈_r + K_D q̇_r) + K_P e − K_D v: the bracket only changes with the reference/gains
         if hasattr(self, "a_ref") and hasattr(self, "kd"):
-            self._offset = self.a_ref + self.kd * self.v_ref
-            self._offset_stale = False
+            self._refresh_offset()
             if self._core is not None:
                 self._core.push(self)
+
+    def _refresh_offset(self) -> None:
+        self._offset = self.a_ref + self.kd * self.v_ref
+        self._offset_stale = False
 
     def _fresh_offset(self) -> np.ndarray:
         """``q̈_r + K_D q̇_r``, recomputed if a fast update left it behind."""
         if self._offset_stale:
-            self._offset = self.a_ref + self.kd * self.v_ref
-            self._offset_stale = False
+            self._refresh_offset()
         return self._offset
 
     def compute(self, rd) -> None:

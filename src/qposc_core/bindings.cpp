@@ -25,6 +25,14 @@ static py::array_t<double> new_vec(Eigen::Index n) {
   return py::reinterpret_steal<py::array_t<double>>(arr);
 }
 static bool is3(const Arr& a) { return a.ndim() == 1 && a.shape(0) == 3; }
+// three 3-vectors of a reference setter, if each has 3 entries and all are finite
+static bool finite3(const Arr& a, const Arr& b, const Arr& c, Vector3d& A, Vector3d& B, Vector3d& C) {
+  if (!is3(a) || !is3(b) || !is3(c)) return false;
+  A = Eigen::Map<const Vector3d>(a.data());
+  B = Eigen::Map<const Vector3d>(b.data());
+  C = Eigen::Map<const Vector3d>(c.data());
+  return std::isfinite(A.squaredNorm() + B.squaredNorm() + C.squaredNorm());
+}
 static Eigen::Map<const VectorXd> vec(const Arr& a) { return Eigen::Map<const VectorXd>(a.data(), a.shape(0)); }
 
 PYBIND11_MODULE(_core, m) {
@@ -311,9 +319,8 @@ PYBIND11_MODULE(_core, m) {
       // joint limits: the Python setter then runs its checked path and raises the error that names it)
       .def("frame_position",
            [](Tick& tk, int i, const Arr& p, const Arr& v, const Arr& a) {
-             if (!is3(p) || !is3(v) || !is3(a)) return false;
-             const auto P = vec(p), V = vec(v), A = vec(a);
-             if (!std::isfinite(P.squaredNorm() + V.squaredNorm() + A.squaredNorm())) return false;
+             Vector3d P, V, A;
+             if (!finite3(p, v, a, P, V, A)) return false;
              Item& it = tk.item(i);
              it.p_ref = P;
              it.offset.head<3>() = A + it.kd.head<3>().cwiseProduct(V);
@@ -342,9 +349,8 @@ PYBIND11_MODULE(_core, m) {
            })
       .def("com_reference",
            [](Tick& tk, int i, const Arr& c, const Arr& v, const Arr& a) {
-             if (!is3(c) || !is3(v) || !is3(a)) return false;
-             const auto C = vec(c), V = vec(v), A = vec(a);
-             if (!std::isfinite(C.squaredNorm() + V.squaredNorm() + A.squaredNorm())) return false;
+             Vector3d C, V, A;
+             if (!finite3(c, v, a, C, V, A)) return false;
              Item& it = tk.item(i);
              it.c_ref = C;
              it.cv_ref = V;
@@ -362,9 +368,8 @@ PYBIND11_MODULE(_core, m) {
            })
       .def("hybrid_position",
            [](Tick& tk, int i, const Arr& x, const Arr& v, const Arr& a) {
-             if (!is3(x) || !is3(v) || !is3(a)) return false;
-             const auto X = vec(x), V = vec(v), A = vec(a);
-             if (!std::isfinite(X.squaredNorm() + V.squaredNorm() + A.squaredNorm())) return false;
+             Vector3d X, V, A;
+             if (!finite3(x, v, a, X, V, A)) return false;
              Item& it = tk.item(i);
              it.p_ref = X;
              it.v6_ref.head<3>() = V;

@@ -68,7 +68,7 @@ class Kinematics {
   const Vector3d& com_velocity() const;
   const Matrix3Xd& com_jacobian() const;
   Vector3d com_drift();  // centre-of-mass acceleration at q̈ = 0 (once per tick)
-  const MatrixXd& centroidal_matrix() const;  // A_G (6 × nv): h_G = A_G v = [m ċ; k_G]
+  const Matrix6Xd& centroidal_matrix() const;  // A_G (6 × nv): h_G = A_G v = [m ċ; k_G]
   const Vector6d& centroidal_momentum() const;
   const Vector6d& centroidal_drift();  // Ȧ_G v (once per tick)
   static Vector3d log3(const Matrix3d& R);
@@ -284,6 +284,7 @@ class Tick {
   double residual_tol_;
   SolverSettings settings_;
   MatrixXd H_const_, H_, A_, C_, C_const_, Jc_;
+  Matrix6Xd J6_;  // scratch: the frame Jacobian of the item being computed
   VectorXd g_, b_, l_, u_, x_;
   struct Solver;
   std::unique_ptr<Solver> solver_;

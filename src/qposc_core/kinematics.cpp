@@ -20,12 +20,9 @@ struct Kinematics::Impl {
   pin::Data data;
   VectorXd damping;
   bool has_damping = false;
-  MatrixXd M;
   VectorXd h;
-  Vector3d com, vcom, acom;
-  Matrix3Xd Jcom;
+  Vector3d acom;
   bool com_drift_done = false;
-  MatrixXd Ag;
   Vector6d hg, dhg;
   bool dhg_done = false;
   pin::Data::Matrix6x J6;
@@ -86,20 +83,16 @@ int Kinematics::nframes() const { return static_cast<int>(impl_->model.nframes);
 void Kinematics::compute(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v) {
   Impl& k = *impl_;
   pin::computeAllTerms(k.model, k.data, q, v);
-  k.M = k.data.M;
-  k.M.triangularView<Eigen::StrictlyLower>() = k.M.transpose();
+  // the other quantities are read from data where computeAllTerms left them
+  k.data.M.triangularView<Eigen::StrictlyLower>() = k.data.M.transpose();
   k.h = k.data.nle;
   if (k.has_damping) k.h += k.damping.cwiseProduct(v);
-  k.com = k.data.com[0];
-  k.vcom = k.data.vcom[0];
-  k.Jcom = k.data.Jcom;
   k.com_drift_done = false;
-  k.Ag = k.data.Ag;
   k.hg = k.data.hg.toVector();
   k.dhg_done = false;
 }
 
-const MatrixXd& Kinematics::centroidal_matrix() const { return impl_->Ag; }
+const Matrix6Xd& Kinematics::centroidal_matrix() const { return impl_->data.Ag; }
 const Vector6d& Kinematics::centroidal_momentum() const { return impl_->hg; }
 
 const Vector6d& Kinematics::centroidal_drift() {
@@ -111,7 +104,7 @@ const Vector6d& Kinematics::centroidal_drift() {
   return k.dhg;
 }
 
-const MatrixXd& Kinematics::M() const { return impl_->M; }
+const MatrixXd& Kinematics::M() const { return impl_->data.M; }
 const VectorXd& Kinematics::h() const { return impl_->h; }
 
 void Kinematics::placement(int fid, Matrix3d& R, Vector3d& p) {
@@ -121,10 +114,8 @@ void Kinematics::placement(int fid, Matrix3d& R, Vector3d& p) {
 }
 
 void Kinematics::jacobian(int fid, Matrix6Xd& J) {
-  Impl& k = *impl_;
-  k.J6.setZero();
-  pin::getFrameJacobian(k.model, k.data, static_cast<pin::FrameIndex>(fid), pin::LOCAL_WORLD_ALIGNED, k.J6);
-  J = k.J6;
+  J.setZero();
+  pin::getFrameJacobian(impl_->model, impl_->data, static_cast<pin::FrameIndex>(fid), pin::LOCAL_WORLD_ALIGNED, J);
 }
 
 Vector6d Kinematics::drift(int fid) {
@@ -133,9 +124,9 @@ Vector6d Kinematics::drift(int fid) {
       .toVector();
 }
 
-const Vector3d& Kinematics::com() const { return impl_->com; }
-const Vector3d& Kinematics::com_velocity() const { return impl_->vcom; }
-const Matrix3Xd& Kinematics::com_jacobian() const { return impl_->Jcom; }
+const Vector3d& Kinematics::com() const { return impl_->data.com[0]; }
+const Vector3d& Kinematics::com_velocity() const { return impl_->data.vcom[0]; }
+const Matrix3Xd& Kinematics::com_jacobian() const { return impl_->data.Jcom; }
 
 Vector3d Kinematics::com_drift() {
   Impl& k = *impl_;

@@ -103,6 +103,7 @@ Tick::Tick(std::shared_ptr<Kinematics> kin, int na, std::vector<ContactSpec> con
   u_.setZero(m_in_);
   x_.setZero(n_);
   Jc_.setZero(nlam_, nv_);
+  J6_.setZero(6, nv_);
   error_buffer_.setZero(n_errors_);
   refresh_constants();
 }
@@ -234,13 +235,16 @@ void Tick::force_rows(Item& it, int row0, const Matrix6Xd& J6, const Vector6d& t
 // the rows of one item for this tick: A (dim × nv, on q̈) and b, or the bounds of a constraint
 void Tick::compute_item(Item& it, double t, const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v) {
   Kinematics& k = *kin_;
+  // the frame tasks' placement (R, p) and Jacobian J6 of their frame, read once here
+  Matrix3d R;
+  Vector3d p;
+  Matrix6Xd& J6 = J6_;
+  if (it.kind == FRAME || it.kind == FORCE || it.kind == HYBRID || it.kind == IMPEDANCE) {
+    k.placement(it.fid, R, p);
+    k.jacobian(it.fid, J6);
+  }
   switch (it.kind) {
     case FRAME: {  // tasks/frame.py
-      Matrix3d R;
-      Vector3d p;
-      k.placement(it.fid, R, p);
-      Matrix6Xd J6(6, nv_);
-      k.jacobian(it.fid, J6);
       const Vector6d d = k.drift(it.fid);
       Vector6d e;
       if (it.r0 < 3) e.head<3>() = it.p_ref - p;
@@ -280,21 +284,11 @@ void Tick::compute_item(Item& it, double t, const Eigen::Ref<const VectorXd>& q,
       break;
     }
     case FORCE: {  // tasks/force.py ForceTask.compute
-      Matrix3d R;
-      Vector3d p;
-      k.placement(it.fid, R, p);
-      Matrix6Xd J6(6, nv_);
-      k.jacobian(it.fid, J6);
       const Vector6d twist = J6 * v;
       force_rows(it, 0, J6, twist, p, k.drift(it.fid));
       break;
     }
     case HYBRID: {  // tasks/hybrid.py HybridTask.compute
-      Matrix3d R;
-      Vector3d p;
-      k.placement(it.fid, R, p);
-      Matrix6Xd J6(6, nv_);
-      k.jacobian(it.fid, J6);
       const Vector6d drift = k.drift(it.fid);
       const Vector6d twist = J6 * v;
       Vector6d e6 = Vector6d::Zero();
@@ -310,11 +304,7 @@ void Tick::compute_item(Item& it, double t, const Eigen::Ref<const VectorXd>& q,
       break;
     }
     case IMPEDANCE: {  // tasks/impedance.py ImpedanceTask.compute
-      Matrix3d R;
-      Vector3d x;
-      k.placement(it.fid, R, x);
-      Matrix6Xd J6(6, nv_);
-      k.jacobian(it.fid, J6);
+      const Vector3d& x = p;
       const int kk = static_cast<int>(it.D.cols());
       const MatrixXd JD = it.D.transpose() * J6.topRows<3>();
       const VectorXd e = it.D.transpose() * (x - it.p_ref);
@@ -389,8 +379,6 @@ void Tick::compute_item(Item& it, double t, const Eigen::Ref<const VectorXd>& q,
     }
     case MOTION: {  // tasks/contact.py _ContactMotion
       const ContactSpec& c = contacts_[it.contact];
-      Matrix3d R;
-      Vector3d p;
       k.placement(c.fid, R, p);
       if (!it.has_ref) {  // hold the placement of the first tick the contact is used
         it.R_ref = R;
