@@ -11,8 +11,8 @@
      quadprog is an exact active-set method and has none) — the time includes qpsolvers'
      own problem checks and conversions, which a user of that interface pays;
    * with ProxSuite's own API, one ``QP`` object kept alive (``update`` + ``solve`` per tick, as
-     the controller does), varying its settings: warm start on/off, ``eps_abs`` 1e-5 / 1e-7 / 1e-9,
-     dense vs sparse backend.
+     the controller does), varying its settings: the active-set guess (:mod:`osc.active_set_guess`)
+     on/off, warm start on/off, ``eps_abs`` 1e-5 / 1e-7 / 1e-9, dense vs sparse backend.
 
    and reports the median/p90/p99 time [µs], iterations, failures and the agreement
    ``max_k ‖x_k − x_k^proxsuite‖_∞`` with the controller's own ProxSuite answer, plus the same
@@ -62,14 +62,15 @@ def TOLERANCE_OPTIONS(solver: str, eps: float) -> dict:
     return dict(table.get(solver, {}))
 
 
-#: (label, backend, warm start, eps_abs) of the ProxSuite settings compared; eps None = the common eps
+#: (label, backend, warm start, eps_abs, active-set guess) of the ProxSuite rows
 PROXSUITE_VARIANTS = (
-    ("dense warm eps=1e-5", "dense", True, 1e-5),
-    ("dense warm eps=1e-7", "dense", True, 1e-7),
-    ("dense warm eps=1e-9", "dense", True, 1e-9),
-    ("dense cold eps=1e-7", "dense", False, 1e-7),
-    ("sparse warm eps=1e-7", "sparse", True, 1e-7),
-    ("sparse cold eps=1e-7", "sparse", False, 1e-7),
+    ("dense warm+guess eps=1e-7", "dense", True, 1e-7, True),
+    ("dense warm eps=1e-5", "dense", True, 1e-5, False),
+    ("dense warm eps=1e-7", "dense", True, 1e-7, False),
+    ("dense warm eps=1e-9", "dense", True, 1e-9, False),
+    ("dense cold eps=1e-7", "dense", False, 1e-7, False),
+    ("sparse warm eps=1e-7", "sparse", True, 1e-7, False),
+    ("sparse cold eps=1e-7", "sparse", False, 1e-7, False),
 )
 
 
@@ -202,12 +203,15 @@ def _sparse_pattern(mats):
 
 
 def solve_proxsuite(qps, backend: str = "dense", warm: bool = True, eps: float = 1e-7, max_iter: int = 10000,
-                    rho: float | None = None, update_preconditioner: bool = False):
+                    rho: float | None = None, update_preconditioner: bool = False, guess: bool = False):
     """Solve the QPs in order with one ProxSuite ``QP`` object (``init`` once, then ``update`` +
     ``solve`` per tick, timed); ``(times [s], xs, iterations)``. ``rho`` (default: the
-    controller's :class:`~osc.solvers.ProxQPSolver` value) and ``update_preconditioner`` as there."""
+    controller's :class:`~osc.solvers.ProxQPSolver` value) and ``update_preconditioner`` as there;
+    ``guess``: warm-start from :func:`osc.active_set_guess.active_set_guess` when it holds (as the
+    controller does on small QPs; its time is included)."""
     import proxsuite
 
+    from .active_set_guess import active_set_guess
     from .solvers import ProxQPSolver
 
     if rho is None:
@@ -246,15 +250,24 @@ def solve_proxsuite(qps, backend: str = "dense", warm: bool = True, eps: float =
     ok_status = px.QPSolverOutput.PROXQP_SOLVED
     perf = time.perf_counter_ns
     times, xs, iters = [], [], []
+    if guess and not (backend == "dense" and warm):
+        raise ValueError("the active-set guess needs the dense backend with warm start")
+    z_prev = None
     for k, (qp, (H, A, C)) in enumerate(zip(qps, mats)):
         t0 = perf()
         if k:
             solver.update(H, qp.g, A if has_eq else None, qp.b if has_eq else None,
                           C if has_in else None, qp.l if has_in else None, qp.u if has_in else None,
                           update_preconditioner)
+            if guess and z_prev is not None:
+                start = active_set_guess(qp.H, qp.g, qp.A, qp.b, qp.C, qp.l, qp.u, z_prev, eps)
+                if start is not None:
+                    r = solver.results
+                    r.x, r.y, r.z = start
         solver.solve()
         t1 = perf()
         res = solver.results
+        z_prev = np.array(res.z) if guess and res.info.status == ok_status else None
         times.append((t1 - t0) * 1e-9)
         xs.append(np.array(res.x) if res.info.status == ok_status else None)
         iters.append(int(res.info.iter))
@@ -325,6 +338,7 @@ def compare_solvers(name: str, ticks: int = 500, warmup: int = 100, overrides: d
     import qpsolvers
 
     from .bench import SCHEMA, machine_info, pin_one_core
+    from .solvers import ProxQPSolver
 
     core = None
     if pin_core is not False:
@@ -342,10 +356,11 @@ def compare_solvers(name: str, ticks: int = 500, warmup: int = 100, overrides: d
         raise RuntimeError(f"{name}: the controller's ProxSuite did not solve every recorded QP")
     _, tight, _ = solve_proxsuite(qps, "dense", warm=False, eps=1e-11, max_iter=100000)
     rows = []
-    for label, backend, warm, e in PROXSUITE_VARIANTS:
-        t, xs, it = solve_proxsuite(qps, backend, warm, e)
+    for label, backend, warm, e, guess in PROXSUITE_VARIANTS:
+        t, xs, it = solve_proxsuite(qps, backend, warm, e, guess=guess)
         rows.append(_row("proxsuite " + label, "proxsuite API, persistent QP (update+solve)", t, xs, it,
-                         ref, tight, warmup, {"backend": backend, "warm_start": warm, "eps_abs": e}))
+                         ref, tight, warmup, {"backend": backend, "warm_start": warm, "eps_abs": e,
+                                              "active_set_guess": guess}))
     # ProxSuite's own defaults (rho 1e-6, equilibration recomputed at every update), for comparison
     t, xs, it = solve_proxsuite(qps, "dense", True, 1e-7, rho=1e-6, update_preconditioner=True)
     rows.append(_row("proxsuite dense warm eps=1e-7, ProxSuite defaults (rho 1e-6, preconditioner each tick)",
@@ -375,7 +390,9 @@ def compare_solvers(name: str, ticks: int = 500, warmup: int = 100, overrides: d
         "eps": eps,
         "qp_size": size,
         "pinned_core": core,
-        "reference": "the controller's own ProxSuite solution (dense, warm start, eps_abs 1e-7)",
+        "reference": ("the controller's own ProxSuite solution (dense, warm start, eps_abs 1e-7, warm-started"
+                      " from the active-set guess on QPs of at most "
+                      f"{ProxQPSolver.GUESS_AUTO_MAX_N} variables)"),
         "rows": rows,
         "machine": machine_info(),
     }

@@ -249,6 +249,18 @@ class Controller:
         return core + getattr(self._solver, "cold_retries", 0)
 
     @property
+    def active_set_guesses(self) -> tuple[int, int]:
+        """``(tried, accepted)``: ticks the ProxSuite warm start was computed from the previous
+        active set, and ticks ProxSuite accepted that guess at iteration 0 (both paths; see
+        :mod:`osc.active_set_guess`)."""
+        tried = getattr(self._solver, "guess_tries", 0)
+        hits = getattr(self._solver, "guess_hits", 0)
+        if self._core is not None:
+            tried += self._core.tick.guess_tries
+            hits += self._core.tick.guess_hits
+        return tried, hits
+
+    @property
     def compiled(self) -> bool:
         """Whether ticks run through the compiled tick (:mod:`osc.core`); see :attr:`core_status`."""
         return self._core is not None

@@ -135,6 +135,7 @@ class CompiledStack:
         s.eps_abs, s.max_iter, s.max_iter_in, s.rho = solver.eps_abs, solver.max_iter, solver.max_iter_in, solver.rho
         s.warm_start, s.update_preconditioner = solver.warm_start, solver.update_preconditioner
         s.eps_infeasible = -1.0 if solver.eps_infeasible is None else float(solver.eps_infeasible)
+        s.active_set_guess = -1 if solver.active_set_guess is None else int(bool(solver.active_set_guess))
         self.kin = kinematics(robot.model)
         self.tick = _core.Tick(self.kin, robot.na, [c for _, c in contacts], [it for _, it in items],
                                form.A.shape[0], form.C.shape[0], float(ctrl._reg), ctrl._tau_max,
@@ -319,6 +320,7 @@ def compile_stack(ctrl) -> tuple[CompiledStack | None, str]:
         elif t is PostureTask:
             kind = POSTURE
             it.kp, it.kd, it.offset, it.q_ref = obj.kp, obj.kd, obj._fresh_offset(), obj.q_ref
+            it.q_lo, it.q_hi = obj._q_lo, obj._q_hi
         elif t is CoMTask:
             kind = COM
             it.axes, it.kp, it.kd = list(obj.axes), obj.kp, obj.kd

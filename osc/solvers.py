@@ -14,6 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ._proxsuite import proxsuite
+from .active_set_guess import active_set_guess
 
 __all__ = ["QPSolution", "ProxQPSolver", "QpsolversSolver", "make_solver"]
 
@@ -45,13 +46,23 @@ class ProxQPSolver:
             sharpens the solve: on talos-stand's recorded QPs 1e-8 takes 1.0 iteration instead
             of 4.6 (177 vs 352 µs) and lands 10× closer to an exact active-set solution (max
             |Δλ| 0.07 N instead of 0.7 N); on panda-wipe and s2 it is as fast and closer too.
+        active_set_guess: warm-start ProxSuite from the exact KKT solution on the previous
+            tick's active set when that solution is the QP's optimum
+            (:mod:`osc.active_set_guess`); ProxSuite then accepts it at iteration 0. ``None``
+            (default): for QPs of at most :attr:`GUESS_AUTO_MAX_N` variables, where it pays
+            (S2's Panda contact QP, 10 variables: 4.8 instead of 14.5 µs per solve); above,
+            the extra Cholesky factorisation costs more than the ProxSuite iterations it saves
+            (go2-stand, 30 variables: 33 instead of 25 µs). Needs ``warm_start``.
     """
+
+    #: the largest QP (number of variables) that uses the active-set guess by default
+    GUESS_AUTO_MAX_N = 20
 
     name = "proxsuite"
 
     def __init__(self, eps_abs: float = 1e-7, max_iter: int = 1000, warm_start: bool = True,
                  eps_infeasible: float | None = None, update_preconditioner: bool = False,
-                 max_iter_in: int = 200, rho: float = 1e-8) -> None:
+                 max_iter_in: int = 200, rho: float = 1e-8, active_set_guess: bool | None = None) -> None:
         if not (math.isfinite(eps_abs) and eps_abs > 0):
             raise ValueError(f"eps_abs must be finite and > 0, got {eps_abs!r}")
         self.eps_abs = float(eps_abs)
@@ -63,6 +74,13 @@ class ProxQPSolver:
         if not (math.isfinite(rho) and rho > 0):
             raise ValueError(f"rho must be finite and > 0, got {rho!r}")
         self.rho = float(rho)
+        if active_set_guess not in (None, True, False):
+            raise ValueError(f"active_set_guess must be None (auto), True or False, got {active_set_guess!r}")
+        self.active_set_guess = active_set_guess
+        #: ticks the active-set guess was computed / accepted by ProxSuite at iteration 0
+        self.guess_tries = 0
+        self.guess_hits = 0
+        self._z_prev = None
         self._qp = None
         self._dims: tuple[int, int, int] | None = None
         self._solved_status = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
@@ -73,6 +91,13 @@ class ProxQPSolver:
         """Forget the QP object (next solve re-initialises)."""
         self._qp = None
         self._dims = None
+        self._z_prev = None
+
+    def uses_active_set_guess(self, n: int) -> bool:
+        """Whether a QP of ``n`` variables is warm-started from the active-set guess."""
+        if not self.warm_start or self.active_set_guess is False:
+            return False
+        return self.active_set_guess is True or n <= self.GUESS_AUTO_MAX_N
 
     def _make(self, n: int, neq: int, nin: int):
         qp = proxsuite.proxqp.dense.QP(n, neq, nin)
@@ -100,6 +125,8 @@ class ProxQPSolver:
             self._dims = (n, neq, nin)
             self._args = (neq > 0, nin > 0)
             qp = self._qp = self._make(n, neq, nin)
+            self._z_prev = None
+            self._guess = self.uses_active_set_guess(n)
             has_eq, has_in = self._args
             qp.init(H, g, A if has_eq else None, b if has_eq else None,
                     C if has_in else None, l if has_in else None, u if has_in else None)
@@ -110,10 +137,20 @@ class ProxQPSolver:
             # time of talos-stand (measured 477 → 226 µs on its recorded QPs)
             qp.update(H, g, A if has_eq else None, b if has_eq else None, C if has_in else None,
                       l if has_in else None, u if has_in else None, self.update_preconditioner)
+        guessed = False
+        if self._guess and self._z_prev is not None:
+            self.guess_tries += 1
+            guess = active_set_guess(H, g, A, b, C, l, u, self._z_prev, self.eps_abs)
+            if guess is not None:
+                res = qp.results
+                res.x, res.y, res.z = guess
+                guessed = True
         qp.solve()
         res = qp.results
         info = res.info
         ok = info.status == self._solved_status
+        if guessed and ok and info.iter == 0:
+            self.guess_hits += 1
         if not ok and self.warm_start:
             # A warm start from a far-away previous solution can end in a false "primal infeasible"
             # (seen on Talos: daqp and a cold ProxSuite solve the same QP to 1e-13); retry once cold.
@@ -127,7 +164,9 @@ class ProxQPSolver:
             ok = info.status == self._solved_status
             self.cold_retries += 1
             if not ok:
+                self._z_prev = None
                 return QPSolution(None, False, f"{first}, cold retry {info.status.name}", info.iter)
+        self._z_prev = np.array(res.z) if ok else None
         return QPSolution(res.x if ok else None, ok, info.status.name, info.iter)
 
 

@@ -33,14 +33,6 @@ ZERO3 = np.zeros(3)
 ZERO3.flags.writeable = False
 
 
-def plain3(*vectors) -> bool:
-    """True if every argument is a float64 numpy array of shape ``(3,)``: the input the compiled
-    stack's one-call reference setters take (anything else goes through the checked path)."""
-    for x in vectors:
-        if type(x) is not np.ndarray or x.dtype != np.float64 or x.shape != (3,):
-            return False
-    return True
-
 #: tolerance of the unit-norm test of a quaternion and of ``RᵀR = I`` for a rotation matrix
 ROTATION_TOL = 1e-6
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import ZERO3, Task, check_gain, check_vector, plain3
+from .base import Task, check_gain, check_vector
 
 __all__ = ["CoMTask"]
 
@@ -62,12 +62,9 @@ class CoMTask(Task):
     def set_reference(self, c, v=None, a=None) -> None:
         """CoM position [m], velocity [m/s] and acceleration [m/s²] references (world, 3 each)."""
         core = self._core
-        if core is not None:  # compiled stack: it checks the values and takes them in one call
-            vv = ZERO3 if v is None else v
-            aa = ZERO3 if a is None else a
-            if plain3(c, vv, aa) and core.tick.com_reference(self._core_i, c, vv, aa):
-                self.c_ref, self.v_ref, self.a_ref = c.copy(), vv.copy(), aa.copy()
-                return
+        # compiled stack: one call checks the values and updates its copy and this task's
+        if core is not None and core.tick.com_reference(self._core_i, self, c, v, a):
+            return
         self.c_ref = check_vector(f"{self.name} reference", c, 3)
         self.v_ref = np.zeros(3) if v is None else check_vector(f"{self.name} reference velocity", v, 3)
         self.a_ref = np.zeros(3) if a is None else check_vector(f"{self.name} reference acceleration", a, 3)

@@ -262,10 +262,8 @@ class ContactForceTask(Task):
 
     def set_reference(self, wrench) -> None:
         core = self._core
-        if (core is not None and type(wrench) is np.ndarray and wrench.dtype == np.float64
-                and core.tick.force_reference(self._core_i, wrench)):  # compiled stack: checked there
-            self.reference = wrench.copy()
-            self.b = self.scale * self.reference
+        # compiled stack: one call checks the value and updates its copy and this task's reference, b
+        if core is not None and core.tick.force_reference(self._core_i, self, wrench):
             return
         self.reference = check_vector(f"{self.name} reference", wrench, self.dim)
         self.b = self.scale * self.reference

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .base import ZERO3, Task, check_gain, check_rotation, check_vector, plain3
+from .base import ZERO3, Task, check_gain, check_rotation, check_vector
 
 __all__ = ["FrameTask", "PositionTask", "OrientationTask"]
 
@@ -84,15 +84,9 @@ class _FrameMotionTask(Task):
         if self._rows.start >= 3:
             raise TypeError(f"{self.name}: an orientation task has no position reference")
         core = self._core
-        if core is not None:  # compiled stack: it checks the values and updates its copy in one call
-            v = ZERO3 if velocity is None else velocity
-            a = ZERO3 if acceleration is None else acceleration
-            if plain3(position, v, a) and core.tick.frame_position(self._core_i, position, v, a):
-                self._p_ref = position.copy()
-                self._vel_ref[:3] = v
-                self._acc_ref[:3] = a
-                self._offset_stale = True
-                return
+        # compiled stack: one call checks the values and updates its copy and this task's
+        if core is not None and core.tick.frame_position(self._core_i, self, position, velocity, acceleration):
+            return
         p = check_vector(f"{self.name} position", position, 3)
         v = ZERO3 if velocity is None else check_vector(f"{self.name} velocity", velocity, 3)
         a = ZERO3 if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 3)

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .base import ZERO3, Task, check_gain, check_rotation, check_vector, plain3
+from .base import Task, check_gain, check_rotation, check_vector
 from .force import ForceTask
 
 __all__ = ["HybridTask", "selection_matrices"]
@@ -74,16 +74,9 @@ class HybridTask(Task):
     def set_reference(self, position, velocity=None, acceleration=None) -> None:
         """Position reference (world) — only its free-axis components are used."""
         core = self._core
-        if core is not None:  # compiled stack: it checks the values and takes them in one call
-            v = ZERO3 if velocity is None else velocity
-            a = ZERO3 if acceleration is None else acceleration
-            if plain3(position, v, a) and core.tick.hybrid_position(self._core_i, position, v, a):
-                self._x_ref = position.copy()
-                self._v_ref = v.copy()
-                self._a_ref = a.copy()
-                self._v6_ref[:3] = v
-                self._a6_ref[:3] = a
-                return
+        # compiled stack: one call checks the values and updates its copy and this task's
+        if core is not None and core.tick.hybrid_position(self._core_i, self, position, velocity, acceleration):
+            return
         self._x_ref = check_vector(f"{self.name} position", position, 3)
         self._v_ref = np.zeros(3) if velocity is None else check_vector(f"{self.name} velocity", velocity, 3)
         self._a_ref = np.zeros(3) if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 3)

@@ -81,15 +81,9 @@ class PostureTask(Task):
         robot = self.robot
         na = robot.na
         core = self._core
-        if (core is not None and type(q) is np.ndarray and q.dtype == np.float64
-                and (v is None or type(v) is np.ndarray and v.dtype == np.float64)
-                and (a is None or type(a) is np.ndarray and a.dtype == np.float64)
-                and core.tick.posture_reference(self._core_i, q, v, a, self._q_lo, self._q_hi)):
-            # compiled stack: it checked the values (finite, inside the limits) and took them
-            self.q_ref = q.copy() if q.shape[0] == na else q[self._qj].copy()
-            self.v_ref = np.zeros(na) if v is None else (v.copy() if v.shape[0] == na else v[self._vj].copy())
-            self.a_ref = np.zeros(na) if a is None else (a.copy() if a.shape[0] == na else a[self._vj].copy())
-            self._offset_stale = True
+        # compiled stack: one call checks the values (finite, inside the limits) and updates its copy
+        # and this task's q_ref, v_ref, a_ref
+        if core is not None and core.tick.posture_reference(self._core_i, self, q, v, a):
             return
         fast = self._fast_joints(q, robot.nq, self._qj)
         if fast is not None and (fast >= self._q_lo).all() and (fast <= self._q_hi).all():

@@ -161,7 +161,9 @@ def test_solver_comparison_agrees_on_recorded_s2():
         # every answer is the same optimum, to within the tolerances in play
         assert r["max_abs_diff_vs_tight"] < 1e-3, (name, r["max_abs_diff_vs_tight"])
     # the controller's own settings reproduce its answer exactly; exact active-set solvers agree closely
-    assert rows["proxsuite dense warm eps=1e-7"]["max_abs_diff_vs_proxsuite"] < 1e-9
+    assert rows["proxsuite dense warm+guess eps=1e-7"]["max_abs_diff_vs_proxsuite"] < 1e-9
+    # without the active-set guess ProxSuite stops within its tolerance of the same optimum
+    assert rows["proxsuite dense warm eps=1e-7"]["max_abs_diff_vs_proxsuite"] < 1e-5
     assert rows["quadprog"]["max_abs_diff_vs_tight"] < 1e-6
     assert rows["proxsuite sparse warm eps=1e-7"]["max_abs_diff_vs_proxsuite"] < 1e-5
     from osc.bench_solvers import format_solvers

@@ -7,6 +7,7 @@
 #include "core.hpp"
 
 #include <cmath>
+#include <cstring>
 
 namespace py = pybind11;
 using namespace qposc;
@@ -24,16 +25,71 @@ static py::array_t<double> new_vec(Eigen::Index n) {
   if (arr == nullptr) throw py::error_already_set();
   return py::reinterpret_steal<py::array_t<double>>(arr);
 }
-static bool is3(const Arr& a) { return a.ndim() == 1 && a.shape(0) == 3; }
-// three 3-vectors of a reference setter, if each has 3 entries and all are finite
-static bool finite3(const Arr& a, const Arr& b, const Arr& c, Vector3d& A, Vector3d& B, Vector3d& C) {
-  if (!is3(a) || !is3(b) || !is3(c)) return false;
-  A = Eigen::Map<const Vector3d>(a.data());
-  B = Eigen::Map<const Vector3d>(b.data());
-  C = Eigen::Map<const Vector3d>(c.data());
+static Eigen::Map<const VectorXd> vec(const Arr& a) { return Eigen::Map<const VectorXd>(a.data(), a.shape(0)); }
+
+// ---- the per-tick entry points read their arrays through numpy's C API: no conversion, no copy
+// of the Python object; anything but a float64 array of the expected length is refused (the
+// Python caller then runs its checked path, which converts or names the bad value).
+
+// the entries of ``o`` if it is a float64 numpy array of shape (n,) (any strides); n2 ≥ 0: or (n2,)
+static bool read_f64(PyObject* o, Eigen::Index n, VectorXd& out, Eigen::Index n2 = -1) {
+  const auto& api = py::detail::npy_api::get();
+  if (!api.PyArray_Check_(o)) return false;
+  const auto* a = py::detail::array_proxy(o);
+  if (a->nd != 1 || (a->dimensions[0] != n && a->dimensions[0] != n2)) return false;
+  const auto* d = py::detail::array_descriptor_proxy(a->descr);
+  if (d->type_num != py::detail::npy_api::NPY_DOUBLE_ || d->byteorder == '>') return false;
+  const Eigen::Index m = a->dimensions[0];
+  out.resize(m);
+  const char* p = a->data;
+  const Py_intptr_t st = a->strides[0];
+  if (st == sizeof(double)) {
+    std::memcpy(out.data(), p, m * sizeof(double));
+  } else {
+    for (Eigen::Index k = 0; k < m; ++k) out[k] = *reinterpret_cast<const double*>(p + k * st);
+  }
+  return true;
+}
+// as read_f64 for a 3-vector; None reads as zeros
+static bool read3(PyObject* o, Vector3d& out, bool none_is_zero) {
+  if (o == Py_None && none_is_zero) {
+    out.setZero();
+    return true;
+  }
+  VectorXd t(3);
+  if (!read_f64(o, 3, t)) return false;
+  out = t;
+  return true;
+}
+// three 3-vectors of a reference setter (velocity, acceleration may be None), all finite
+static bool finite3(py::handle a, py::handle b, py::handle c, Vector3d& A, Vector3d& B, Vector3d& C) {
+  if (!read3(a.ptr(), A, false) || !read3(b.ptr(), B, true) || !read3(c.ptr(), C, true)) return false;
   return std::isfinite(A.squaredNorm() + B.squaredNorm() + C.squaredNorm());
 }
-static Eigen::Map<const VectorXd> vec(const Arr& a) { return Eigen::Map<const VectorXd>(a.data(), a.shape(0)); }
+// a new float64 array holding x
+template <class V>
+static py::object fresh(const V& x) {
+  py::array_t<double> a = new_vec(x.size());
+  Eigen::Map<VectorXd>(a.mutable_data(), x.size()) = x;
+  return std::move(a);
+}
+// obj.name = value
+static void set_attr(py::handle obj, const char* name, py::handle value) {
+  if (PyObject_SetAttrString(obj.ptr(), name, value.ptr()) != 0) throw py::error_already_set();
+}
+// obj.name[off : off + x.size()] = x, in place (obj.name: a writeable, contiguous float64 array)
+static void write_into(py::handle obj, const char* name, Eigen::Index off, const Vector3d& x) {
+  py::object arr = py::reinterpret_steal<py::object>(PyObject_GetAttrString(obj.ptr(), name));
+  if (!arr) throw py::error_already_set();
+  const auto& api = py::detail::npy_api::get();
+  auto* a = py::detail::array_proxy(arr.ptr());
+  if (!api.PyArray_Check_(arr.ptr()) || a->nd != 1 || a->dimensions[0] < off + x.size() ||
+      py::detail::array_descriptor_proxy(a->descr)->type_num != py::detail::npy_api::NPY_DOUBLE_ ||
+      !(a->flags & py::detail::npy_api::NPY_ARRAY_C_CONTIGUOUS_) ||
+      !(a->flags & py::detail::npy_api::NPY_ARRAY_WRITEABLE_))
+    throw std::runtime_error(std::string("qposc core: ") + name + " is not a writeable float64 vector");
+  Eigen::Map<VectorXd>(reinterpret_cast<double*>(a->data) + off, x.size()) = x;
+}
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "qposc compiled tick (see osc/core.py)";
@@ -147,6 +203,8 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("cv_ref", &Item::cv_ref)
       .def_readwrite("ca_ref", &Item::ca_ref)
       .def_readwrite("q_ref", &Item::q_ref)
+      .def_readwrite("q_lo", &Item::q_lo)
+      .def_readwrite("q_hi", &Item::q_hi)
       .def_readwrite("h_ref", &Item::h_ref)
       .def_readwrite("dh_ref", &Item::dh_ref)
       .def_readwrite("b_const", &Item::b_const)
@@ -181,7 +239,8 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("rho", &SolverSettings::rho)
       .def_readwrite("warm_start", &SolverSettings::warm_start)
       .def_readwrite("update_preconditioner", &SolverSettings::update_preconditioner)
-      .def_readwrite("eps_infeasible", &SolverSettings::eps_infeasible);
+      .def_readwrite("eps_infeasible", &SolverSettings::eps_infeasible)
+      .def_readwrite("active_set_guess", &SolverSettings::active_set_guess);
 
   py::class_<Tick>(m, "Tick")
       .def(py::init<std::shared_ptr<Kinematics>, int, std::vector<ContactSpec>, std::vector<Item>, int, int, double,
@@ -191,11 +250,12 @@ PYBIND11_MODULE(_core, m) {
       // Sensor mode: 0 none; 1 raw F/T (force, torque; prev_v or None for the payload's acceleration);
       // 2 a wrench [f; m] given as force (6,). stale: ticks since the last valid reading before this one.
       .def("step",
-           [](Tick& tk, const Arr& q, const Arr& v, double t, int mode, const py::object& force,
+           [](Tick& tk, py::handle q_in, py::handle v_in, double t, int mode, const py::object& force,
               const py::object& torque, const py::object& prev_v, int stale) -> py::tuple {
              const int na = tk.na(), nv = tk.nv(), nlam = tk.nlam();
+             static thread_local VectorXd q, v;
+             if (!read_f64(q_in.ptr(), tk.nq(), q) || !read_f64(v_in.ptr(), nv, v)) return py::make_tuple(-10);
              const py::tuple refused = py::make_tuple(-10);
-             if (q.ndim() != 1 || v.ndim() != 1 || q.shape(0) != tk.nq() || v.shape(0) != nv) return refused;
              SensorInput in;
              VectorXd pv;
              if (mode == 1 || mode == 2) {  // wrong types or shapes: the Python path names them
@@ -231,7 +291,7 @@ PYBIND11_MODULE(_core, m) {
              Eigen::Map<VectorXd> mtau(tau.mutable_data(), na), mqdd(qdd.mutable_data(), nv),
                  mlam(lam.mutable_data(), nlam);
              VectorXd& err = tk.error_buffer();
-             TickOutput r = tk.step(vec(q), vec(v), t, mtau, mqdd, mlam, err, &in);
+             TickOutput r = tk.step(q, v, t, mtau, mqdd, mlam, err, &in);
              if (r.code != 0) return py::make_tuple(r.code);
              const std::vector<int>& ed = tk.error_dims();
              py::tuple errs(ed.size());
@@ -317,63 +377,92 @@ PYBIND11_MODULE(_core, m) {
       .def("last_status", [](const Tick& tk) { return tk.last_status(); })
       // fast reference setters (return False, changing nothing, if a value is not finite / outside the
       // joint limits: the Python setter then runs its checked path and raises the error that names it)
+      // fast reference setters: they take the task object and update its Python copies too (fresh
+      // arrays, as the Python setters make). They return False, changing nothing, unless every value is
+      // a float64 numpy array of the right length (velocity / acceleration: or None, zeros), finite and
+      // (posture) inside the joint limits: the Python setter then runs its checked path, which converts
+      // the value or raises the error that names it.
       .def("frame_position",
-           [](Tick& tk, int i, const Arr& p, const Arr& v, const Arr& a) {
+           [](Tick& tk, int i, py::handle obj, py::handle p, py::handle v, py::handle a) {
              Vector3d P, V, A;
              if (!finite3(p, v, a, P, V, A)) return false;
              Item& it = tk.item(i);
              it.p_ref = P;
              it.offset.head<3>() = A + it.kd.head<3>().cwiseProduct(V);
+             set_attr(obj, "_p_ref", fresh(P));
+             write_into(obj, "_vel_ref", 0, V);
+             write_into(obj, "_acc_ref", 0, A);
+             set_attr(obj, "_offset_stale", Py_True);
              return true;
            })
       .def("posture_reference",
-           [](Tick& tk, int i, const Arr& q, const py::object& v, const py::object& a, const Arr& lo,
-              const Arr& hi) {
+           [](Tick& tk, int i, py::handle obj, py::handle q, py::handle v, py::handle a) {
              Item& it = tk.item(i);
              const int na = tk.na();
-             if (q.ndim() != 1 || (q.shape(0) != na && q.shape(0) != tk.nq())) return false;
-             const auto qj = vec(q).tail(na);
-             VectorXd vj = VectorXd::Zero(na), aj = VectorXd::Zero(na);
-             for (int k = 0; k < 2; ++k) {
-               const py::object& o = k == 0 ? v : a;
-               if (o.is_none()) continue;
-               const Arr x = Arr::ensure(o);
-               if (!x || x.ndim() != 1 || (x.shape(0) != na && x.shape(0) != tk.nv())) return false;
-               (k == 0 ? vj : aj) = vec(x).tail(na);
+             static thread_local VectorXd qj, vj, aj;
+             if (!read_f64(q.ptr(), na, qj, tk.nq())) return false;
+             if (qj.size() != na) qj = VectorXd(qj.tail(na));
+             if (v.is_none()) {
+               vj.setZero(na);
+             } else if (!read_f64(v.ptr(), na, vj, tk.nv())) {
+               return false;
+             } else if (vj.size() != na) {
+               vj = VectorXd(vj.tail(na));
+             }
+             if (a.is_none()) {
+               aj.setZero(na);
+             } else if (!read_f64(a.ptr(), na, aj, tk.nv())) {
+               return false;
+             } else if (aj.size() != na) {
+               aj = VectorXd(aj.tail(na));
              }
              if (!std::isfinite(qj.squaredNorm() + vj.squaredNorm() + aj.squaredNorm())) return false;
-             if ((qj.array() < vec(lo).array()).any() || (qj.array() > vec(hi).array()).any()) return false;
+             if (it.q_lo.size() != na || (qj.array() < it.q_lo.array()).any() || (qj.array() > it.q_hi.array()).any())
+               return false;
              it.q_ref = qj;
              it.offset = aj + it.kd.cwiseProduct(vj);
+             set_attr(obj, "q_ref", fresh(qj));
+             set_attr(obj, "v_ref", fresh(vj));
+             set_attr(obj, "a_ref", fresh(aj));
+             set_attr(obj, "_offset_stale", Py_True);
              return true;
            })
       .def("com_reference",
-           [](Tick& tk, int i, const Arr& c, const Arr& v, const Arr& a) {
+           [](Tick& tk, int i, py::handle obj, py::handle c, py::handle v, py::handle a) {
              Vector3d C, V, A;
              if (!finite3(c, v, a, C, V, A)) return false;
              Item& it = tk.item(i);
              it.c_ref = C;
              it.cv_ref = V;
              it.ca_ref = A;
+             set_attr(obj, "c_ref", fresh(C));
+             set_attr(obj, "v_ref", fresh(V));
+             set_attr(obj, "a_ref", fresh(A));
              return true;
            })
       .def("force_reference",
-           [](Tick& tk, int i, const Arr& w) {
+           [](Tick& tk, int i, py::handle obj, py::handle w) {
              Item& it = tk.item(i);
-             if (w.ndim() != 1 || w.shape(0) != it.dim) return false;
-             const auto W = vec(w);
-             if (!std::isfinite(W.squaredNorm())) return false;
+             static thread_local VectorXd W;
+             if (!read_f64(w.ptr(), it.dim, W) || !std::isfinite(W.squaredNorm())) return false;
              it.b_const = it.scale.cwiseProduct(W);
+             set_attr(obj, "reference", fresh(W));
+             set_attr(obj, "b", fresh(it.b_const));
              return true;
            })
       .def("hybrid_position",
-           [](Tick& tk, int i, const Arr& x, const Arr& v, const Arr& a) {
+           [](Tick& tk, int i, py::handle obj, py::handle x, py::handle v, py::handle a) {
              Vector3d X, V, A;
              if (!finite3(x, v, a, X, V, A)) return false;
              Item& it = tk.item(i);
              it.p_ref = X;
              it.v6_ref.head<3>() = V;
              it.a6_ref.head<3>() = A;
+             set_attr(obj, "_x_ref", fresh(X));
+             set_attr(obj, "_v_ref", fresh(V));
+             set_attr(obj, "_a_ref", fresh(A));
+             write_into(obj, "_v6_ref", 0, V);
+             write_into(obj, "_a6_ref", 0, A);
              return true;
            })
       .def("set_weight", [](Tick& tk, int i, double w) { tk.item(i).weight = w; tk.refresh_constants(); })
@@ -472,5 +561,8 @@ PYBIND11_MODULE(_core, m) {
       .def("torque", &Tick::torque)
       .def("reset_solver", &Tick::reset_solver)
       .def_property_readonly("n", &Tick::n)
-      .def_property_readonly("cold_retries", &Tick::cold_retries);
+      .def_property_readonly("cold_retries", &Tick::cold_retries)
+      .def_property_readonly("uses_active_set_guess", &Tick::uses_active_set_guess)
+      .def_property_readonly("guess_tries", &Tick::guess_tries)
+      .def_property_readonly("guess_hits", &Tick::guess_hits);
 }

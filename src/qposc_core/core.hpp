@@ -145,6 +145,7 @@ struct Item {
   Matrix3d R_ref = Matrix3d::Identity();
   Vector3d c_ref = Vector3d::Zero(), cv_ref = Vector3d::Zero(), ca_ref = Vector3d::Zero();
   VectorXd q_ref;
+  VectorXd q_lo, q_hi;  // POSTURE: the joint bounds the fast reference setter checks q_ref against
   VectorXd h_ref, dh_ref;  // MOMENTUM (rows r0 … r0 + dim of [linear; angular])
   // FORCE / HYBRID: the law, rows on the pinned contact's λ (B, dim × 3), error size
   ForceLawState fl;
@@ -182,7 +183,11 @@ struct SolverSettings {
   bool warm_start = true;
   bool update_preconditioner = false;
   double eps_infeasible = -1.0;  // < 0: ProxSuite's default
+  int active_set_guess = -1;     // -1: auto (QPs of at most kActiveSetGuessAutoMaxN variables), 0 off, 1 on
 };
+
+// osc/solvers.py ProxQPSolver.GUESS_AUTO_MAX_N
+constexpr int kActiveSetGuessAutoMaxN = 20;
 
 struct TickOutput {
   // 0: solved and accepted; 1: solver failed; 2: solution not finite; 3: residual too large;
@@ -253,6 +258,11 @@ class Tick {
   const std::vector<int>& contact_dims() const { return contact_dims_; }
   VectorXd& error_buffer() { return error_buffer_; }
   int cold_retries() const { return cold_retries_; }
+  // the active-set guess (active_set_guess.hpp): in use, ticks it was computed, ticks ProxSuite
+  // accepted it at iteration 0
+  bool uses_active_set_guess() const;
+  int guess_tries() const { return guess_tries_; }
+  int guess_hits() const { return guess_hits_; }
   void reset_solver();
   // the measured wrench for the force laws: [f; m] robot on environment, world axes at the tool
   // frame origin, and how many ticks it is old (0: fresh)
@@ -289,6 +299,8 @@ class Tick {
   struct Solver;
   std::unique_ptr<Solver> solver_;
   int cold_retries_ = 0;
+  bool use_guess_ = false;
+  int guess_tries_ = 0, guess_hits_ = 0;
   int n_errors_ = 0;
   std::vector<int> error_dims_, contact_dims_;
   VectorXd error_buffer_;

@@ -4,6 +4,8 @@
 
 #include <proxsuite/proxqp/dense/dense.hpp>
 
+#include "active_set_guess.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -26,6 +28,9 @@ double ContactSpec::activation(double t) const {
 
 struct Tick::Solver {
   std::unique_ptr<pq::dense::QP<double>> qp;
+  ActiveSetGuess guess;
+  VectorXd z_prev, x, y, z;  // the last solution's inequality multipliers; the guess
+  bool has_prev = false;
 };
 
 Tick::Tick(std::shared_ptr<Kinematics> kin, int na, std::vector<ContactSpec> contacts, std::vector<Item> items,
@@ -54,6 +59,8 @@ Tick::Tick(std::shared_ptr<Kinematics> kin, int na, std::vector<ContactSpec> con
     c.J.setZero(c.dim, nv_);
   }
   n_ = nv_ + nlam_;
+  solver_->guess.resize(n_, m_eq_, m_in_);
+  use_guess_ = uses_active_set_guess();
   for (const ContactSpec& c : contacts_) contact_dims_.push_back(c.dim);
   if (tau_max_.size() != na_) throw std::invalid_argument("qposc core: tau_max needs na entries");
   motion_of_contact_.assign(contacts_.size(), -1);
@@ -122,7 +129,16 @@ ContactSpec& Tick::contact(int j) {
 
 int Tick::contact_motion_item(int j) const { return motion_of_contact_.at(j); }
 
-void Tick::reset_solver() { solver_->qp.reset(); }
+void Tick::reset_solver() {
+  solver_->qp.reset();
+  solver_->has_prev = false;
+}
+
+bool Tick::uses_active_set_guess() const {
+  // osc/solvers.py ProxQPSolver.uses_active_set_guess
+  if (!settings_.warm_start || settings_.active_set_guess == 0) return false;
+  return settings_.active_set_guess == 1 || n_ <= kActiveSetGuessAutoMaxN;
+}
 
 // the parts of H and C that never change: ε I, posture / force-reference costs, joint limits and cones
 void Tick::refresh_constants() {
@@ -572,8 +588,21 @@ TickOutput Tick::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<cons
       qp->update(H_, g_, proxsuite::nullopt, proxsuite::nullopt, proxsuite::nullopt, proxsuite::nullopt,
                  proxsuite::nullopt, pre);
   }
+  // the exact KKT solution on the last tick's active set, if it is the optimum (osc/active_set_guess.py)
+  Solver& sv = *solver_;
+  bool guessed = false;
+  if (sv.has_prev && use_guess_) {
+    ++guess_tries_;
+    if (sv.guess.solve(H_, g_, A_, b_, C_, l_, u_, sv.z_prev, settings_.eps_abs, sv.x, sv.y, sv.z)) {
+      qp->results.x = sv.x;
+      if (has_eq) qp->results.y = sv.y;
+      if (has_in) qp->results.z.head(m_in_) = sv.z;
+      guessed = true;
+    }
+  }
   qp->solve();
   bool ok = qp->results.info.status == pq::QPSolverOutput::PROXQP_SOLVED;
+  if (guessed && ok && qp->results.info.iter == 0) ++guess_hits_;
   auto status_name = [](pq::QPSolverOutput s) -> std::string {
     switch (s) {
       case pq::QPSolverOutput::PROXQP_SOLVED: return "PROXQP_SOLVED";
@@ -595,6 +624,8 @@ TickOutput Tick::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<cons
                     : first + ", cold retry " + status_name(qp->results.info.status);
   }
   out.iterations = static_cast<int>(qp->results.info.iter);
+  sv.has_prev = ok;
+  if (ok && has_in) sv.z_prev = qp->results.z.head(m_in_);
   last_status_ = out.status;
   const double t3 = now();
   out.t_model = t1 - t0;

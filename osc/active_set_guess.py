@@ -1,0 +1,99 @@
+"""Active-set guess for ProxSuite's warm start: the previous tick's active set, solved exactly.
+
+For the QP of a tick
+
+    min ½ xᵀ H x + gᵀ x   s.t.   A x = b,   l ≤ C x ≤ u          (H positive definite)
+
+and a working set ``W`` of inequality rows, each held at one of its bounds, the candidate is the
+solution of the KKT system
+
+    [ H    A_Wᵀ ] [ x ]   [ −g  ]
+    [ A_W  0    ] [ y ] = [ b_W ],      A_W = [A; C_W],   b_W = [b; bound_W],
+
+computed through the Schur complement ``S = A_W H⁻¹ A_Wᵀ`` (Cholesky factors of ``H`` and ``S``)
+with one step of iterative refinement. ``W`` is the set of rows whose multiplier was nonzero in
+the previous tick's solution (``z > 0``: held at ``u``; ``z < 0``: held at ``l``; ProxSuite's sign
+convention, ``H x + g + Aᵀ y + Cᵀ z = 0``).
+
+The candidate is kept only if it satisfies the KKT conditions of the whole QP:
+
+* every row outside ``W`` within ``[l − tol, u + tol]`` (no row would enter the set), and
+* every multiplier of ``W`` of its bound's sign (no row would leave it);
+
+complementarity and stationarity hold by construction. Then it *is* the QP's optimum, up to
+rounding. :class:`osc.solvers.ProxQPSolver` hands it to ProxSuite as the warm start; ProxSuite's
+own residual test accepts it at iteration 0, which on the small stacks of a fixed-base arm costs a
+third of the usual one or two iterations (``benchmarks/peers.py``, S2). When the active set
+changed (a contact starts to slide, a torque saturates), or ``W`` is degenerate (more rows than
+variables, nearly dependent rows), the guess is dropped and ProxSuite starts from the previous
+solution as it did before: ProxSuite solves every tick either way.
+
+The compiled tick uses the same algorithm (``src/qposc_core/active_set_guess.hpp``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["active_set_guess"]
+
+#: smallest ratio of the diagonal of S's Cholesky factor (rows of W nearly dependent below it)
+DEPENDENT_ROWS_RATIO = 1e-7
+
+
+def active_set_guess(H, g, A, b, C, l, u, z_prev, tol: float):
+    """The KKT solution on the active set of ``z_prev`` as ``(x, y, z)``, or ``None`` if it is not
+    the QP's optimum (or ``W`` is degenerate); see the module docstring. ``tol``: the feasibility
+    tolerance of the rows outside ``W`` (the solver's ``eps_abs``)."""
+    n = H.shape[0]
+    m_eq = A.shape[0]
+    rows = np.flatnonzero(z_prev) if z_prev is not None and z_prev.size else np.zeros(0, dtype=int)
+    m = m_eq + rows.size
+    if m > n:
+        return None
+    upper = z_prev[rows] > 0.0
+    bound = np.where(upper, u[rows], l[rows])
+    if not np.isfinite(bound).all():
+        return None
+    AW = np.vstack([A, C[rows]]) if rows.size else A
+    bW = np.concatenate([b, bound]) if rows.size else b
+    try:
+        L = np.linalg.cholesky(H)
+    except np.linalg.LinAlgError:
+        return None
+    h = np.linalg.solve(L, g)
+    if m:
+        G = np.linalg.solve(L, AW.T)
+        try:
+            Ls = np.linalg.cholesky(G.T @ G)
+        except np.linalg.LinAlgError:
+            return None
+        d = np.abs(np.diag(Ls))
+        if not d.min() > DEPENDENT_ROWS_RATIO * d.max():
+            return None
+
+        def schur_solve(r):
+            return np.linalg.solve(Ls.T, np.linalg.solve(Ls, r))
+
+        y = schur_solve(-G.T @ h - bW)
+        x = np.linalg.solve(L.T, -h - G @ y)
+        # one step of iterative refinement on the unregularised KKT system
+        r1 = np.linalg.solve(L, -g - H @ x - AW.T @ y)
+        dy = schur_solve(G.T @ r1 - (bW - AW @ x))
+        x = x + np.linalg.solve(L.T, r1 - G @ dy)
+        y = y + dy
+    else:
+        y = np.zeros(0)
+        x = np.linalg.solve(L.T, -h)
+    if not (np.isfinite(x).all() and np.isfinite(y).all()):
+        return None
+    zw = y[m_eq:]
+    if not np.all(np.where(upper, zw > 0.0, zw < 0.0)):
+        return None  # a row of W would leave it
+    z = np.zeros(C.shape[0])
+    z[rows] = zw
+    free = z == 0.0
+    c = C[free] @ x
+    if np.any(c > u[free] + tol) or np.any(c < l[free] - tol):
+        return None  # a row outside W would enter it
+    return x, y[:m_eq], z

@@ -1,0 +1,137 @@
+// Active-set guess for ProxSuite's warm start (the Python twin is osc/active_set_guess.py).
+//
+// For   min ½ xᵀH x + gᵀx   s.t.   A x = b,   l ≤ C x ≤ u   (H positive definite)
+// and a working set W of inequality rows, each held at one bound (the rows whose multiplier
+// z_prev was nonzero at the previous tick: z > 0 at u, z < 0 at l), solve the KKT system
+//
+//     [ H    A_Wᵀ ] [ x ]   [ −g  ]
+//     [ A_W  0    ] [ y ] = [ b_W ]        A_W = [A; C_W],  b_W = [b; bound_W]
+//
+// through the Schur complement S = A_W H⁻¹ A_Wᵀ (Cholesky of H, then of S), with one step of
+// iterative refinement. The guess is kept only if it is a KKT point of the whole QP: every row
+// outside W within [l − tol, u + tol], and every multiplier of W of its bound's sign
+// (ProxSuite's sign convention: H x + g + Aᵀy + Cᵀz = 0, z ≥ 0 at u, z ≤ 0 at l). A kept guess
+// is the QP's optimum to rounding; ProxSuite then starts from it, and its own residual test
+// accepts it at iteration 0. Nothing is allocated per call once resize() has run.
+#pragma once
+
+#include <Eigen/Dense>
+
+#include <cmath>
+#include <vector>
+
+namespace qposc {
+
+class ActiveSetGuess {
+ public:
+  using MatrixXd = Eigen::MatrixXd;
+  using VectorXd = Eigen::VectorXd;
+
+  void resize(int n, int m_eq, int m_in) {
+    n_ = n;
+    m_eq_ = m_eq;
+    m_in_ = m_in;
+    const int m = m_eq + m_in;
+    L_.resize(n, n);
+    G_.resize(n, m);
+    S_.resize(m, m);
+    AW_.resize(m, n);
+    bW_.resize(m);
+    y_.resize(m);
+    dy_.resize(m);
+    r2_.resize(m);
+    h_.resize(n);
+    r1_.resize(n);
+    rows_.reserve(m_in);
+  }
+
+  // On success fills x (n), y (m_eq), z (m_in) and returns true.
+  template <class M, class V>
+  bool solve(const M& H, const V& g, const M& A, const V& b, const M& C, const V& l, const V& u,
+             const VectorXd& z_prev, double tol, VectorXd& x, VectorXd& y, VectorXd& z) {
+    rows_.clear();
+    for (int i = 0; i < m_in_; ++i)
+      if (z_prev[i] != 0.0) rows_.push_back(i);
+    const int nw = static_cast<int>(rows_.size());
+    const int m = m_eq_ + nw;
+    if (m > n_) return false;  // more active rows than variables: degenerate
+    if (m_eq_) {
+      AW_.topRows(m_eq_) = A;
+      bW_.head(m_eq_) = b;
+    }
+    for (int k = 0; k < nw; ++k) {
+      const int i = rows_[k];
+      AW_.row(m_eq_ + k) = C.row(i);
+      const double bound = z_prev[i] > 0.0 ? u[i] : l[i];
+      if (!std::isfinite(bound)) return false;
+      bW_[m_eq_ + k] = bound;
+    }
+    L_ = H;
+    Eigen::LLT<Eigen::Ref<MatrixXd>> llt(L_);  // in place
+    if (llt.info() != Eigen::Success) return false;
+    const auto Lh = llt.matrixL();
+    auto Aw = AW_.topRows(m);
+    auto G = G_.leftCols(m);
+    auto yw = y_.head(m);
+    h_ = g;
+    Lh.solveInPlace(h_);  // h = L⁻¹ g
+    if (m > 0) {
+      G = Aw.transpose();
+      Lh.solveInPlace(G);  // G = L⁻¹ A_Wᵀ
+      auto S = S_.topLeftCorner(m, m);
+      S.noalias() = G.transpose() * G;
+      Eigen::LLT<Eigen::Ref<MatrixXd>> lls(S);
+      if (lls.info() != Eigen::Success) return false;
+      // rows of W (nearly) dependent on each other: leave the problem to ProxSuite
+      const auto d = S.diagonal().cwiseAbs();
+      if (!(d.minCoeff() > 1e-7 * d.maxCoeff())) return false;
+      yw.noalias() = -G.transpose() * h_;
+      yw -= bW_.head(m);
+      lls.solveInPlace(yw);
+      x = -h_;
+      x.noalias() -= G * yw;
+      Lh.transpose().solveInPlace(x);
+      // one step of iterative refinement on the unregularised KKT system
+      r1_ = -g;
+      r1_.noalias() -= H * x;
+      r1_.noalias() -= Aw.transpose() * yw;
+      r2_.head(m) = bW_.head(m);
+      r2_.head(m).noalias() -= Aw * x;
+      Lh.solveInPlace(r1_);
+      auto dy = dy_.head(m);
+      dy.noalias() = G.transpose() * r1_;
+      dy -= r2_.head(m);
+      lls.solveInPlace(dy);
+      r1_.noalias() -= G * dy;
+      Lh.transpose().solveInPlace(r1_);
+      x += r1_;
+      yw += dy;
+    } else {
+      x = -h_;
+      Lh.transpose().solveInPlace(x);
+    }
+    if (!x.allFinite() || !yw.allFinite()) return false;
+    z.setZero(m_in_);
+    for (int k = 0; k < nw; ++k) {
+      const int i = rows_[k];
+      const double zi = yw[m_eq_ + k];
+      if (z_prev[i] > 0.0 ? !(zi > 0.0) : !(zi < 0.0)) return false;  // this row would leave W
+      z[i] = zi;
+    }
+    for (int i = 0; i < m_in_; ++i) {
+      if (z[i] != 0.0) continue;
+      const double c = C.row(i).dot(x);
+      if (c > u[i] + tol || c < l[i] - tol) return false;  // this row would enter W
+    }
+    y = yw.head(m_eq_);
+    return true;
+  }
+
+ private:
+  int n_ = 0, m_eq_ = 0, m_in_ = 0;
+  MatrixXd L_, G_, S_, AW_;
+  VectorXd bW_, y_, dy_, r2_, h_, r1_;
+  std::vector<int> rows_;
+};
+
+}  // namespace qposc
