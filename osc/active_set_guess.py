@@ -11,7 +11,7 @@ solution of the KKT system
     [ A_W  0    ] [ y ] = [ b_W ],      A_W = [A; C_W],   b_W = [b; bound_W],
 
 computed through the Schur complement ``S = A_W H⁻¹ A_Wᵀ`` (Cholesky factors of ``H`` and ``S``)
-with one step of iterative refinement. ``W`` is the set of rows whose multiplier was nonzero in
+with one step of iterative refinement when ``A_W x = b_W`` is off by more than ``1e-3 tol``. ``W`` is the set of rows whose multiplier was nonzero in
 the previous tick's solution (``z > 0``: held at ``u``; ``z < 0``: held at ``l``; ProxSuite's sign
 convention, ``H x + g + Aᵀ y + Cᵀ z = 0``).
 
@@ -77,11 +77,15 @@ def active_set_guess(H, g, A, b, C, l, u, z_prev, tol: float):
 
         y = schur_solve(-G.T @ h - bW)
         x = np.linalg.solve(L.T, -h - G @ y)
-        # one step of iterative refinement on the unregularised KKT system
-        r1 = np.linalg.solve(L, -g - H @ x - AW.T @ y)
-        dy = schur_solve(G.T @ r1 - (bW - AW @ x))
-        x = x + np.linalg.solve(L.T, r1 - G @ dy)
-        y = y + dy
+        # one step of iterative refinement on the unregularised KKT system, unless the rows of W
+        # already hold to 1e-3 tol (the Schur complement loses accuracy in A_W x = b_W first, when H
+        # is badly conditioned: force regularisations of 1e-5 on whole-body stacks)
+        r2 = bW - AW @ x
+        if np.abs(r2).max() > 1e-3 * tol:
+            r1 = np.linalg.solve(L, -g - H @ x - AW.T @ y)
+            dy = schur_solve(G.T @ r1 - r2)
+            x = x + np.linalg.solve(L.T, r1 - G @ dy)
+            y = y + dy
     else:
         y = np.zeros(0)
         x = np.linalg.solve(L.T, -h)

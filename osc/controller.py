@@ -150,7 +150,7 @@ class Controller:
         self.robot = robot
         self.dt = float(dt)
         self._rd = RobotData(robot, dt)
-        self._rd_pending = None  # (q, v) of a compiled tick, not yet passed to _rd
+        self._rd_pending = None  # (q, v, t) of a compiled tick, not yet passed to _rd
         self._core = None
         self._solver = make_solver(solver)
         self._want_compiled = bool(compiled)
@@ -221,6 +221,7 @@ class Controller:
         if pending is not None:
             self._rd_pending = None
             self._rd.update(pending[0], pending[1], self._rd.sensors)
+            self._rd.t = pending[2]
         return self._rd
 
     @property
@@ -392,7 +393,12 @@ class Controller:
         t0 = _perf()
         core = self._core
         if core is not None:
-            out = self._compiled_step(core, q, v, sensors, t, t0)
+            # the compiled tick (osc.core) does the whole step, bookkeeping included; it refuses (None)
+            # a tick the Python path must run
+            if sensors is None:
+                out = core.tick.run(q, v, self._next_t if t is None else float(t), t0, 0, None, None, None, 0, None)
+            else:
+                out = self._compiled_step(core, q, v, sensors, t, t0)
             if out is not None:
                 return out
             core.sync_to_python()  # the Python path runs this tick (checks, failure policy)
@@ -481,46 +487,20 @@ class Controller:
         )
 
     def _compiled_step(self, core, q, v, sensors, t, t0):
-        """One tick through the compiled stack (:mod:`osc.core`); ``None`` if this tick must run
-        through the Python path (bad input, no or stale F/T reading, solver failure, residual: the
-        Python path then checks the input and applies the failure policy)."""
-        rd = self._rd
+        """A tick with sensor readings through the compiled stack (:mod:`osc.core`): ``(tau, result)``,
+        or ``None`` if this tick must run through the Python path (bad input, no or stale F/T reading,
+        solver failure, residual: the Python path then checks the input and applies the failure
+        policy)."""
         tt = self._next_t if t is None else float(t)
-        # sensor mode: 0 none, 1 raw F/T (compensated in C++), 2 a compensated wrench
-        mode, f, m, prev_v = 0, None, None, None
-        if sensors is not None:
-            f = sensors.get("ft_force")
-            if f is not None:
-                mode, m, prev_v = 1, sensors.get("ft_torque"), self._prev_v
-            else:
-                f = sensors.get("wrench")
-                if f is not None:
-                    mode = 2
-                elif core.needs_wrench:
-                    return None  # the Python path raises: no F/T entry
-        out = core.tick.step(q, v, tt, mode, f, m, prev_v, rd.wrench_stale)
-        if out[0]:
-            return None
-        (_, iters, residual, clipped, _tm, ta, ts, te, wrench, stale, tau, qdd, lam, lams, errs) = out
-        self._next_t = tt + self.dt
-        rd.t = tt
-        rd.q, rd.v = q, v
-        self._rd_pending = (q, v)
-        if sensors is not None:
-            rd.sensors = sensors
-            rd.wrench_stale = stale
-            if wrench is not None:
-                rd.wrench = wrench
-        self._prev_v = v
-        for c, l in zip(self.contacts, lams):
-            c.last_lambda = l
-        errors = {}
-        for task, e in zip(core.error_tasks, errs):
-            errors[task.name] = task.error = e
-        total = _perf() - t0
-        # t_model: the pinocchio pass and the Python around the call (checks, unpacking)
-        return tau, StepResult(tau, qdd, lam, errors, True, "PROXQP_SOLVED", iters, None,
-                               total - ta - ts - te, ta, ts, total, False, clipped, residual)
+        stale = self._rd.wrench_stale
+        # sensor mode: 1 raw F/T (compensated in C++), 2 a compensated wrench
+        f = sensors.get("ft_force")
+        if f is not None:
+            return core.tick.run(q, v, tt, t0, 1, f, sensors.get("ft_torque"), self._prev_v, stale, sensors)
+        f = sensors.get("wrench")
+        if f is None and core.needs_wrench:
+            return None  # the Python path raises: no F/T entry
+        return core.tick.run(q, v, tt, t0, 0 if f is None else 2, f, None, None, stale, sensors)
 
     def _hold_result(self, rd, v, fallback, status, iterations, t0, t1, t2, t3):
         """The safe hold torque and its :class:`StepResult` (level 2 of the failure policy)."""

@@ -146,6 +146,12 @@ class CompiledStack:
         self.kinds = [it.kind for _, it in items]
         #: the tasks whose errors the step returns, in its order (the constraints have none)
         self.error_tasks = [obj for obj, it in items if it.role != CONSTRAINT]
+        # the step sets these tasks' ``error`` and the contacts' ``last_lambda`` itself
+        self.tick.bind_python(self.error_tasks, [t.name for t in self.error_tasks], self.contacts)
+        from .controller import StepResult
+
+        # and the controller's per-tick state, and it builds the StepResult (Controller.step)
+        self.tick.bind_controller(ctrl, ctrl._rd, StepResult, float(ctrl.dt))
         #: the force tasks (ForceTask objects, also those inside a HybridTask) and their item index
         self.force_tasks = []
         #: a Python-path tick is running: the force tasks' state lives in Python meanwhile

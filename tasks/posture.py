@@ -75,16 +75,16 @@ class PostureTask(Task):
         alone ``(na,)``, or a dict ``{joint name: value}`` changing only those joints (an unknown
         name raises ``KeyError`` listing the closest joint names); ``v``, ``a`` likewise
         (``nv`` or ``na``)."""
-        if self.dim == 0:
-            self._ref_in = q
-            return
-        robot = self.robot
-        na = robot.na
         core = self._core
         # compiled stack: one call checks the values (finite, inside the limits) and updates its copy
         # and this task's q_ref, v_ref, a_ref
         if core is not None and core.tick.posture_reference(self._core_i, self, q, v, a):
             return
+        if self.dim == 0:
+            self._ref_in = q
+            return
+        robot = self.robot
+        na = robot.na
         fast = self._fast_joints(q, robot.nq, self._qj)
         if fast is not None and (fast >= self._q_lo).all() and (fast <= self._q_hi).all():
             # the common case of a per-tick reference (float64 arrays, finite, inside the limits)

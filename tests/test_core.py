@@ -30,8 +30,11 @@ def python_path(ctrl):
 
 
 # ----------------------------------------------------------------------------- kinematics
+@pytest.mark.parametrize("com_terms", [True, False], ids=["computeAllTerms", "lean-pass"])
 @pytest.mark.parametrize("name", ["panda", "ur5", "slider1d", "cartesian2d", "talos", "g1", "go2"])
-def test_kinematics_match_pinocchio(name):
+def test_kinematics_match_pinocchio(name, com_terms):
+    """The C++ pass gives pinocchio's M, h, placements, Jacobians and drifts, with or without the CoM
+    and centroidal terms (the lean pass, used by stacks without CoM / momentum tasks)."""
     robot = robots.load(name)
     m = robot.model
     d = m.createData()
@@ -44,13 +47,14 @@ def test_kinematics_match_pinocchio(name):
         q = pin.normalize(m, q)
         v = rng.normal(size=m.nv)
         pin.computeAllTerms(m, d, q, v)
-        kin.compute(q, v)
+        kin.compute(q, v, com_terms)
         np.testing.assert_allclose(kin.M, d.M, atol=1e-10)
         np.testing.assert_allclose(kin.h, d.nle + np.asarray(m.damping) * v, atol=1e-10)
-        pin.centerOfMass(m, d, pin.KinematicLevel.ACCELERATION, False)
-        np.testing.assert_allclose(kin.com(), d.com[0], atol=1e-12)
-        np.testing.assert_allclose(kin.com_drift(), d.acom[0], atol=1e-10)
-        np.testing.assert_allclose(kin.com_jacobian(), d.Jcom.reshape(3, -1), atol=1e-12)
+        if com_terms:
+            pin.centerOfMass(m, d, pin.KinematicLevel.ACCELERATION, False)
+            np.testing.assert_allclose(kin.com(), d.com[0], atol=1e-12)
+            np.testing.assert_allclose(kin.com_drift(), d.acom[0], atol=1e-10)
+            np.testing.assert_allclose(kin.com_jacobian(), d.Jcom.reshape(3, -1), atol=1e-12)
         for fid in range(1, m.nframes, max(1, m.nframes // 7)):
             pin.updateFramePlacement(m, d, fid)
             R, p = kin.placement(fid)

@@ -8,7 +8,7 @@
 //     [ A_W  0    ] [ y ] = [ b_W ]        A_W = [A; C_W],  b_W = [b; bound_W]
 //
 // through the Schur complement S = A_W H⁻¹ A_Wᵀ (Cholesky of H, then of S), with one step of
-// iterative refinement. The guess is kept only if it is a KKT point of the whole QP: every row
+// iterative refinement when A_W x = b_W is off by more than 1e-3 tol. The guess is kept only if it is a KKT point of the whole QP: every row
 // outside W within [l − tol, u + tol], and every multiplier of W of its bound's sign
 // (ProxSuite's sign convention: H x + g + Aᵀy + Cᵀz = 0, z ≥ 0 at u, z ≤ 0 at l). A kept guess
 // is the QP's optimum to rounding; ProxSuite then starts from it, and its own residual test
@@ -91,21 +91,25 @@ class ActiveSetGuess {
       x = -h_;
       x.noalias() -= G * yw;
       Lh.transpose().solveInPlace(x);
-      // one step of iterative refinement on the unregularised KKT system
-      r1_ = -g;
-      r1_.noalias() -= H * x;
-      r1_.noalias() -= Aw.transpose() * yw;
+      // one step of iterative refinement on the unregularised KKT system, unless the rows of W already
+      // hold to 1e-3 tol (the Schur complement loses accuracy in A_W x = b_W first, when H is badly
+      // conditioned: force regularisations of 1e-5 on whole-body stacks)
       r2_.head(m) = bW_.head(m);
       r2_.head(m).noalias() -= Aw * x;
-      Lh.solveInPlace(r1_);
-      auto dy = dy_.head(m);
-      dy.noalias() = G.transpose() * r1_;
-      dy -= r2_.head(m);
-      lls.solveInPlace(dy);
-      r1_.noalias() -= G * dy;
-      Lh.transpose().solveInPlace(r1_);
-      x += r1_;
-      yw += dy;
+      if (r2_.head(m).cwiseAbs().maxCoeff() > 1e-3 * tol) {
+        r1_ = -g;
+        r1_.noalias() -= H * x;
+        r1_.noalias() -= Aw.transpose() * yw;
+        Lh.solveInPlace(r1_);
+        auto dy = dy_.head(m);
+        dy.noalias() = G.transpose() * r1_;
+        dy -= r2_.head(m);
+        lls.solveInPlace(dy);
+        r1_.noalias() -= G * dy;
+        Lh.transpose().solveInPlace(r1_);
+        x += r1_;
+        yw += dy;
+      }
     } else {
       x = -h_;
       Lh.transpose().solveInPlace(x);

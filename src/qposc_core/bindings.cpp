@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <ctime>
 
 namespace py = pybind11;
 using namespace qposc;
@@ -73,13 +74,21 @@ static py::object fresh(const V& x) {
   Eigen::Map<VectorXd>(a.mutable_data(), x.size()) = x;
   return std::move(a);
 }
+// the interned Python string of an attribute name: ATTR("name") makes it once per call site (the
+// setters below run every tick)
+static PyObject* intern(const char* name) {
+  PyObject* s = PyUnicode_InternFromString(name);  // kept for the life of the module
+  if (s == nullptr) throw py::error_already_set();
+  return s;
+}
+#define ATTR(name) ([]() { static PyObject* const s_ = intern(name); return s_; }())
 // obj.name = value
-static void set_attr(py::handle obj, const char* name, py::handle value) {
-  if (PyObject_SetAttrString(obj.ptr(), name, value.ptr()) != 0) throw py::error_already_set();
+static void set_attr(py::handle obj, PyObject* name, py::handle value) {
+  if (PyObject_SetAttr(obj.ptr(), name, value.ptr()) != 0) throw py::error_already_set();
 }
 // obj.name[off : off + x.size()] = x, in place (obj.name: a writeable, contiguous float64 array)
-static void write_into(py::handle obj, const char* name, Eigen::Index off, const Vector3d& x) {
-  py::object arr = py::reinterpret_steal<py::object>(PyObject_GetAttrString(obj.ptr(), name));
+static void write_into(py::handle obj, PyObject* name, Eigen::Index off, const Vector3d& x) {
+  py::object arr = py::reinterpret_steal<py::object>(PyObject_GetAttr(obj.ptr(), name));
   if (!arr) throw py::error_already_set();
   const auto& api = py::detail::npy_api::get();
   auto* a = py::detail::array_proxy(arr.ptr());
@@ -87,8 +96,38 @@ static void write_into(py::handle obj, const char* name, Eigen::Index off, const
       py::detail::array_descriptor_proxy(a->descr)->type_num != py::detail::npy_api::NPY_DOUBLE_ ||
       !(a->flags & py::detail::npy_api::NPY_ARRAY_C_CONTIGUOUS_) ||
       !(a->flags & py::detail::npy_api::NPY_ARRAY_WRITEABLE_))
-    throw std::runtime_error(std::string("qposc core: ") + name + " is not a writeable float64 vector");
+    throw std::runtime_error(std::string("qposc core: ") + PyUnicode_AsUTF8(name) + " is not a writeable float64 vector");
   Eigen::Map<VectorXd>(reinterpret_cast<double*>(a->data) + off, x.size()) = x;
+}
+
+// The Tick seen from Python: it also holds the Python objects its step updates (each task's
+// ``error``, each contact's ``last_lambda``) so that the Controller does not loop over them.
+struct PyTick : Tick {
+  using Tick::Tick;
+  py::object error_tasks = py::list();  // the tasks whose errors the step returns, in item order
+  py::object error_names = py::list();  // their names (the keys of StepResult.task_errors)
+  py::object contacts = py::list();     // the contacts, in λ order
+  py::object ctrl = py::none();         // a weak reference to the Controller (its tasks outlive it),
+  py::object rd = py::none();           // its RobotData and osc.controller.StepResult
+  py::object result_type = py::none();
+  double dt = 0.0;
+  // the Python objects above, for the garbage collector (they refer back to this tick's owner)
+  int traverse(visitproc visit, void* arg) const {
+    for (const py::object* o : {&error_tasks, &error_names, &contacts, &ctrl, &rd, &result_type})
+      Py_VISIT(o->ptr());
+    return 0;
+  }
+  void clear() {
+    error_tasks = error_names = contacts = py::list();
+    ctrl = rd = result_type = py::none();
+  }
+};
+
+// the clock of Python's time.perf_counter (CLOCK_MONOTONIC on Linux), in seconds
+static double perf_counter() {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 PYBIND11_MODULE(_core, m) {
@@ -121,7 +160,7 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("nq", &Kinematics::nq)
       .def_property_readonly("nv", &Kinematics::nv)
       .def_property_readonly("nframes", &Kinematics::nframes)
-      .def("compute", &Kinematics::compute)
+      .def("compute", &Kinematics::compute, py::arg("q"), py::arg("v"), py::arg("com_terms") = true)
       .def_property_readonly("M", &Kinematics::M)
       .def_property_readonly("h", &Kinematics::h)
       .def("placement",
@@ -242,20 +281,54 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("eps_infeasible", &SolverSettings::eps_infeasible)
       .def_readwrite("active_set_guess", &SolverSettings::active_set_guess);
 
-  py::class_<Tick>(m, "Tick")
+  py::class_<Tick> tick_base(m, "TickBase");
+  py::class_<PyTick, Tick>(m, "Tick", py::custom_type_setup([](PyHeapTypeObject* heap_type) {
+                             auto* type = &heap_type->ht_type;
+                             type->tp_flags |= Py_TPFLAGS_HAVE_GC;
+                             type->tp_traverse = [](PyObject* self, visitproc visit, void* arg) {
+                               Py_VISIT(Py_TYPE(self));
+                               if (!py::detail::is_holder_constructed(self)) return 0;
+                               return py::cast<PyTick&>(py::handle(self)).traverse(visit, arg);
+                             };
+                             type->tp_clear = [](PyObject* self) {
+                               if (py::detail::is_holder_constructed(self)) py::cast<PyTick&>(py::handle(self)).clear();
+                               return 0;
+                             };
+                           }))
       .def(py::init<std::shared_ptr<Kinematics>, int, std::vector<ContactSpec>, std::vector<Item>, int, int, double,
                     const VectorXd&, double, const SolverSettings&>())
-      // (code,) if the tick is not accepted (see core.hpp), else (0, iterations, residual, clipped, t_model,
-      // t_assembly, t_solve, t_extract, wrench or None, stale, tau, qdd, lam, λ per contact, error per task).
+      .def("bind_python",
+           [](PyTick& tk, py::list tasks, py::list names, py::list contacts) {
+             if (static_cast<int>(tasks.size()) != static_cast<int>(tk.error_dims().size()) ||
+                 names.size() != tasks.size() ||
+                 static_cast<int>(contacts.size()) != static_cast<int>(tk.contact_dims().size()))
+               throw std::invalid_argument("qposc core: bind_python needs one task per error and one contact per λ block");
+             tk.error_tasks = tasks;
+             tk.error_names = names;
+             tk.contacts = contacts;
+           })
+      .def("bind_controller",
+           [](PyTick& tk, py::object ctrl, py::object rd, py::object result_type, double dt) {
+             tk.ctrl = py::weakref(ctrl);
+             tk.rd = std::move(rd);
+             tk.result_type = std::move(result_type);
+             tk.dt = dt;
+           })
+      // One whole tick of Controller.step: None if the tick is not accepted (see core.hpp; the Python path
+      // then runs it), else (tau, StepResult). It also does the controller's per-tick bookkeeping: each
+      // bound task's ``error`` and each contact's ``last_lambda`` (bind_python), the controller's
+      // ``_next_t``, ``_rd_pending``, ``_prev_v`` and, with sensors, its RobotData's ``sensors``,
+      // ``wrench_stale``, ``wrench`` (bind_controller). t0: the perf_counter() reading at the start of
+      // Controller.step (StepResult.t_total runs from it).
       // Sensor mode: 0 none; 1 raw F/T (force, torque; prev_v or None for the payload's acceleration);
       // 2 a wrench [f; m] given as force (6,). stale: ticks since the last valid reading before this one.
-      .def("step",
-           [](Tick& tk, py::handle q_in, py::handle v_in, double t, int mode, const py::object& force,
-              const py::object& torque, const py::object& prev_v, int stale) -> py::tuple {
+      .def("run",
+           [](PyTick& tk, py::handle q_in, py::handle v_in, double t, double t0, int mode, const py::object& force,
+              const py::object& torque, const py::object& prev_v, int stale, py::handle sensors) -> py::object {
              const int na = tk.na(), nv = tk.nv(), nlam = tk.nlam();
              static thread_local VectorXd q, v;
-             if (!read_f64(q_in.ptr(), tk.nq(), q) || !read_f64(v_in.ptr(), nv, v)) return py::make_tuple(-10);
-             const py::tuple refused = py::make_tuple(-10);
+             const py::object refused = py::none();
+             if (!read_f64(q_in.ptr(), tk.nq(), q) || !read_f64(v_in.ptr(), nv, v)) return refused;
              SensorInput in;
              VectorXd pv;
              if (mode == 1 || mode == 2) {  // wrong types or shapes: the Python path names them
@@ -292,34 +365,65 @@ PYBIND11_MODULE(_core, m) {
                  mlam(lam.mutable_data(), nlam);
              VectorXd& err = tk.error_buffer();
              TickOutput r = tk.step(q, v, t, mtau, mqdd, mlam, err, &in);
-             if (r.code != 0) return py::make_tuple(r.code);
+             if (r.code != 0) return refused;
+             // each task's error (task.error and the dict of StepResult.task_errors), each contact's λ
              const std::vector<int>& ed = tk.error_dims();
-             py::tuple errs(ed.size());
+             py::dict errs;
              int off = 0;
              for (size_t k = 0; k < ed.size(); ++k) {
                py::array_t<double> e = new_vec(ed[k]);
                Eigen::Map<VectorXd>(e.mutable_data(), ed[k]) = err.segment(off, ed[k]);
                off += ed[k];
-               errs[k] = std::move(e);
+               py::handle task = PyList_GET_ITEM(tk.error_tasks.ptr(), k);
+               set_attr(task, ATTR("error"), e);
+               if (PyDict_SetItem(errs.ptr(), PyList_GET_ITEM(tk.error_names.ptr(), k), e.ptr()) != 0)
+                 throw py::error_already_set();
              }
              const std::vector<int>& cd = tk.contact_dims();
-             py::tuple lams(cd.size());
              off = 0;
              for (size_t k = 0; k < cd.size(); ++k) {
                py::array_t<double> l = new_vec(cd[k]);
                Eigen::Map<VectorXd>(l.mutable_data(), cd[k]) = mlam.segment(off, cd[k]);
                off += cd[k];
-               lams[k] = std::move(l);
+               set_attr(PyList_GET_ITEM(tk.contacts.ptr(), k), ATTR("last_lambda"), l);
              }
-             py::object w = py::none();
-             if (in.fresh) {
-               py::array_t<double> wa = new_vec(6);
-               Eigen::Map<Vector6d>(wa.mutable_data()) = tk.wrench();
-               w = std::move(wa);
+             // the controller's state (Controller.step)
+#if PY_VERSION_HEX >= 0x030D0000
+             PyObject* c = nullptr;
+             if (PyWeakref_GetRef(tk.ctrl.ptr(), &c) < 0) throw py::error_already_set();
+             const py::object ctrl = py::reinterpret_steal<py::object>(c == nullptr ? Py_NewRef(Py_None) : c);
+#else
+             const py::object ctrl = py::reinterpret_borrow<py::object>(PyWeakref_GetObject(tk.ctrl.ptr()));
+#endif
+             if (ctrl.is_none()) throw std::runtime_error("qposc core: the controller of this tick is gone");
+             set_attr(ctrl, ATTR("_next_t"), py::float_(t + tk.dt));
+             set_attr(ctrl, ATTR("_rd_pending"), py::make_tuple(q_in, v_in, t));
+             set_attr(ctrl, ATTR("_prev_v"), v_in);
+             if (!sensors.is_none()) {
+               set_attr(tk.rd, ATTR("sensors"), sensors);
+               set_attr(tk.rd, ATTR("wrench_stale"), py::int_(in.stale_out));
+               if (in.fresh) {
+                 py::array_t<double> wa = new_vec(6);
+                 Eigen::Map<Vector6d>(wa.mutable_data()) = tk.wrench();
+                 set_attr(tk.rd, ATTR("wrench"), wa);
+               }
              }
-             return py::make_tuple(0, r.iterations, r.residual, r.clipped, r.t_model, r.t_assembly, r.t_solve,
-                                   r.t_extract, w, in.stale_out, tau, qdd, lam, lams, errs);
+             // StepResult(tau, qdd, lam, task_errors, solved, status, iterations, fallback, t_model,
+             //            t_assembly, t_solve, t_total, relaxed, clipped, residual)
+             const double total = perf_counter() - t0;
+             static PyObject* solved_status = PyUnicode_InternFromString("PROXQP_SOLVED");
+             py::tuple fields = py::make_tuple(tau, qdd, lam, errs, true, py::handle(solved_status), r.iterations,
+                                               py::none(), total - r.t_assembly - r.t_solve - r.t_extract,
+                                               r.t_assembly, r.t_solve, total, false, r.clipped, r.residual);
+             py::tuple args = py::make_tuple(fields);
+             PyObject* res = PyTuple_Type.tp_new(reinterpret_cast<PyTypeObject*>(tk.result_type.ptr()), args.ptr(),
+                                                 nullptr);
+             if (res == nullptr) throw py::error_already_set();
+             return py::make_tuple(tau, py::reinterpret_steal<py::object>(res));
            })
+      .def_property_readonly("error_tasks", [](const PyTick& tk) { return tk.error_tasks; });
+
+  tick_base
       .def_readwrite("stale_ticks", &Tick::stale_ticks)
       .def("set_estimator",
            [](Tick& tk, int sensor_fid, int tool_fid, double mass, const Vector3d& com, const Matrix3d& inertia,
@@ -389,10 +493,10 @@ PYBIND11_MODULE(_core, m) {
              Item& it = tk.item(i);
              it.p_ref = P;
              it.offset.head<3>() = A + it.kd.head<3>().cwiseProduct(V);
-             set_attr(obj, "_p_ref", fresh(P));
-             write_into(obj, "_vel_ref", 0, V);
-             write_into(obj, "_acc_ref", 0, A);
-             set_attr(obj, "_offset_stale", Py_True);
+             set_attr(obj, ATTR("_p_ref"), fresh(P));
+             write_into(obj, ATTR("_vel_ref"), 0, V);
+             write_into(obj, ATTR("_acc_ref"), 0, A);
+             set_attr(obj, ATTR("_offset_stale"), Py_True);
              return true;
            })
       .def("posture_reference",
@@ -421,10 +525,10 @@ PYBIND11_MODULE(_core, m) {
                return false;
              it.q_ref = qj;
              it.offset = aj + it.kd.cwiseProduct(vj);
-             set_attr(obj, "q_ref", fresh(qj));
-             set_attr(obj, "v_ref", fresh(vj));
-             set_attr(obj, "a_ref", fresh(aj));
-             set_attr(obj, "_offset_stale", Py_True);
+             set_attr(obj, ATTR("q_ref"), fresh(qj));
+             set_attr(obj, ATTR("v_ref"), fresh(vj));
+             set_attr(obj, ATTR("a_ref"), fresh(aj));
+             set_attr(obj, ATTR("_offset_stale"), Py_True);
              return true;
            })
       .def("com_reference",
@@ -435,9 +539,9 @@ PYBIND11_MODULE(_core, m) {
              it.c_ref = C;
              it.cv_ref = V;
              it.ca_ref = A;
-             set_attr(obj, "c_ref", fresh(C));
-             set_attr(obj, "v_ref", fresh(V));
-             set_attr(obj, "a_ref", fresh(A));
+             set_attr(obj, ATTR("c_ref"), fresh(C));
+             set_attr(obj, ATTR("v_ref"), fresh(V));
+             set_attr(obj, ATTR("a_ref"), fresh(A));
              return true;
            })
       .def("force_reference",
@@ -446,8 +550,8 @@ PYBIND11_MODULE(_core, m) {
              static thread_local VectorXd W;
              if (!read_f64(w.ptr(), it.dim, W) || !std::isfinite(W.squaredNorm())) return false;
              it.b_const = it.scale.cwiseProduct(W);
-             set_attr(obj, "reference", fresh(W));
-             set_attr(obj, "b", fresh(it.b_const));
+             set_attr(obj, ATTR("reference"), fresh(W));
+             set_attr(obj, ATTR("b"), fresh(it.b_const));
              return true;
            })
       .def("hybrid_position",
@@ -458,11 +562,11 @@ PYBIND11_MODULE(_core, m) {
              it.p_ref = X;
              it.v6_ref.head<3>() = V;
              it.a6_ref.head<3>() = A;
-             set_attr(obj, "_x_ref", fresh(X));
-             set_attr(obj, "_v_ref", fresh(V));
-             set_attr(obj, "_a_ref", fresh(A));
-             write_into(obj, "_v6_ref", 0, V);
-             write_into(obj, "_a6_ref", 0, A);
+             set_attr(obj, ATTR("_x_ref"), fresh(X));
+             set_attr(obj, ATTR("_v_ref"), fresh(V));
+             set_attr(obj, ATTR("_a_ref"), fresh(A));
+             write_into(obj, ATTR("_v6_ref"), 0, V);
+             write_into(obj, ATTR("_a6_ref"), 0, A);
              return true;
            })
       .def("set_weight", [](Tick& tk, int i, double w) { tk.item(i).weight = w; tk.refresh_constants(); })

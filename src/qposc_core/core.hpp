@@ -22,6 +22,8 @@ using Eigen::VectorXd;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 using Matrix6Xd = Eigen::Matrix<double, 6, Eigen::Dynamic>;
 using Matrix3Xd = Eigen::Matrix<double, 3, Eigen::Dynamic>;
+// ProxSuite's dense API takes row-major matrices: the QP is assembled in that layout (no copy per tick)
+using RowMatrixXd = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 // joint types understood by Kinematics (osc/core.py maps pinocchio's short names to them)
 enum JointType { RX = 0, RY, RZ, PX, PY, PZ, FREE_FLYER, REVOLUTE_UNALIGNED, PRISMATIC_UNALIGNED, RUBX, RUBY, RUBZ };
@@ -57,8 +59,10 @@ class Kinematics {
   int nq() const;
   int nv() const;
   int nframes() const;
-  // computeAllTerms; M made symmetric; h = nle + damping ∘ v
-  void compute(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v);
+  // M made symmetric; h = nle + damping ∘ v.
+  // The pinocchio pass of a tick; com_terms: also the CoM, its Jacobian and the centroidal momentum
+  // map (computeAllTerms), which only CoM and momentum tasks read
+  void compute(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v, bool com_terms = true);
   const MatrixXd& M() const;
   const VectorXd& h() const;
   void placement(int fid, Matrix3d& R, Vector3d& p);
@@ -239,11 +243,11 @@ class Tick {
   int contact_motion_item(int j) const;
   void refresh_constants();  // after a weight / scale change of a constant soft row
   // the QP of the last tick, for the Python failure policy and for tests
-  const MatrixXd& H() const { return H_; }
+  const RowMatrixXd& H() const { return H_; }
   const VectorXd& g() const { return g_; }
-  const MatrixXd& A() const { return A_; }
+  const RowMatrixXd& A() const { return A_; }
   const VectorXd& b() const { return b_; }
-  const MatrixXd& C() const { return C_; }
+  const RowMatrixXd& C() const { return C_; }
   const VectorXd& l() const { return l_; }
   const VectorXd& u() const { return u_; }
   const VectorXd& x() const { return x_; }
@@ -293,13 +297,15 @@ class Tick {
   VectorXd tau_max_;
   double residual_tol_;
   SolverSettings settings_;
-  MatrixXd H_const_, H_, A_, C_, C_const_, Jc_;
+  RowMatrixXd H_const_, H_, A_, C_, C_const_;
+  MatrixXd Jc_;
   Matrix6Xd J6_;  // scratch: the frame Jacobian of the item being computed
   VectorXd g_, b_, l_, u_, x_;
   struct Solver;
   std::unique_ptr<Solver> solver_;
   int cold_retries_ = 0;
   bool use_guess_ = false;
+  bool com_terms_ = true;  // some item reads the CoM or centroidal terms (Kinematics::compute)
   int guess_tries_ = 0, guess_hits_ = 0;
   int n_errors_ = 0;
   std::vector<int> error_dims_, contact_dims_;

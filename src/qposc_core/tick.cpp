@@ -61,6 +61,8 @@ Tick::Tick(std::shared_ptr<Kinematics> kin, int na, std::vector<ContactSpec> con
   n_ = nv_ + nlam_;
   solver_->guess.resize(n_, m_eq_, m_in_);
   use_guess_ = uses_active_set_guess();
+  com_terms_ = false;
+  for (const Item& it : items_) com_terms_ = com_terms_ || it.kind == COM || it.kind == MOMENTUM;
   for (const ContactSpec& c : contacts_) contact_dims_.push_back(c.dim);
   if (tau_max_.size() != na_) throw std::invalid_argument("qposc core: tau_max needs na entries");
   motion_of_contact_.assign(contacts_.size(), -1);
@@ -142,7 +144,7 @@ bool Tick::uses_active_set_guess() const {
 
 // the parts of H and C that never change: ε I, posture / force-reference costs, joint limits and cones
 void Tick::refresh_constants() {
-  H_const_ = reg_ * MatrixXd::Identity(n_, n_);
+  H_const_ = reg_ * RowMatrixXd::Identity(n_, n_);
   C_const_.setZero();
   for (Item& it : items_) {
     if (it.role == SOFT && it.kind == POSTURE) {
@@ -513,7 +515,7 @@ TickOutput Tick::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<cons
                       Eigen::Ref<VectorXd> errors, SensorInput* sensor) {
   TickOutput out;
   const double t0 = now();
-  kin_->compute(q, v);
+  kin_->compute(q, v, com_terms_);
   if (!std::isfinite(kin_->h().squaredNorm())) {
     out.status = last_status_ = "state not finite";
     out.code = 5;
