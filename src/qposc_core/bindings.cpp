@@ -130,6 +130,279 @@ static double perf_counter() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
+// fast reference setters: they take the task object and update its Python copies too (fresh
+// arrays, as the Python setters make). They return False, changing nothing, unless every value is
+// a float64 numpy array of the right length (velocity / acceleration: or None, zeros), finite and
+// (posture) inside the joint limits: the Python setter then runs its checked path, which converts
+// the value or raises the error that names it.
+static bool frame_position_impl(Tick& tk, int i, py::handle obj, py::handle p, py::handle v, py::handle a) {
+  Vector3d P, V, A;
+  if (!finite3(p, v, a, P, V, A)) return false;
+  Item& it = tk.item(i);
+  it.p_ref = P;
+  it.offset.head<3>() = A + it.kd.head<3>().cwiseProduct(V);
+  set_attr(obj, ATTR("_p_ref"), fresh(P));
+  write_into(obj, ATTR("_vel_ref"), 0, V);
+  write_into(obj, ATTR("_acc_ref"), 0, A);
+  set_attr(obj, ATTR("_offset_stale"), Py_True);
+  return true;
+}
+static bool posture_reference_impl(Tick& tk, int i, py::handle obj, py::handle q, py::handle v, py::handle a) {
+  Item& it = tk.item(i);
+  const int na = tk.na();
+  static thread_local VectorXd qj, vj, aj;
+  if (!read_f64(q.ptr(), na, qj, tk.nq())) return false;
+  if (qj.size() != na) qj = VectorXd(qj.tail(na));
+  if (v.is_none()) {
+    vj.setZero(na);
+  } else if (!read_f64(v.ptr(), na, vj, tk.nv())) {
+    return false;
+  } else if (vj.size() != na) {
+    vj = VectorXd(vj.tail(na));
+  }
+  if (a.is_none()) {
+    aj.setZero(na);
+  } else if (!read_f64(a.ptr(), na, aj, tk.nv())) {
+    return false;
+  } else if (aj.size() != na) {
+    aj = VectorXd(aj.tail(na));
+  }
+  if (!std::isfinite(qj.squaredNorm() + vj.squaredNorm() + aj.squaredNorm())) return false;
+  if (it.q_lo.size() != na || (qj.array() < it.q_lo.array()).any() || (qj.array() > it.q_hi.array()).any())
+    return false;
+  it.q_ref = qj;
+  it.offset = aj + it.kd.cwiseProduct(vj);
+  set_attr(obj, ATTR("q_ref"), fresh(qj));
+  set_attr(obj, ATTR("v_ref"), fresh(vj));
+  set_attr(obj, ATTR("a_ref"), fresh(aj));
+  set_attr(obj, ATTR("_offset_stale"), Py_True);
+  return true;
+}
+static bool com_reference_impl(Tick& tk, int i, py::handle obj, py::handle c, py::handle v, py::handle a) {
+  Vector3d C, V, A;
+  if (!finite3(c, v, a, C, V, A)) return false;
+  Item& it = tk.item(i);
+  it.c_ref = C;
+  it.cv_ref = V;
+  it.ca_ref = A;
+  set_attr(obj, ATTR("c_ref"), fresh(C));
+  set_attr(obj, ATTR("v_ref"), fresh(V));
+  set_attr(obj, ATTR("a_ref"), fresh(A));
+  return true;
+}
+static bool force_reference_impl(Tick& tk, int i, py::handle obj, py::handle w) {
+  Item& it = tk.item(i);
+  static thread_local VectorXd W;
+  if (!read_f64(w.ptr(), it.dim, W) || !std::isfinite(W.squaredNorm())) return false;
+  it.b_const = it.scale.cwiseProduct(W);
+  set_attr(obj, ATTR("reference"), fresh(W));
+  set_attr(obj, ATTR("b"), fresh(it.b_const));
+  return true;
+}
+static bool hybrid_position_impl(Tick& tk, int i, py::handle obj, py::handle x, py::handle v, py::handle a) {
+  Vector3d X, V, A;
+  if (!finite3(x, v, a, X, V, A)) return false;
+  Item& it = tk.item(i);
+  it.p_ref = X;
+  it.v6_ref.head<3>() = V;
+  it.a6_ref.head<3>() = A;
+  set_attr(obj, ATTR("_x_ref"), fresh(X));
+  set_attr(obj, ATTR("_v_ref"), fresh(V));
+  set_attr(obj, ATTR("_a_ref"), fresh(A));
+  write_into(obj, ATTR("_v6_ref"), 0, V);
+  write_into(obj, ATTR("_a6_ref"), 0, A);
+  return true;
+}
+
+// One whole tick of Controller.step: None if the tick is not accepted (see core.hpp; the Python path
+// then runs it), else (tau, StepResult). It also does the controller's per-tick bookkeeping: each
+// bound task's ``error`` and each contact's ``last_lambda`` (bind_python), the controller's
+// ``_next_t``, ``_rd_pending``, ``_prev_v`` and, with sensors, its RobotData's ``sensors``,
+// ``wrench_stale``, ``wrench`` (bind_controller). t0: the perf_counter() reading at the start of
+// Controller.step (StepResult.t_total runs from it).
+// Sensor mode: 0 none; 1 raw F/T (force, torque; prev_v or None for the payload's acceleration);
+// 2 a wrench [f; m] given as force (6,). stale: ticks since the last valid reading before this one.
+static py::object run_impl(PyTick& tk, py::handle q_in, py::handle v_in, double t, double t0, int mode,
+                           py::handle force, py::handle torque, py::handle prev_v, int stale, py::handle sensors) {
+  const int na = tk.na(), nv = tk.nv(), nlam = tk.nlam();
+  static thread_local VectorXd q, v;
+  const py::object refused = py::none();
+  if (!read_f64(q_in.ptr(), tk.nq(), q) || !read_f64(v_in.ptr(), nv, v)) return refused;
+  SensorInput in;
+  VectorXd pv;
+  if (mode == 1 || mode == 2) {  // wrong types or shapes: the Python path names them
+    if (mode == 1 && !tk.estimator.on) return refused;
+    const Arr f = Arr::ensure(force);
+    if (!f || f.ndim() != 1 || f.shape(0) != (mode == 1 ? 3 : 6)) {
+      PyErr_Clear();
+      return refused;
+    }
+    in.force = Eigen::Map<const Vector3d>(f.data());
+    if (mode == 2) {
+      in.torque = Eigen::Map<const Vector3d>(f.data() + 3);
+    } else if (!torque.is_none()) {
+      const Arr m = Arr::ensure(torque);
+      if (!m || m.ndim() != 1 || m.shape(0) != 3) {
+        PyErr_Clear();
+        return refused;
+      }
+      in.torque = Eigen::Map<const Vector3d>(m.data());
+    }
+    if (mode == 1 && !prev_v.is_none()) {
+      const Arr p = Arr::ensure(prev_v);
+      if (p && p.ndim() == 1 && p.shape(0) == nv) {
+        pv = vec(p);
+        in.prev_v = &pv;
+      }
+      PyErr_Clear();
+    }
+  }
+  in.mode = mode;
+  in.stale = stale;
+  py::array_t<double> tau = new_vec(na), qdd = new_vec(nv), lam = new_vec(nlam);
+  Eigen::Map<VectorXd> mtau(tau.mutable_data(), na), mqdd(qdd.mutable_data(), nv),
+      mlam(lam.mutable_data(), nlam);
+  VectorXd& err = tk.error_buffer();
+  TickOutput r = tk.step(q, v, t, mtau, mqdd, mlam, err, &in);
+  if (r.code != 0) return refused;
+  // each task's error (task.error and the dict of StepResult.task_errors), each contact's λ
+  const std::vector<int>& ed = tk.error_dims();
+  py::dict errs;
+  int off = 0;
+  for (size_t k = 0; k < ed.size(); ++k) {
+    py::array_t<double> e = new_vec(ed[k]);
+    Eigen::Map<VectorXd>(e.mutable_data(), ed[k]) = err.segment(off, ed[k]);
+    off += ed[k];
+    py::handle task = PyList_GET_ITEM(tk.error_tasks.ptr(), k);
+    set_attr(task, ATTR("error"), e);
+    if (PyDict_SetItem(errs.ptr(), PyList_GET_ITEM(tk.error_names.ptr(), k), e.ptr()) != 0)
+      throw py::error_already_set();
+  }
+  const std::vector<int>& cd = tk.contact_dims();
+  off = 0;
+  for (size_t k = 0; k < cd.size(); ++k) {
+    py::array_t<double> l = new_vec(cd[k]);
+    Eigen::Map<VectorXd>(l.mutable_data(), cd[k]) = mlam.segment(off, cd[k]);
+    off += cd[k];
+    set_attr(PyList_GET_ITEM(tk.contacts.ptr(), k), ATTR("last_lambda"), l);
+  }
+  // the controller's state (Controller.step)
+#if PY_VERSION_HEX >= 0x030D0000
+  PyObject* c = nullptr;
+  if (PyWeakref_GetRef(tk.ctrl.ptr(), &c) < 0) throw py::error_already_set();
+  const py::object ctrl = py::reinterpret_steal<py::object>(c == nullptr ? Py_NewRef(Py_None) : c);
+#else
+  const py::object ctrl = py::reinterpret_borrow<py::object>(PyWeakref_GetObject(tk.ctrl.ptr()));
+#endif
+  if (ctrl.is_none()) throw std::runtime_error("qposc core: the controller of this tick is gone");
+  set_attr(ctrl, ATTR("_next_t"), py::float_(t + tk.dt));
+  set_attr(ctrl, ATTR("_rd_pending"), py::make_tuple(q_in, v_in, t));
+  set_attr(ctrl, ATTR("_prev_v"), v_in);
+  if (!sensors.is_none()) {
+    set_attr(tk.rd, ATTR("sensors"), sensors);
+    set_attr(tk.rd, ATTR("wrench_stale"), py::int_(in.stale_out));
+    if (in.fresh) {
+      py::array_t<double> wa = new_vec(6);
+      Eigen::Map<Vector6d>(wa.mutable_data()) = tk.wrench();
+      set_attr(tk.rd, ATTR("wrench"), wa);
+    }
+  }
+  // StepResult(tau, qdd, lam, task_errors, solved, status, iterations, fallback, t_model,
+  //            t_assembly, t_solve, t_total, relaxed, clipped, residual)
+  const double total = perf_counter() - t0;
+  static PyObject* solved_status = PyUnicode_InternFromString("PROXQP_SOLVED");
+  py::tuple fields = py::make_tuple(tau, qdd, lam, errs, true, py::handle(solved_status), r.iterations,
+                                    py::none(), total - r.t_assembly - r.t_solve - r.t_extract,
+                                    r.t_assembly, r.t_solve, total, false, r.clipped, r.residual);
+  py::tuple args = py::make_tuple(fields);
+  PyObject* res = PyTuple_Type.tp_new(reinterpret_cast<PyTypeObject*>(tk.result_type.ptr()), args.ptr(),
+                                      nullptr);
+  if (res == nullptr) throw py::error_already_set();
+  return py::make_tuple(tau, py::reinterpret_steal<py::object>(res));
+}
+
+// ---- the per-tick methods, as METH_FASTCALL methods of the Tick type: pybind11's dispatcher costs
+// ≈ 0.3–0.5 µs a call with this many arguments, a tenth of a Panda tick. Python sees ordinary methods.
+static PyObject* fast_error() {
+  try {
+    throw;
+  } catch (py::error_already_set& e) {
+    e.restore();
+  } catch (const std::exception& e) {
+    PyErr_SetString(PyExc_RuntimeError, e.what());
+  }
+  return nullptr;
+}
+static bool fast_args(const char* name, Py_ssize_t nargs, Py_ssize_t expected) {
+  if (nargs == expected) return true;
+  PyErr_Format(PyExc_TypeError, "%s() takes %zd arguments (%zd given)", name, expected, nargs);
+  return false;
+}
+static int as_int(PyObject* o) {
+  const long x = PyLong_AsLong(o);
+  if (x == -1 && PyErr_Occurred()) throw py::error_already_set();
+  return static_cast<int>(x);
+}
+static double as_double(PyObject* o) {
+  const double x = PyFloat_AsDouble(o);
+  if (x == -1.0 && PyErr_Occurred()) throw py::error_already_set();
+  return x;
+}
+// the item index of a setter, checked (Tick::item throws on a bad one)
+static PyObject* as_bool(bool b) { return Py_NewRef(b ? Py_True : Py_False); }
+
+static PyObject* fast_run(PyObject* self, PyObject* const* a, Py_ssize_t n) {
+  if (!fast_args("run", n, 10)) return nullptr;
+  try {
+    PyTick& tk = py::cast<PyTick&>(py::handle(self));
+    return run_impl(tk, a[0], a[1], as_double(a[2]), as_double(a[3]), as_int(a[4]), a[5], a[6], a[7], as_int(a[8]),
+                    a[9]).release().ptr();
+  } catch (...) {
+    return fast_error();
+  }
+}
+#define QPOSC_FAST_SETTER(NAME, NARGS, CALL)                         \
+  static PyObject* fast_##NAME(PyObject* self, PyObject* const* a, Py_ssize_t n) { \
+    if (!fast_args(#NAME, n, NARGS)) return nullptr;                 \
+    try {                                                            \
+      Tick& tk = py::cast<Tick&>(py::handle(self));                  \
+      return as_bool(CALL);                                          \
+    } catch (...) {                                                  \
+      return fast_error();                                           \
+    }                                                                \
+  }
+QPOSC_FAST_SETTER(frame_position, 5, frame_position_impl(tk, as_int(a[0]), a[1], a[2], a[3], a[4]))
+QPOSC_FAST_SETTER(posture_reference, 5, posture_reference_impl(tk, as_int(a[0]), a[1], a[2], a[3], a[4]))
+QPOSC_FAST_SETTER(com_reference, 5, com_reference_impl(tk, as_int(a[0]), a[1], a[2], a[3], a[4]))
+QPOSC_FAST_SETTER(force_reference, 3, force_reference_impl(tk, as_int(a[0]), a[1], a[2]))
+QPOSC_FAST_SETTER(hybrid_position, 5, hybrid_position_impl(tk, as_int(a[0]), a[1], a[2], a[3], a[4]))
+#undef QPOSC_FAST_SETTER
+
+static PyMethodDef fast_methods[] = {
+    {"run", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(fast_run)), METH_FASTCALL,
+     "run(q, v, t, t0, mode, force, torque, prev_v, stale, sensors): one tick of Controller.step, or None"},
+    {"frame_position", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(fast_frame_position)),
+     METH_FASTCALL, "frame_position(i, task, p, v, a) -> bool"},
+    {"posture_reference", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(fast_posture_reference)),
+     METH_FASTCALL, "posture_reference(i, task, q, v, a) -> bool"},
+    {"com_reference", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(fast_com_reference)),
+     METH_FASTCALL, "com_reference(i, task, c, v, a) -> bool"},
+    {"force_reference", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(fast_force_reference)),
+     METH_FASTCALL, "force_reference(i, task, wrench) -> bool"},
+    {"hybrid_position", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(fast_hybrid_position)),
+     METH_FASTCALL, "hybrid_position(i, task, x, v, a) -> bool"},
+    {nullptr, nullptr, 0, nullptr}};
+
+// add the fast methods to a pybind11 class (Tick, or its base for the setters: they need no PyTick)
+static void add_fast_methods(py::handle type) {
+  auto* tp = reinterpret_cast<PyTypeObject*>(type.ptr());
+  for (PyMethodDef* d = fast_methods; d->ml_name != nullptr; ++d) {
+    py::object descr = py::reinterpret_steal<py::object>(PyDescr_NewMethod(tp, d));
+    if (!descr) throw py::error_already_set();
+    if (PyObject_SetAttrString(type.ptr(), d->ml_name, descr.ptr()) != 0) throw py::error_already_set();
+  }
+}
+
 PYBIND11_MODULE(_core, m) {
   m.doc() = "qposc compiled tick (see osc/core.py)";
 
@@ -314,114 +587,8 @@ PYBIND11_MODULE(_core, m) {
              tk.result_type = std::move(result_type);
              tk.dt = dt;
            })
-      // One whole tick of Controller.step: None if the tick is not accepted (see core.hpp; the Python path
-      // then runs it), else (tau, StepResult). It also does the controller's per-tick bookkeeping: each
-      // bound task's ``error`` and each contact's ``last_lambda`` (bind_python), the controller's
-      // ``_next_t``, ``_rd_pending``, ``_prev_v`` and, with sensors, its RobotData's ``sensors``,
-      // ``wrench_stale``, ``wrench`` (bind_controller). t0: the perf_counter() reading at the start of
-      // Controller.step (StepResult.t_total runs from it).
-      // Sensor mode: 0 none; 1 raw F/T (force, torque; prev_v or None for the payload's acceleration);
-      // 2 a wrench [f; m] given as force (6,). stale: ticks since the last valid reading before this one.
-      .def("run",
-           [](PyTick& tk, py::handle q_in, py::handle v_in, double t, double t0, int mode, const py::object& force,
-              const py::object& torque, const py::object& prev_v, int stale, py::handle sensors) -> py::object {
-             const int na = tk.na(), nv = tk.nv(), nlam = tk.nlam();
-             static thread_local VectorXd q, v;
-             const py::object refused = py::none();
-             if (!read_f64(q_in.ptr(), tk.nq(), q) || !read_f64(v_in.ptr(), nv, v)) return refused;
-             SensorInput in;
-             VectorXd pv;
-             if (mode == 1 || mode == 2) {  // wrong types or shapes: the Python path names them
-               if (mode == 1 && !tk.estimator.on) return refused;
-               const Arr f = Arr::ensure(force);
-               if (!f || f.ndim() != 1 || f.shape(0) != (mode == 1 ? 3 : 6)) {
-                 PyErr_Clear();
-                 return refused;
-               }
-               in.force = Eigen::Map<const Vector3d>(f.data());
-               if (mode == 2) {
-                 in.torque = Eigen::Map<const Vector3d>(f.data() + 3);
-               } else if (!torque.is_none()) {
-                 const Arr m = Arr::ensure(torque);
-                 if (!m || m.ndim() != 1 || m.shape(0) != 3) {
-                   PyErr_Clear();
-                   return refused;
-                 }
-                 in.torque = Eigen::Map<const Vector3d>(m.data());
-               }
-               if (mode == 1 && !prev_v.is_none()) {
-                 const Arr p = Arr::ensure(prev_v);
-                 if (p && p.ndim() == 1 && p.shape(0) == nv) {
-                   pv = vec(p);
-                   in.prev_v = &pv;
-                 }
-                 PyErr_Clear();
-               }
-             }
-             in.mode = mode;
-             in.stale = stale;
-             py::array_t<double> tau = new_vec(na), qdd = new_vec(nv), lam = new_vec(nlam);
-             Eigen::Map<VectorXd> mtau(tau.mutable_data(), na), mqdd(qdd.mutable_data(), nv),
-                 mlam(lam.mutable_data(), nlam);
-             VectorXd& err = tk.error_buffer();
-             TickOutput r = tk.step(q, v, t, mtau, mqdd, mlam, err, &in);
-             if (r.code != 0) return refused;
-             // each task's error (task.error and the dict of StepResult.task_errors), each contact's λ
-             const std::vector<int>& ed = tk.error_dims();
-             py::dict errs;
-             int off = 0;
-             for (size_t k = 0; k < ed.size(); ++k) {
-               py::array_t<double> e = new_vec(ed[k]);
-               Eigen::Map<VectorXd>(e.mutable_data(), ed[k]) = err.segment(off, ed[k]);
-               off += ed[k];
-               py::handle task = PyList_GET_ITEM(tk.error_tasks.ptr(), k);
-               set_attr(task, ATTR("error"), e);
-               if (PyDict_SetItem(errs.ptr(), PyList_GET_ITEM(tk.error_names.ptr(), k), e.ptr()) != 0)
-                 throw py::error_already_set();
-             }
-             const std::vector<int>& cd = tk.contact_dims();
-             off = 0;
-             for (size_t k = 0; k < cd.size(); ++k) {
-               py::array_t<double> l = new_vec(cd[k]);
-               Eigen::Map<VectorXd>(l.mutable_data(), cd[k]) = mlam.segment(off, cd[k]);
-               off += cd[k];
-               set_attr(PyList_GET_ITEM(tk.contacts.ptr(), k), ATTR("last_lambda"), l);
-             }
-             // the controller's state (Controller.step)
-#if PY_VERSION_HEX >= 0x030D0000
-             PyObject* c = nullptr;
-             if (PyWeakref_GetRef(tk.ctrl.ptr(), &c) < 0) throw py::error_already_set();
-             const py::object ctrl = py::reinterpret_steal<py::object>(c == nullptr ? Py_NewRef(Py_None) : c);
-#else
-             const py::object ctrl = py::reinterpret_borrow<py::object>(PyWeakref_GetObject(tk.ctrl.ptr()));
-#endif
-             if (ctrl.is_none()) throw std::runtime_error("qposc core: the controller of this tick is gone");
-             set_attr(ctrl, ATTR("_next_t"), py::float_(t + tk.dt));
-             set_attr(ctrl, ATTR("_rd_pending"), py::make_tuple(q_in, v_in, t));
-             set_attr(ctrl, ATTR("_prev_v"), v_in);
-             if (!sensors.is_none()) {
-               set_attr(tk.rd, ATTR("sensors"), sensors);
-               set_attr(tk.rd, ATTR("wrench_stale"), py::int_(in.stale_out));
-               if (in.fresh) {
-                 py::array_t<double> wa = new_vec(6);
-                 Eigen::Map<Vector6d>(wa.mutable_data()) = tk.wrench();
-                 set_attr(tk.rd, ATTR("wrench"), wa);
-               }
-             }
-             // StepResult(tau, qdd, lam, task_errors, solved, status, iterations, fallback, t_model,
-             //            t_assembly, t_solve, t_total, relaxed, clipped, residual)
-             const double total = perf_counter() - t0;
-             static PyObject* solved_status = PyUnicode_InternFromString("PROXQP_SOLVED");
-             py::tuple fields = py::make_tuple(tau, qdd, lam, errs, true, py::handle(solved_status), r.iterations,
-                                               py::none(), total - r.t_assembly - r.t_solve - r.t_extract,
-                                               r.t_assembly, r.t_solve, total, false, r.clipped, r.residual);
-             py::tuple args = py::make_tuple(fields);
-             PyObject* res = PyTuple_Type.tp_new(reinterpret_cast<PyTypeObject*>(tk.result_type.ptr()), args.ptr(),
-                                                 nullptr);
-             if (res == nullptr) throw py::error_already_set();
-             return py::make_tuple(tau, py::reinterpret_steal<py::object>(res));
-           })
       .def_property_readonly("error_tasks", [](const PyTick& tk) { return tk.error_tasks; });
+  add_fast_methods(m.attr("Tick"));
 
   tick_base
       .def_readwrite("stale_ticks", &Tick::stale_ticks)
@@ -481,94 +648,6 @@ PYBIND11_MODULE(_core, m) {
       .def("last_status", [](const Tick& tk) { return tk.last_status(); })
       // fast reference setters (return False, changing nothing, if a value is not finite / outside the
       // joint limits: the Python setter then runs its checked path and raises the error that names it)
-      // fast reference setters: they take the task object and update its Python copies too (fresh
-      // arrays, as the Python setters make). They return False, changing nothing, unless every value is
-      // a float64 numpy array of the right length (velocity / acceleration: or None, zeros), finite and
-      // (posture) inside the joint limits: the Python setter then runs its checked path, which converts
-      // the value or raises the error that names it.
-      .def("frame_position",
-           [](Tick& tk, int i, py::handle obj, py::handle p, py::handle v, py::handle a) {
-             Vector3d P, V, A;
-             if (!finite3(p, v, a, P, V, A)) return false;
-             Item& it = tk.item(i);
-             it.p_ref = P;
-             it.offset.head<3>() = A + it.kd.head<3>().cwiseProduct(V);
-             set_attr(obj, ATTR("_p_ref"), fresh(P));
-             write_into(obj, ATTR("_vel_ref"), 0, V);
-             write_into(obj, ATTR("_acc_ref"), 0, A);
-             set_attr(obj, ATTR("_offset_stale"), Py_True);
-             return true;
-           })
-      .def("posture_reference",
-           [](Tick& tk, int i, py::handle obj, py::handle q, py::handle v, py::handle a) {
-             Item& it = tk.item(i);
-             const int na = tk.na();
-             static thread_local VectorXd qj, vj, aj;
-             if (!read_f64(q.ptr(), na, qj, tk.nq())) return false;
-             if (qj.size() != na) qj = VectorXd(qj.tail(na));
-             if (v.is_none()) {
-               vj.setZero(na);
-             } else if (!read_f64(v.ptr(), na, vj, tk.nv())) {
-               return false;
-             } else if (vj.size() != na) {
-               vj = VectorXd(vj.tail(na));
-             }
-             if (a.is_none()) {
-               aj.setZero(na);
-             } else if (!read_f64(a.ptr(), na, aj, tk.nv())) {
-               return false;
-             } else if (aj.size() != na) {
-               aj = VectorXd(aj.tail(na));
-             }
-             if (!std::isfinite(qj.squaredNorm() + vj.squaredNorm() + aj.squaredNorm())) return false;
-             if (it.q_lo.size() != na || (qj.array() < it.q_lo.array()).any() || (qj.array() > it.q_hi.array()).any())
-               return false;
-             it.q_ref = qj;
-             it.offset = aj + it.kd.cwiseProduct(vj);
-             set_attr(obj, ATTR("q_ref"), fresh(qj));
-             set_attr(obj, ATTR("v_ref"), fresh(vj));
-             set_attr(obj, ATTR("a_ref"), fresh(aj));
-             set_attr(obj, ATTR("_offset_stale"), Py_True);
-             return true;
-           })
-      .def("com_reference",
-           [](Tick& tk, int i, py::handle obj, py::handle c, py::handle v, py::handle a) {
-             Vector3d C, V, A;
-             if (!finite3(c, v, a, C, V, A)) return false;
-             Item& it = tk.item(i);
-             it.c_ref = C;
-             it.cv_ref = V;
-             it.ca_ref = A;
-             set_attr(obj, ATTR("c_ref"), fresh(C));
-             set_attr(obj, ATTR("v_ref"), fresh(V));
-             set_attr(obj, ATTR("a_ref"), fresh(A));
-             return true;
-           })
-      .def("force_reference",
-           [](Tick& tk, int i, py::handle obj, py::handle w) {
-             Item& it = tk.item(i);
-             static thread_local VectorXd W;
-             if (!read_f64(w.ptr(), it.dim, W) || !std::isfinite(W.squaredNorm())) return false;
-             it.b_const = it.scale.cwiseProduct(W);
-             set_attr(obj, ATTR("reference"), fresh(W));
-             set_attr(obj, ATTR("b"), fresh(it.b_const));
-             return true;
-           })
-      .def("hybrid_position",
-           [](Tick& tk, int i, py::handle obj, py::handle x, py::handle v, py::handle a) {
-             Vector3d X, V, A;
-             if (!finite3(x, v, a, X, V, A)) return false;
-             Item& it = tk.item(i);
-             it.p_ref = X;
-             it.v6_ref.head<3>() = V;
-             it.a6_ref.head<3>() = A;
-             set_attr(obj, ATTR("_x_ref"), fresh(X));
-             set_attr(obj, ATTR("_v_ref"), fresh(V));
-             set_attr(obj, ATTR("_a_ref"), fresh(A));
-             write_into(obj, ATTR("_v6_ref"), 0, V);
-             write_into(obj, ATTR("_a6_ref"), 0, A);
-             return true;
-           })
       .def("set_weight", [](Tick& tk, int i, double w) { tk.item(i).weight = w; tk.refresh_constants(); })
       .def("set_gains",
            [](Tick& tk, int i, const RefV& kp, const RefV& kd) {
