@@ -272,6 +272,10 @@ class CompiledStack:
     def detach(self) -> None:
         """Stop receiving parameter pushes (the controller was rebuilt)."""
         for obj in self._objects:
+            if getattr(obj, "_refs_in_core", False):  # references held here only: take them back first
+                obj._pull_refs()
+            if getattr(obj, "_ref_in_core", False):
+                obj._pull_ref()
             obj._core = None
 
 

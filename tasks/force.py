@@ -260,6 +260,41 @@ class ContactForceTask(Task):
         self.error = np.zeros(self.dim)
         self.constant_jacobian = True
 
+    #: the compiled stack holds the newest reference (a fast update): ``reference`` and ``b`` are
+    #: read back from it on first use, not copied at every tick
+    _ref_in_core = False
+    _reference = _b = None
+
+    def _pull_ref(self) -> None:
+        self._ref_in_core = False
+        self._reference, self._b = self._core.tick.force_ref(self._core_i)
+
+    @property
+    def reference(self) -> np.ndarray:
+        """The wrench reference λ_ref (environment on robot, world axes)."""
+        if self._ref_in_core:
+            self._pull_ref()
+        return self._reference
+
+    @reference.setter
+    def reference(self, value) -> None:
+        if self._ref_in_core:
+            self._pull_ref()
+        self._reference = value
+
+    @property
+    def b(self) -> np.ndarray:
+        """``S λ_ref``: the target of the rows ``S λ``."""
+        if self._ref_in_core:
+            self._pull_ref()
+        return self._b
+
+    @b.setter
+    def b(self, value) -> None:
+        if self._ref_in_core:
+            self._pull_ref()
+        self._b = value
+
     def set_reference(self, wrench) -> None:
         core = self._core
         # compiled stack: one call checks the value and updates its copy and this task's reference, b

@@ -26,6 +26,10 @@ class PostureTask(Task):
     constant_jacobian = True
     #: ``_offset`` lags the reference (after a compiled-stack fast update, see :meth:`_fresh_offset`)
     _offset_stale = False
+    #: the compiled stack holds the newest reference (a fast update): ``q_ref``, ``v_ref``, ``a_ref``
+    #: are read back from it on first use (:meth:`_pull_refs`), not copied at every tick
+    _refs_in_core = False
+    _q_ref = _v_ref = _a_ref = None
 
     def __init__(
         self,
@@ -126,9 +130,54 @@ class PostureTask(Task):
             return None
         return out if math.isfinite(out @ out) else None
 
+    def _pull_refs(self) -> None:
+        """Take the reference the compiled stack holds (see ``_refs_in_core``)."""
+        self._refs_in_core = False
+        self._q_ref, self._v_ref, self._a_ref = self._core.tick.posture_refs(self._core_i)
+        self._offset_stale = True
+
+    @property
+    def q_ref(self) -> np.ndarray:
+        """Reference joint positions (``na``)."""
+        if self._refs_in_core:
+            self._pull_refs()
+        return self._q_ref
+
+    @q_ref.setter
+    def q_ref(self, value) -> None:
+        if self._refs_in_core:
+            self._pull_refs()
+        self._q_ref = value
+
+    @property
+    def v_ref(self) -> np.ndarray:
+        """Reference joint velocities (``na``)."""
+        if self._refs_in_core:
+            self._pull_refs()
+        return self._v_ref
+
+    @v_ref.setter
+    def v_ref(self, value) -> None:
+        if self._refs_in_core:
+            self._pull_refs()
+        self._v_ref = value
+
+    @property
+    def a_ref(self) -> np.ndarray:
+        """Reference joint accelerations (``na``)."""
+        if self._refs_in_core:
+            self._pull_refs()
+        return self._a_ref
+
+    @a_ref.setter
+    def a_ref(self, value) -> None:
+        if self._refs_in_core:
+            self._pull_refs()
+        self._a_ref = value
+
     def _update_offset(self) -> None:
         # b = (q̈_r + K_D q̇_r) + K_P e − K_D v: the bracket only changes with the reference/gains
-        if hasattr(self, "a_ref") and hasattr(self, "kd"):
+        if self.a_ref is not None and hasattr(self, "kd"):
             self._refresh_offset()
             if self._core is not None:
                 self._core.push(self)
@@ -139,6 +188,8 @@ class PostureTask(Task):
 
     def _fresh_offset(self) -> np.ndarray:
         """``q̈_r + K_D q̇_r``, recomputed if a fast update left it behind."""
+        if self._refs_in_core:
+            self._pull_refs()
         if self._offset_stale:
             self._refresh_offset()
         return self._offset

@@ -131,7 +131,8 @@ static double perf_counter() {
 }
 
 // fast reference setters: they take the task object and update its Python copies too (fresh
-// arrays, as the Python setters make). They return False, changing nothing, unless every value is
+// arrays, as the Python setters make; the posture and force-reference tasks instead flag that theirs
+// are to be read back from here, see PostureTask._pull_refs). They return False, changing nothing, unless every value is
 // a float64 numpy array of the right length (velocity / acceleration: or None, zeros), finite and
 // (posture) inside the joint limits: the Python setter then runs its checked path, which converts
 // the value or raises the error that names it.
@@ -171,11 +172,10 @@ static bool posture_reference_impl(Tick& tk, int i, py::handle obj, py::handle q
   if (it.q_lo.size() != na || (qj.array() < it.q_lo.array()).any() || (qj.array() > it.q_hi.array()).any())
     return false;
   it.q_ref = qj;
+  it.pv_ref = vj;
+  it.pa_ref = aj;
   it.offset = aj + it.kd.cwiseProduct(vj);
-  set_attr(obj, ATTR("q_ref"), fresh(qj));
-  set_attr(obj, ATTR("v_ref"), fresh(vj));
-  set_attr(obj, ATTR("a_ref"), fresh(aj));
-  set_attr(obj, ATTR("_offset_stale"), Py_True);
+  set_attr(obj, ATTR("_refs_in_core"), Py_True);  // the task reads q_ref, v_ref, a_ref back on first use
   return true;
 }
 static bool com_reference_impl(Tick& tk, int i, py::handle obj, py::handle c, py::handle v, py::handle a) {
@@ -194,9 +194,9 @@ static bool force_reference_impl(Tick& tk, int i, py::handle obj, py::handle w) 
   Item& it = tk.item(i);
   static thread_local VectorXd W;
   if (!read_f64(w.ptr(), it.dim, W) || !std::isfinite(W.squaredNorm())) return false;
+  it.w_ref = W;
   it.b_const = it.scale.cwiseProduct(W);
-  set_attr(obj, ATTR("reference"), fresh(W));
-  set_attr(obj, ATTR("b"), fresh(it.b_const));
+  set_attr(obj, ATTR("_ref_in_core"), Py_True);  // the task reads reference, b back on first use
   return true;
 }
 static bool hybrid_position_impl(Tick& tk, int i, py::handle obj, py::handle x, py::handle v, py::handle a) {
@@ -648,6 +648,16 @@ PYBIND11_MODULE(_core, m) {
       .def("last_status", [](const Tick& tk) { return tk.last_status(); })
       // fast reference setters (return False, changing nothing, if a value is not finite / outside the
       // joint limits: the Python setter then runs its checked path and raises the error that names it)
+      .def("posture_refs",
+           [](Tick& tk, int i) {
+             const Item& it = tk.item(i);
+             return py::make_tuple(fresh(it.q_ref), fresh(it.pv_ref), fresh(it.pa_ref));
+           })
+      .def("force_ref",
+           [](Tick& tk, int i) {
+             const Item& it = tk.item(i);
+             return py::make_tuple(fresh(it.w_ref), fresh(it.b_const));
+           })
       .def("set_weight", [](Tick& tk, int i, double w) { tk.item(i).weight = w; tk.refresh_constants(); })
       .def("set_gains",
            [](Tick& tk, int i, const RefV& kp, const RefV& kd) {

@@ -150,6 +150,8 @@ struct Item {
   Vector3d c_ref = Vector3d::Zero(), cv_ref = Vector3d::Zero(), ca_ref = Vector3d::Zero();
   VectorXd q_ref;
   VectorXd q_lo, q_hi;  // POSTURE: the joint bounds the fast reference setter checks q_ref against
+  VectorXd pv_ref, pa_ref;  // POSTURE: v_ref, a_ref of the last fast reference (read back by Python)
+  VectorXd w_ref;           // FORCE_REF: λ_ref of the last fast reference (read back by Python)
   VectorXd h_ref, dh_ref;  // MOMENTUM (rows r0 … r0 + dim of [linear; angular])
   // FORCE / HYBRID: the law, rows on the pinned contact's λ (B, dim × 3), error size
   ForceLawState fl;
@@ -280,7 +282,7 @@ class Tick {
   bool has_wrench() const { return has_wrench_; }
   Kinematics& kinematics() { return *kin_; }
   // τ = M_a q̈ + h_a − J_aᵀ λ at the last tick's state, for a solution found elsewhere
-  VectorXd torque(const Eigen::Ref<const VectorXd>& x) const;
+  void torque(const Eigen::Ref<const VectorXd>& x, Eigen::Ref<VectorXd> tau) const;
 
  private:
   void compute_item(Item& it, double t, const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v);
@@ -301,6 +303,7 @@ class Tick {
   MatrixXd Jc_;
   Matrix6Xd J6_;  // scratch: the frame Jacobian of the item being computed
   VectorXd g_, b_, l_, u_, x_;
+  VectorXd rows_buf_;  // scratch: A x or C x of the residual check
   struct Solver;
   std::unique_ptr<Solver> solver_;
   int cold_retries_ = 0;

@@ -60,6 +60,7 @@ Tick::Tick(std::shared_ptr<Kinematics> kin, int na, std::vector<ContactSpec> con
   }
   n_ = nv_ + nlam_;
   solver_->guess.resize(n_, m_eq_, m_in_);
+  rows_buf_.resize(std::max(m_eq_, m_in_));
   use_guess_ = uses_active_set_guess();
   com_terms_ = false;
   for (const Item& it : items_) com_terms_ = com_terms_ || it.kind == COM || it.kind == MOMENTUM;
@@ -500,12 +501,11 @@ void Tick::assemble(double t, const Eigen::Ref<const VectorXd>& q, const Eigen::
   }
 }
 
-VectorXd Tick::torque(const Eigen::Ref<const VectorXd>& x) const {
+void Tick::torque(const Eigen::Ref<const VectorXd>& x, Eigen::Ref<VectorXd> tau) const {
   const MatrixXd& M = kin_->M();
-  const VectorXd& h = kin_->h();
-  VectorXd tau = M.bottomRows(na_) * x.head(nv_) + h.tail(na_);
+  tau = kin_->h().tail(na_);
+  tau.noalias() += M.bottomRows(na_) * x.head(nv_);
   if (nlam_) tau.noalias() -= Jc_.rightCols(na_).transpose() * x.tail(nlam_);
-  return tau;
 }
 
 static bool finite(const Eigen::Ref<const VectorXd>& x) { return std::isfinite(x.squaredNorm()); }
@@ -641,9 +641,14 @@ TickOutput Tick::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<cons
   }
   // constraint residual (osc/safety.py constraint_violation)
   double r = 0.0;
-  if (m_eq_) r = (A_ * x_ - b_).cwiseAbs().maxCoeff();
+  if (m_eq_) {
+    auto Ax = rows_buf_.head(m_eq_);
+    Ax.noalias() = A_ * x_;
+    r = (Ax - b_).cwiseAbs().maxCoeff();
+  }
   if (m_in_) {
-    const VectorXd c = C_ * x_;
+    auto c = rows_buf_.head(m_in_);
+    c.noalias() = C_ * x_;
     const double ri = (c - u_).cwiseMax(l_ - c).maxCoeff();
     if (!(ri <= r)) r = ri;
   }
@@ -654,15 +659,19 @@ TickOutput Tick::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<cons
   }
   qdd = x_.head(nv_);
   if (nlam_) lam = x_.tail(nlam_);
-  tau = torque(x_);
+  torque(x_, tau);
   if (!finite(tau)) {
     out.code = 4;
     return out;
   }
   // clamp to ±τ_max (osc/safety.py clamp_torque)
-  const VectorXd clamped = tau.cwiseMax(-tau_max_).cwiseMin(tau_max_);
-  out.clipped = (clamped - tau).cwiseAbs().maxCoeff() > residual_tol_;
-  tau = clamped;
+  double clip = 0.0;
+  for (int k = 0; k < na_; ++k) {
+    const double c = std::min(tau_max_[k], std::max(-tau_max_[k], tau[k]));
+    clip = std::max(clip, std::abs(c - tau[k]));
+    tau[k] = c;
+  }
+  out.clipped = clip > residual_tol_;
   int off = 0;
   for (const Item& it : items_) {
     if (it.role == CONSTRAINT) continue;
