@@ -11,9 +11,10 @@ solution of the KKT system
     [ A_W  0    ] [ y ] = [ b_W ],      A_W = [A; C_W],   b_W = [b; bound_W],
 
 computed through the Schur complement ``S = A_W H⁻¹ A_Wᵀ`` (Cholesky factors of ``H`` and ``S``)
-with one step of iterative refinement when ``A_W x = b_W`` is off by more than ``1e-3 tol``. ``W`` is the set of rows whose multiplier was nonzero in
-the previous tick's solution (``z > 0``: held at ``u``; ``z < 0``: held at ``l``; ProxSuite's sign
-convention, ``H x + g + Aᵀ y + Cᵀ z = 0``).
+with one step of iterative refinement when ``A_W x = b_W`` is off by more than ``1e-3 tol``. ``W`` is the set of rows whose multiplier was beyond
+``± tol`` in the previous tick's solution (``z > tol``: held at ``u``; ``z < −tol``: held at ``l``;
+ProxSuite's sign convention, ``H x + g + Aᵀ y + Cᵀ z = 0``). ProxSuite leaves multipliers of
+1e-17 and less, of either sign, on rows that are not active; a threshold of zero would hold them.
 
 The candidate is kept only if it satisfies the KKT conditions of the whole QP:
 
@@ -43,18 +44,22 @@ DEPENDENT_ROWS_RATIO = 1e-7
 
 def active_set_guess(H, g, A, b, C, l, u, z_prev, tol: float):
     """The KKT solution on the active set of ``z_prev`` as ``(x, y, z)``, or ``None`` if it is not
-    the QP's optimum (or ``W`` is degenerate); see the module docstring. ``tol``: the feasibility
-    tolerance of the rows outside ``W`` (the solver's ``eps_abs``)."""
+    the QP's optimum (or ``W`` is degenerate); see the module docstring. ``tol`` (the solver's
+    ``eps_abs``): the multiplier threshold of ``W`` and the feasibility tolerance of the rows
+    outside it."""
     n = H.shape[0]
     m_eq = A.shape[0]
-    rows = np.flatnonzero(z_prev) if z_prev is not None and z_prev.size else np.zeros(0, dtype=int)
+    if z_prev is None or not z_prev.size:
+        rows, upper = np.zeros(0, dtype=int), np.zeros(0, dtype=bool)
+    else:
+        up = (z_prev > tol) & np.isfinite(u)
+        lo = ~up & (z_prev < -tol) & np.isfinite(l)
+        rows = np.flatnonzero(up | lo)
+        upper = up[rows]
     m = m_eq + rows.size
     if m > n:
         return None
-    upper = z_prev[rows] > 0.0
     bound = np.where(upper, u[rows], l[rows])
-    if not np.isfinite(bound).all():
-        return None
     AW = np.vstack([A, C[rows]]) if rows.size else A
     bW = np.concatenate([b, bound]) if rows.size else b
     try:

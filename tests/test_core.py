@@ -328,3 +328,70 @@ def test_robot_data_follows_compiled_ticks():
     pin.crba(talos.model, d, q)
     np.testing.assert_allclose(np.triu(ctrl.rd.M), np.triu(d.M), atol=1e-10)
     np.testing.assert_array_equal(ctrl.rd.q, q)
+
+
+# ----------------------------------------------------------------------------- per-tick entry points
+def test_fast_setters_take_float64_arrays_and_leave_the_rest_to_the_checked_path():
+    panda = robots.load("panda")
+
+    def make():
+        contact = tasks.PointContact(panda.tool_frame, normal=(0.0, 0.0, 1.0), mu=0.5, rigid=True, name="c")
+        return [contact, tasks.ContactForceTask(contact, name="f"), tasks.OrientationTask(panda.tool_frame),
+                tasks.PostureTask()]
+
+    a, b = _pair(panda, make)
+    q, v = panda.q_home, np.zeros(7)
+    post_a, post_b = a.task("posture"), b.task("posture")
+    force_a = a.task("f")
+    qr = panda.q_home + 0.05
+    strided = np.zeros(14)
+    strided[::2] = qr  # a float64 view with a stride: the fast path reads it
+    for value in (qr, strided[::2], list(qr), qr.astype(np.float32)):
+        post_a.set_reference(value, None, list(np.full(7, 0.1)))
+        post_b.set_reference(value, None, list(np.full(7, 0.1)))
+        _same(a, b, q, v, 0.0)
+        np.testing.assert_allclose(post_a.q_ref, np.asarray(value, dtype=float), atol=1e-7)
+        np.testing.assert_array_equal(post_a.v_ref, np.zeros(7))
+        np.testing.assert_allclose(post_a.a_ref, 0.1)
+    # the task keeps its own copy of the values (the caller's array may change afterwards)
+    qr2 = panda.q_home + 0.02
+    post_a.set_reference(qr2)
+    qr2[0] = 1.0
+    assert post_a.q_ref[0] == pytest.approx(panda.q_home[0] + 0.02)
+    w = np.array([0.0, 0.0, 12.0])
+    force_a.set_reference(w)
+    w[2] = -5.0
+    np.testing.assert_array_equal(force_a.reference, [0.0, 0.0, 12.0])
+    np.testing.assert_array_equal(force_a.b, [0.0, 0.0, 12.0])
+    force_a.set_reference([1.0, 2.0, 3.0])  # a list: the checked path converts it
+    np.testing.assert_array_equal(force_a.reference, [1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match=r"f reference must have shape \(3,\)"):
+        force_a.set_reference(np.zeros(4))
+    # a rebuild keeps the references the compiled stack held
+    post_a.set_reference(panda.q_home + 0.03)
+    force_a.set_reference(np.array([0.0, 0.0, 7.0]))
+    a.rebuild()
+    np.testing.assert_allclose(post_a.q_ref, panda.q_home + 0.03)
+    np.testing.assert_array_equal(force_a.reference, [0.0, 0.0, 7.0])
+
+
+def test_the_compiled_step_updates_the_tasks_contacts_and_robot_data():
+    panda = robots.load("panda")
+    contact = tasks.PointContact(panda.tool_frame, normal=(0.0, 0.0, 1.0), mu=0.5, rigid=True, name="c")
+    ori, post = tasks.OrientationTask(panda.tool_frame), tasks.PostureTask()
+    ctrl = osc.Controller(panda, [contact, tasks.ContactForceTask(contact, name="f"), ori, post])
+    assert ctrl.compiled
+    q = panda.q_home + 0.01
+    v = np.full(7, 0.02)
+    tau, res = ctrl.step(q, v, t=0.25)
+    assert res.solved and res.fallback is None and res.status == "PROXQP_SOLVED"
+    assert res.tau is tau and res.t_total >= res.t_assembly + res.t_solve > 0.0
+    assert {"f", ori.name, "posture", "c:motion"} == set(res.task_errors)  # with the rigid contact's motion rows
+    assert res.task_errors["posture"] is post.error
+    np.testing.assert_allclose(post.error, post.q_ref - q)
+    np.testing.assert_array_equal(contact.last_lambda, res.lam[contact.lam_slice])
+    assert ctrl.rd.t == 0.25
+    np.testing.assert_array_equal(ctrl.rd.q, q)
+    _, res2 = ctrl.step(q, v)  # the default time: the previous tick's plus dt
+    assert ctrl.rd.t == pytest.approx(0.25 + ctrl.dt)
+    assert res2.task_errors["posture"] is not res.task_errors["posture"]  # fresh arrays every tick

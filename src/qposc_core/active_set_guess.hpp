@@ -2,7 +2,8 @@
 //
 // For   min ½ xᵀH x + gᵀx   s.t.   A x = b,   l ≤ C x ≤ u   (H positive definite)
 // and a working set W of inequality rows, each held at one bound (the rows whose multiplier
-// z_prev was nonzero at the previous tick: z > 0 at u, z < 0 at l), solve the KKT system
+// z_prev was beyond ±tol at the previous tick: z > tol at u, z < −tol at l; ProxSuite leaves
+// multipliers of 1e-17 and less on inactive rows), solve the KKT system
 //
 //     [ H    A_Wᵀ ] [ x ]   [ −g  ]
 //     [ A_W  0    ] [ y ] = [ b_W ]        A_W = [A; C_W],  b_W = [b; bound_W]
@@ -43,15 +44,26 @@ class ActiveSetGuess {
     h_.resize(n);
     r1_.resize(n);
     rows_.reserve(m_in);
+    upper_.reserve(m_in);
   }
 
-  // On success fills x (n), y (m_eq), z (m_in) and returns true.
+  // z_prev: the previous solution's inequality multipliers (> tol: held at u; < −tol: held at l);
+  // tol also bounds the violation of the rows outside W. On success fills x (n), y (m_eq), z (m_in)
+  // and returns true.
   template <class M, class V>
   bool solve(const M& H, const V& g, const M& A, const V& b, const M& C, const V& l, const V& u,
              const VectorXd& z_prev, double tol, VectorXd& x, VectorXd& y, VectorXd& z) {
     rows_.clear();
-    for (int i = 0; i < m_in_; ++i)
-      if (z_prev[i] != 0.0) rows_.push_back(i);
+    upper_.clear();
+    for (int i = 0; i < m_in_; ++i) {
+      if (z_prev[i] > tol && std::isfinite(u[i])) {
+        rows_.push_back(i);
+        upper_.push_back(true);
+      } else if (z_prev[i] < -tol && std::isfinite(l[i])) {
+        rows_.push_back(i);
+        upper_.push_back(false);
+      }
+    }
     const int nw = static_cast<int>(rows_.size());
     const int m = m_eq_ + nw;
     if (m > n_) return false;  // more active rows than variables: degenerate
@@ -62,9 +74,7 @@ class ActiveSetGuess {
     for (int k = 0; k < nw; ++k) {
       const int i = rows_[k];
       AW_.row(m_eq_ + k) = C.row(i);
-      const double bound = z_prev[i] > 0.0 ? u[i] : l[i];
-      if (!std::isfinite(bound)) return false;
-      bW_[m_eq_ + k] = bound;
+      bW_[m_eq_ + k] = upper_[k] ? u[i] : l[i];
     }
     L_ = H;
     Eigen::LLT<Eigen::Ref<MatrixXd>> llt(L_);  // in place
@@ -119,7 +129,7 @@ class ActiveSetGuess {
     for (int k = 0; k < nw; ++k) {
       const int i = rows_[k];
       const double zi = yw[m_eq_ + k];
-      if (z_prev[i] > 0.0 ? !(zi > 0.0) : !(zi < 0.0)) return false;  // this row would leave W
+      if (upper_[k] ? !(zi > 0.0) : !(zi < 0.0)) return false;  // this row would leave W
       z[i] = zi;
     }
     for (int i = 0; i < m_in_; ++i) {
@@ -136,6 +146,7 @@ class ActiveSetGuess {
   MatrixXd L_, G_, S_, AW_;
   VectorXd bW_, y_, dy_, r2_, h_, r1_;
   std::vector<int> rows_;
+  std::vector<bool> upper_;
 };
 
 }  // namespace qposc

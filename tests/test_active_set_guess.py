@@ -1,0 +1,167 @@
+"""The active-set guess that warm-starts ProxSuite (osc/active_set_guess.py, and its C++ twin)."""
+
+import numpy as np
+import pytest
+
+import osc
+import robots
+import tasks
+from osc._proxsuite import proxsuite
+from osc.active_set_guess import active_set_guess
+from osc.solvers import ProxQPSolver
+
+
+def _tight(H, g, A, b, C, l, u):
+    """ProxSuite from scratch at 1e-12: the reference optimum and multipliers."""
+    qp = proxsuite.proxqp.dense.QP(H.shape[0], A.shape[0], C.shape[0])
+    qp.settings.eps_abs = 1e-12
+    qp.settings.eps_rel = 0.0
+    qp.settings.max_iter = 100000
+    qp.init(H, g, A, b, C, l, u)
+    qp.solve()
+    assert qp.results.info.status == proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+    return np.array(qp.results.x), np.array(qp.results.y), np.array(qp.results.z)
+
+
+def _random_qp(rng, n=6, neq=2, nin=6):
+    R = rng.normal(size=(n, n))
+    H = R @ R.T + 0.5 * np.eye(n)
+    g = rng.normal(size=n) * 3.0
+    A = rng.normal(size=(neq, n))
+    b = rng.normal(size=neq)
+    C = rng.normal(size=(nin, n))
+    c0 = C @ np.linalg.lstsq(A, b, rcond=None)[0]  # a feasible point's rows, bounds around it
+    l = c0 - rng.uniform(0.05, 1.0, size=nin)
+    u = c0 + rng.uniform(0.05, 1.0, size=nin)
+    l[::3] = -np.inf  # some one-sided rows
+    return H, g, A, b, C, l, u
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_the_guess_on_the_optimal_active_set_is_the_optimum(seed):
+    rng = np.random.default_rng(seed)
+    H, g, A, b, C, l, u = _random_qp(rng)
+    x, y, z = _tight(H, g, A, b, C, l, u)
+    z_prev = np.where(np.abs(z) > 1e-9, z, 0.0)
+    guess = active_set_guess(H, g, A, b, C, l, u, z_prev, 1e-7)
+    assert guess is not None
+    gx, gy, gz = guess
+    np.testing.assert_allclose(gx, x, atol=1e-8)
+    np.testing.assert_allclose(gy, y, atol=1e-7)
+    np.testing.assert_allclose(gz, np.where(z_prev != 0.0, z, 0.0), atol=1e-7)
+    # a KKT point: stationarity, feasibility, multipliers of the right sign, zero off the active set
+    np.testing.assert_allclose(H @ gx + g + A.T @ gy + C.T @ gz, 0.0, atol=1e-9)
+    np.testing.assert_allclose(A @ gx, b, atol=1e-10)
+    c = C @ gx
+    assert np.all(c <= u + 1e-9) and np.all(c >= l - 1e-9)
+    assert np.all(gz[c < u - 1e-6] <= 0.0) and np.all(gz[c > l + 1e-6] >= 0.0)
+
+
+def test_a_wrong_active_set_is_refused():
+    H, g = np.eye(1), np.array([-1.0])  # min ½x² − x: x* = 1
+    A, b = np.zeros((0, 1)), np.zeros(0)
+    C, l, u = np.eye(1), np.array([-np.inf]), np.array([2.0])  # x ≤ 2, inactive at x*
+    # the row held at u = 2 would need a multiplier of the wrong sign: it leaves the set
+    assert active_set_guess(H, g, A, b, C, l, u, np.array([1.0]), 1e-7) is None
+    x, y, z = active_set_guess(H, g, A, b, C, l, u, np.array([0.0]), 1e-7)
+    np.testing.assert_allclose(x, [1.0])
+    assert z[0] == 0.0 and y.shape == (0,)
+    # min ½x² − 3x, x ≤ 2: the row is active at x* = 2; without it the guess violates it
+    g3 = np.array([-3.0])
+    assert active_set_guess(H, g3, A, b, C, l, u, np.array([0.0]), 1e-7) is None
+    x, _, z = active_set_guess(H, g3, A, b, C, l, u, np.array([0.5]), 1e-7)
+    np.testing.assert_allclose(x, [2.0])
+    np.testing.assert_allclose(z, [1.0])  # H x + g + z = 2 − 3 + 1 = 0
+    # a lower bound held with a positive multiplier is refused too
+    assert active_set_guess(H, g3, A, b, C, np.array([2.0]), np.array([np.inf]), np.array([-1.0]), 1e-7) is None
+
+
+def test_multipliers_below_the_tolerance_or_on_infinite_bounds_are_not_held():
+    # ProxSuite leaves multipliers of 1e-17 and less, of either sign, on inactive rows
+    H, g = np.eye(1), np.array([-1.0])
+    A, b = np.zeros((0, 1)), np.zeros(0)
+    C, l, u = np.eye(1), np.array([-np.inf]), np.array([2.0])
+    for z in (-2e-17, 3e-17, -1.0):  # the last: a lower bound that is −∞
+        x, _, zg = active_set_guess(H, g, A, b, C, l, u, np.array([z]), 1e-7)
+        np.testing.assert_allclose(x, [1.0])
+        assert zg[0] == 0.0
+
+
+def test_degenerate_active_sets_are_left_to_proxsuite():
+    H, g = np.eye(2), np.array([-1.0, -1.0])
+    A, b = np.zeros((0, 2)), np.zeros(0)
+    C = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    l, u = np.full(3, -np.inf), np.array([0.5, 0.5, 1.0])
+    # three rows held on two variables
+    assert active_set_guess(H, g, A, b, C, l, u, np.array([1.0, 1.0, 1.0]), 1e-7) is None
+    # two identical rows held together: S is singular
+    C2 = np.array([[1.0, 0.0], [1.0, 0.0]])
+    assert active_set_guess(H, g, A, b, C2, np.full(2, -np.inf), np.array([0.5, 0.5]),
+                            np.array([1.0, 1.0]), 1e-7) is None
+    # H not positive definite
+    assert active_set_guess(-np.eye(2), g, A, b, C, l, u, np.zeros(3), 1e-7) is None
+
+
+def _drifting_qps(k=40):
+    """A sequence of slowly changing QPs (one active row most of the time), like a control loop's."""
+    rng = np.random.default_rng(7)
+    H, g, A, b, C, l, u = _random_qp(rng, n=8, neq=2, nin=8)
+    dg = rng.normal(size=8) * 0.02
+    return [(H, g + t * dg, A, b, C, l, u) for t in range(k)]
+
+
+def test_proxqp_solver_warm_starts_from_the_guess():
+    qps = _drifting_qps()
+    with_guess, without = ProxQPSolver(), ProxQPSolver(active_set_guess=False)
+    iters = {"guess": [], "plain": []}
+    for qp in qps:
+        x_ref = _tight(*qp)[0]
+        s1, s2 = with_guess.solve(*qp), without.solve(*qp)
+        assert s1.solved and s2.solved
+        np.testing.assert_allclose(s1.x, x_ref, atol=1e-8)  # the exact optimum
+        np.testing.assert_allclose(s2.x, x_ref, atol=1e-5)  # ProxSuite's tolerance
+        iters["guess"].append(s1.iterations)
+        iters["plain"].append(s2.iterations)
+    assert with_guess.guess_tries == len(qps) - 1
+    assert with_guess.guess_hits >= len(qps) - 5  # all but the ticks where the active set changes
+    assert without.guess_tries == 0
+    assert sum(iters["guess"]) < sum(iters["plain"])
+
+
+def test_guess_settings():
+    assert ProxQPSolver().uses_active_set_guess(10)
+    assert not ProxQPSolver().uses_active_set_guess(ProxQPSolver.GUESS_AUTO_MAX_N + 1)
+    assert ProxQPSolver(active_set_guess=True).uses_active_set_guess(100)
+    assert not ProxQPSolver(active_set_guess=False).uses_active_set_guess(5)
+    assert not ProxQPSolver(warm_start=False, active_set_guess=True).uses_active_set_guess(5)
+    with pytest.raises(ValueError, match="active_set_guess must be None"):
+        ProxQPSolver(active_set_guess="yes")
+
+
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "python"])
+def test_the_controller_reports_the_guesses(compiled):
+    panda = robots.load("panda")
+    contact = tasks.PointContact(panda.tool_frame, normal=(0.0, 0.0, 1.0), mu=0.5, f_max=200.0, rigid=True)
+    stack = [contact, tasks.ContactForceTask(contact, reference=np.array([0.0, 0.0, 10.0])),
+             tasks.OrientationTask(panda.tool_frame), tasks.PostureTask(), tasks.TorqueLimit()]
+    ctrl = osc.Controller(panda, stack, compiled=compiled)
+    if compiled and not ctrl.compiled:
+        pytest.skip(ctrl.core_status)
+    q, v = panda.q_home.copy(), np.zeros(7)
+    for k in range(20):
+        q[2] = panda.q_home[2] + 0.001 * k
+        _, res = ctrl.step(q, v, t=0.001 * k)
+        assert res.solved
+    tried, accepted = ctrl.active_set_guesses
+    assert tried == 19 and accepted >= 15
+    assert res.iterations == 0  # ProxSuite accepted the guess as it stands
+
+
+def test_large_stacks_do_not_use_the_guess():
+    talos = robots.load("talos")
+    feet = [tasks.SurfaceContact(f.frame, f.half_length, f.half_width, mu=0.3, f_min=5.0) for f in talos.feet]
+    ctrl = osc.Controller(talos, [*feet, tasks.CoMTask(), tasks.PostureTask(), tasks.TorqueLimit()])
+    assert ctrl.qp_size["variables"] > ProxQPSolver.GUESS_AUTO_MAX_N
+    for k in range(3):
+        ctrl.step(talos.q_home, np.zeros(talos.nv), t=0.001 * k)
+    assert ctrl.active_set_guesses == (0, 0)
