@@ -207,12 +207,13 @@ def solve_proxsuite(qps, backend: str = "dense", warm: bool = True, eps: float =
     """Solve the QPs in order with one ProxSuite ``QP`` object (``init`` once, then ``update`` +
     ``solve`` per tick, timed); ``(times [s], xs, iterations)``. ``rho`` (default: the
     controller's :class:`~osc.solvers.ProxQPSolver` value) and ``update_preconditioner`` as there;
-    ``guess``: warm-start from :func:`osc.active_set_guess.active_set_guess` when it holds (as the
-    controller does on small QPs; its time is included)."""
+    ``guess``: warm-start from the active-set guess when it holds (as the controller does on small
+    QPs: the compiled ``osc._core.ActiveSetGuess`` if built, else
+    :func:`osc.active_set_guess.active_set_guess`; its time is included)."""
     import proxsuite
 
     from .active_set_guess import active_set_guess
-    from .solvers import ProxQPSolver
+    from .solvers import ProxQPSolver, _compiled_guess
 
     if rho is None:
         rho = ProxQPSolver().rho
@@ -253,6 +254,7 @@ def solve_proxsuite(qps, backend: str = "dense", warm: bool = True, eps: float =
     if guess and not (backend == "dense" and warm):
         raise ValueError("the active-set guess needs the dense backend with warm start")
     z_prev = None
+    fast = _compiled_guess(n, neq, nin) if guess else None  # as the controller's ProxQPSolver
     for k, (qp, (H, A, C)) in enumerate(zip(qps, mats)):
         t0 = perf()
         if k:
@@ -260,7 +262,8 @@ def solve_proxsuite(qps, backend: str = "dense", warm: bool = True, eps: float =
                           C if has_in else None, qp.l if has_in else None, qp.u if has_in else None,
                           update_preconditioner)
             if guess and z_prev is not None:
-                start = active_set_guess(qp.H, qp.g, qp.A, qp.b, qp.C, qp.l, qp.u, z_prev, eps)
+                start = (active_set_guess(qp.H, qp.g, qp.A, qp.b, qp.C, qp.l, qp.u, z_prev, eps) if fast is None
+                         else fast.solve(qp.H, qp.g, qp.A, qp.b, qp.C, qp.l, qp.u, z_prev, eps))
                 if start is not None:
                     r = solver.results
                     r.x, r.y, r.z = start

@@ -28,6 +28,15 @@ class QPSolution(NamedTuple):
     iterations: int
 
 
+def _compiled_guess(n: int, neq: int, nin: int):
+    """``osc._core.ActiveSetGuess`` for a QP of this size, or ``None`` without the compiled tick."""
+    from . import core
+
+    if not core.available()[0]:
+        return None
+    return core._core.ActiveSetGuess(n, neq, nin)
+
+
 class ProxQPSolver:
     """ProxSuite ``proxqp.dense`` kept alive and warm-started.
 
@@ -127,6 +136,8 @@ class ProxQPSolver:
             qp = self._qp = self._make(n, neq, nin)
             self._z_prev = None
             self._guess = self.uses_active_set_guess(n)
+            # the compiled guess if osc._core is built (numpy's linalg calls cost ≈ 5 µs each)
+            self._guess_core = _compiled_guess(n, neq, nin) if self._guess else None
             has_eq, has_in = self._args
             qp.init(H, g, A if has_eq else None, b if has_eq else None,
                     C if has_in else None, l if has_in else None, u if has_in else None)
@@ -140,7 +151,9 @@ class ProxQPSolver:
         guessed = False
         if self._guess and self._z_prev is not None:
             self.guess_tries += 1
-            guess = active_set_guess(H, g, A, b, C, l, u, self._z_prev, self.eps_abs)
+            core = self._guess_core
+            guess = (active_set_guess(H, g, A, b, C, l, u, self._z_prev, self.eps_abs) if core is None else
+                     core.solve(H, g, A, b, C, l, u, self._z_prev, self.eps_abs))
             if guess is not None:
                 res = qp.results
                 res.x, res.y, res.z = guess

@@ -165,3 +165,23 @@ def test_large_stacks_do_not_use_the_guess():
     for k in range(3):
         ctrl.step(talos.q_home, np.zeros(talos.nv), t=0.001 * k)
     assert ctrl.active_set_guesses == (0, 0)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_compiled_guess_is_the_python_guess(seed):
+    from osc import core
+
+    if core._core is None:
+        pytest.skip("osc._core not built")
+    rng = np.random.default_rng(100 + seed)
+    H, g, A, b, C, l, u = _random_qp(rng)
+    _, _, z = _tight(H, g, A, b, C, l, u)
+    cg = core._core.ActiveSetGuess(H.shape[0], A.shape[0], C.shape[0])
+    for z_prev in (np.where(np.abs(z) > 1e-9, z, 0.0), np.zeros_like(z), -z):
+        py, cc = active_set_guess(H, g, A, b, C, l, u, z_prev, 1e-7), cg.solve(H, g, A, b, C, l, u, z_prev, 1e-7)
+        assert (py is None) == (cc is None)
+        if py is not None:
+            for a, c in zip(py, cc):
+                np.testing.assert_allclose(c, a, atol=1e-10)
+    with pytest.raises(ValueError, match="sizes differ"):
+        cg.solve(H[:-1, :-1], g[:-1], A[:, :-1], b, C[:, :-1], l, u, z, 1e-7)

@@ -47,6 +47,10 @@ class ActiveSetGuess {
     upper_.reserve(m_in);
   }
 
+  int n() const { return n_; }
+  int m_eq() const { return m_eq_; }
+  int m_in() const { return m_in_; }
+
   // z_prev: the previous solution's inequality multipliers (> tol: held at u; < −tol: held at l);
   // tol also bounds the violation of the rows outside W. On success fills x (n), y (m_eq), z (m_in)
   // and returns true.

@@ -4,6 +4,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "active_set_guess.hpp"
 #include "core.hpp"
 
 #include <cmath>
@@ -542,6 +543,27 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("damping", &Item::damping)
       .def_readwrite("inertia", &Item::inertia)
       .def_readwrite("damping_ratio", &Item::damping_ratio);
+
+  // the active-set guess for the Python path's ProxQPSolver (osc/active_set_guess.py is its reference)
+  py::class_<ActiveSetGuess>(m, "ActiveSetGuess")
+      .def(py::init([](int n, int m_eq, int m_in) {
+        auto g = std::make_unique<ActiveSetGuess>();
+        g->resize(n, m_eq, m_in);
+        return g;
+      }))
+      .def("solve",
+           [](ActiveSetGuess& guess, const Eigen::Ref<const RowMatrixXd>& H, const RefV& g,
+              const Eigen::Ref<const RowMatrixXd>& A, const RefV& b, const Eigen::Ref<const RowMatrixXd>& C,
+              const RefV& l, const RefV& u, const RefV& z_prev, double tol) -> py::object {
+             const int n = guess.n(), me = guess.m_eq(), mi = guess.m_in();
+             if (H.rows() != n || H.cols() != n || g.size() != n || A.rows() != me || A.cols() != n ||
+                 b.size() != me || C.rows() != mi || C.cols() != n || l.size() != mi || u.size() != mi ||
+                 z_prev.size() != mi)
+               throw std::invalid_argument("qposc core: ActiveSetGuess.solve: the QP's sizes differ from the guess's");
+             VectorXd x, y, z;
+             if (!guess.solve(H, g, A, b, C, l, u, VectorXd(z_prev), tol, x, y, z)) return py::none();
+             return py::make_tuple(fresh(x), fresh(y), fresh(z));
+           });
 
   py::class_<SolverSettings>(m, "SolverSettings")
       .def(py::init<>())
