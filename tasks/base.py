@@ -33,6 +33,33 @@ ZERO3 = np.zeros(3)
 ZERO3.flags.writeable = False
 
 
+class CoreMirror:
+    """A task attribute whose newest value the compiled stack may hold (:mod:`osc.core`).
+
+    A fast per-tick setter hands its values to the compiled stack and sets ``task.<flag>``
+    instead of copying them into the task; reading or assigning the attribute then first calls
+    ``task.<pull>()``, which takes them back. Stored as ``task._<name>``.
+    """
+
+    def __init__(self, flag: str, pull: str, doc: str = "") -> None:
+        self.flag, self.pull, self.__doc__ = flag, pull, doc
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.slot = "_" + name
+
+    def __get__(self, obj, objtype=None):
+        if obj is None:
+            return self
+        if getattr(obj, self.flag):
+            getattr(obj, self.pull)()
+        return obj.__dict__.get(self.slot)
+
+    def __set__(self, obj, value) -> None:
+        if getattr(obj, self.flag):
+            getattr(obj, self.pull)()
+        obj.__dict__[self.slot] = value
+
+
 #: tolerance of the unit-norm test of a quaternion and of ``RᵀR = I`` for a rotation matrix
 ROTATION_TOL = 1e-6
 

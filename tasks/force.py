@@ -44,7 +44,7 @@ import math
 
 import numpy as np
 
-from .base import Task, check_vector, check_gain
+from .base import CoreMirror, Task, check_vector, check_gain
 from .contact import PointContact
 
 __all__ = ["ForceTask", "ContactForceTask", "FORCE_LAWS"]
@@ -263,37 +263,13 @@ class ContactForceTask(Task):
     #: the compiled stack holds the newest reference (a fast update): ``reference`` and ``b`` are
     #: read back from it on first use, not copied at every tick
     _ref_in_core = False
-    _reference = _b = None
 
     def _pull_ref(self) -> None:
         self._ref_in_core = False
         self._reference, self._b = self._core.tick.force_ref(self._core_i)
 
-    @property
-    def reference(self) -> np.ndarray:
-        """The wrench reference λ_ref (environment on robot, world axes)."""
-        if self._ref_in_core:
-            self._pull_ref()
-        return self._reference
-
-    @reference.setter
-    def reference(self, value) -> None:
-        if self._ref_in_core:
-            self._pull_ref()
-        self._reference = value
-
-    @property
-    def b(self) -> np.ndarray:
-        """``S λ_ref``: the target of the rows ``S λ``."""
-        if self._ref_in_core:
-            self._pull_ref()
-        return self._b
-
-    @b.setter
-    def b(self, value) -> None:
-        if self._ref_in_core:
-            self._pull_ref()
-        self._b = value
+    reference = CoreMirror("_ref_in_core", "_pull_ref", "The wrench reference λ_ref (environment on robot, world axes).")
+    b = CoreMirror("_ref_in_core", "_pull_ref", "``S λ_ref``: the target of the rows ``S λ``.")
 
     def set_reference(self, wrench) -> None:
         core = self._core

@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from .base import Task, check_gain, check_joint_reference, check_vector
+from .base import CoreMirror, Task, check_gain, check_joint_reference, check_vector
 
 __all__ = ["PostureTask"]
 
@@ -29,7 +29,6 @@ class PostureTask(Task):
     #: the compiled stack holds the newest reference (a fast update): ``q_ref``, ``v_ref``, ``a_ref``
     #: are read back from it on first use (:meth:`_pull_refs`), not copied at every tick
     _refs_in_core = False
-    _q_ref = _v_ref = _a_ref = None
 
     def __init__(
         self,
@@ -136,44 +135,9 @@ class PostureTask(Task):
         self._q_ref, self._v_ref, self._a_ref = self._core.tick.posture_refs(self._core_i)
         self._offset_stale = True
 
-    @property
-    def q_ref(self) -> np.ndarray:
-        """Reference joint positions (``na``)."""
-        if self._refs_in_core:
-            self._pull_refs()
-        return self._q_ref
-
-    @q_ref.setter
-    def q_ref(self, value) -> None:
-        if self._refs_in_core:
-            self._pull_refs()
-        self._q_ref = value
-
-    @property
-    def v_ref(self) -> np.ndarray:
-        """Reference joint velocities (``na``)."""
-        if self._refs_in_core:
-            self._pull_refs()
-        return self._v_ref
-
-    @v_ref.setter
-    def v_ref(self, value) -> None:
-        if self._refs_in_core:
-            self._pull_refs()
-        self._v_ref = value
-
-    @property
-    def a_ref(self) -> np.ndarray:
-        """Reference joint accelerations (``na``)."""
-        if self._refs_in_core:
-            self._pull_refs()
-        return self._a_ref
-
-    @a_ref.setter
-    def a_ref(self, value) -> None:
-        if self._refs_in_core:
-            self._pull_refs()
-        self._a_ref = value
+    q_ref = CoreMirror("_refs_in_core", "_pull_refs", "Reference joint positions (``na``).")
+    v_ref = CoreMirror("_refs_in_core", "_pull_refs", "Reference joint velocities (``na``).")
+    a_ref = CoreMirror("_refs_in_core", "_pull_refs", "Reference joint accelerations (``na``).")
 
     def _update_offset(self) -> None:
         # b = (q̈_r + K_D q̇_r) + K_P e − K_D v: the bracket only changes with the reference/gains

@@ -137,6 +137,13 @@ static double perf_counter() {
 // a float64 numpy array of the right length (velocity / acceleration: or None, zeros), finite and
 // (posture) inside the joint limits: the Python setter then runs its checked path, which converts
 // the value or raises the error that names it.
+// obj.<x> , obj.<v>, obj.<a> = fresh copies of X, V, A
+static void set_refs3(py::handle obj, PyObject* x, PyObject* v, PyObject* a, const Vector3d& X, const Vector3d& V,
+                      const Vector3d& A) {
+  set_attr(obj, x, fresh(X));
+  set_attr(obj, v, fresh(V));
+  set_attr(obj, a, fresh(A));
+}
 static bool frame_position_impl(Tick& tk, int i, py::handle obj, py::handle p, py::handle v, py::handle a) {
   Vector3d P, V, A;
   if (!finite3(p, v, a, P, V, A)) return false;
@@ -186,9 +193,7 @@ static bool com_reference_impl(Tick& tk, int i, py::handle obj, py::handle c, py
   it.c_ref = C;
   it.cv_ref = V;
   it.ca_ref = A;
-  set_attr(obj, ATTR("c_ref"), fresh(C));
-  set_attr(obj, ATTR("v_ref"), fresh(V));
-  set_attr(obj, ATTR("a_ref"), fresh(A));
+  set_refs3(obj, ATTR("c_ref"), ATTR("v_ref"), ATTR("a_ref"), C, V, A);
   return true;
 }
 static bool force_reference_impl(Tick& tk, int i, py::handle obj, py::handle w) {
@@ -207,9 +212,7 @@ static bool hybrid_position_impl(Tick& tk, int i, py::handle obj, py::handle x, 
   it.p_ref = X;
   it.v6_ref.head<3>() = V;
   it.a6_ref.head<3>() = A;
-  set_attr(obj, ATTR("_x_ref"), fresh(X));
-  set_attr(obj, ATTR("_v_ref"), fresh(V));
-  set_attr(obj, ATTR("_a_ref"), fresh(A));
+  set_refs3(obj, ATTR("_x_ref"), ATTR("_v_ref"), ATTR("_a_ref"), X, V, A);
   write_into(obj, ATTR("_v6_ref"), 0, V);
   write_into(obj, ATTR("_a6_ref"), 0, A);
   return true;
@@ -230,33 +233,20 @@ static py::object run_impl(PyTick& tk, py::handle q_in, py::handle v_in, double 
   const py::object refused = py::none();
   if (!read_f64(q_in.ptr(), tk.nq(), q) || !read_f64(v_in.ptr(), nv, v)) return refused;
   SensorInput in;
-  VectorXd pv;
+  static thread_local VectorXd pv;
   if (mode == 1 || mode == 2) {  // wrong types or shapes: the Python path names them
     if (mode == 1 && !tk.estimator.on) return refused;
-    const Arr f = Arr::ensure(force);
-    if (!f || f.ndim() != 1 || f.shape(0) != (mode == 1 ? 3 : 6)) {
-      PyErr_Clear();
-      return refused;
-    }
-    in.force = Eigen::Map<const Vector3d>(f.data());
+    // float64 arrays of the right length (anything else: the Python path converts or names it)
+    static thread_local VectorXd f, m;
+    if (!read_f64(force.ptr(), mode == 1 ? 3 : 6, f)) return refused;
+    in.force = f.head<3>();
     if (mode == 2) {
-      in.torque = Eigen::Map<const Vector3d>(f.data() + 3);
+      in.torque = f.tail<3>();
     } else if (!torque.is_none()) {
-      const Arr m = Arr::ensure(torque);
-      if (!m || m.ndim() != 1 || m.shape(0) != 3) {
-        PyErr_Clear();
-        return refused;
-      }
-      in.torque = Eigen::Map<const Vector3d>(m.data());
+      if (!read_f64(torque.ptr(), 3, m)) return refused;
+      in.torque = m;
     }
-    if (mode == 1 && !prev_v.is_none()) {
-      const Arr p = Arr::ensure(prev_v);
-      if (p && p.ndim() == 1 && p.shape(0) == nv) {
-        pv = vec(p);
-        in.prev_v = &pv;
-      }
-      PyErr_Clear();
-    }
+    if (mode == 1 && !prev_v.is_none() && read_f64(prev_v.ptr(), nv, pv)) in.prev_v = &pv;
   }
   in.mode = mode;
   in.stale = stale;
