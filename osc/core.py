@@ -150,7 +150,10 @@ class CompiledStack:
         self.tick.bind_python(self.error_tasks, [t.name for t in self.error_tasks], self.contacts)
         from .controller import StepResult
 
-        # and the controller's per-tick state, and it builds the StepResult (Controller.step)
+        # and the controller's per-tick state, and it builds the StepResult (Controller.step) from
+        # its 15 fields in order (bindings.cpp run_impl)
+        if len(StepResult._fields) != 15:
+            raise RuntimeError(f"osc._core builds a StepResult of 15 fields, StepResult has {len(StepResult._fields)}")
         self.tick.bind_controller(ctrl, ctrl._rd, StepResult, float(ctrl.dt))
         #: the force tasks (ForceTask objects, also those inside a HybridTask) and their item index
         self.force_tasks = []
