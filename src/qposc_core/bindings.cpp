@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 #include <ctime>
+#include <stdexcept>
 
 namespace py = pybind11;
 using namespace qposc;
@@ -319,6 +320,10 @@ static PyObject* fast_error() {
     throw;
   } catch (py::error_already_set& e) {
     e.restore();
+  } catch (const std::invalid_argument& e) {  // as pybind11 translates them
+    PyErr_SetString(PyExc_ValueError, e.what());
+  } catch (const std::out_of_range& e) {
+    PyErr_SetString(PyExc_IndexError, e.what());
   } catch (const std::exception& e) {
     PyErr_SetString(PyExc_RuntimeError, e.what());
   }
