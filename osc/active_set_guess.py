@@ -40,6 +40,8 @@ __all__ = ["active_set_guess"]
 
 #: smallest ratio of the diagonal of S's Cholesky factor (rows of W nearly dependent below it)
 DEPENDENT_ROWS_RATIO = 1e-7
+#: one refinement step when ``A_W x − b_W`` exceeds this fraction of ``tol``
+REFINE_RATIO = 1e-3
 
 
 def active_set_guess(H, g, A, b, C, l, u, z_prev, tol: float):
@@ -86,7 +88,7 @@ def active_set_guess(H, g, A, b, C, l, u, z_prev, tol: float):
         # already hold to 1e-3 tol (the Schur complement loses accuracy in A_W x = b_W first, when H
         # is badly conditioned: force regularisations of 1e-5 on whole-body stacks)
         r2 = bW - AW @ x
-        if np.abs(r2).max() > 1e-3 * tol:
+        if np.abs(r2).max() > REFINE_RATIO * tol:
             r1 = np.linalg.solve(L, -g - H @ x - AW.T @ y)
             dy = schur_solve(G.T @ r1 - r2)
             x = x + np.linalg.solve(L.T, r1 - G @ dy)

@@ -277,8 +277,6 @@ class CompiledStack:
         for obj in self._objects:
             if getattr(obj, "_refs_in_core", False):  # references held here only: take them back first
                 obj._pull_refs()
-            if getattr(obj, "_ref_in_core", False):
-                obj._pull_ref()
             obj._core = None
 
 

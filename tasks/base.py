@@ -36,13 +36,14 @@ ZERO3.flags.writeable = False
 class CoreMirror:
     """A task attribute whose newest value the compiled stack may hold (:mod:`osc.core`).
 
-    A fast per-tick setter hands its values to the compiled stack and sets ``task.<flag>``
-    instead of copying them into the task; reading or assigning the attribute then first calls
-    ``task.<pull>()``, which takes them back. Stored as ``task._<name>``.
+    A fast per-tick setter hands its values to the compiled stack and sets the task's
+    ``_refs_in_core`` instead of copying them into the task; reading or assigning the attribute
+    then first calls the task's ``_pull_refs()``, which takes them back and clears the flag.
+    Stored as ``task._<name>``.
     """
 
-    def __init__(self, flag: str, pull: str, doc: str = "") -> None:
-        self.flag, self.pull, self.__doc__ = flag, pull, doc
+    def __init__(self, doc: str = "") -> None:
+        self.__doc__ = doc
 
     def __set_name__(self, owner, name: str) -> None:
         self.slot = "_" + name
@@ -50,13 +51,13 @@ class CoreMirror:
     def __get__(self, obj, objtype=None):
         if obj is None:
             return self
-        if getattr(obj, self.flag):
-            getattr(obj, self.pull)()
+        if obj._refs_in_core:
+            obj._pull_refs()
         return obj.__dict__.get(self.slot)
 
     def __set__(self, obj, value) -> None:
-        if getattr(obj, self.flag):
-            getattr(obj, self.pull)()
+        if obj._refs_in_core:
+            obj._pull_refs()
         obj.__dict__[self.slot] = value
 
 

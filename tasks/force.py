@@ -262,14 +262,15 @@ class ContactForceTask(Task):
 
     #: the compiled stack holds the newest reference (a fast update): ``reference`` and ``b`` are
     #: read back from it on first use, not copied at every tick
-    _ref_in_core = False
+    _refs_in_core = False
 
-    def _pull_ref(self) -> None:
-        self._ref_in_core = False
+    def _pull_refs(self) -> None:
+        """Take the reference the compiled stack holds (see ``_refs_in_core``)."""
+        self._refs_in_core = False
         self._reference, self._b = self._core.tick.force_ref(self._core_i)
 
-    reference = CoreMirror("_ref_in_core", "_pull_ref", "The wrench reference λ_ref (environment on robot, world axes).")
-    b = CoreMirror("_ref_in_core", "_pull_ref", "``S λ_ref``: the target of the rows ``S λ``.")
+    reference = CoreMirror("The wrench reference λ_ref (environment on robot, world axes).")
+    b = CoreMirror("``S λ_ref``: the target of the rows ``S λ``.")
 
     def set_reference(self, wrench) -> None:
         core = self._core

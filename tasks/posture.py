@@ -135,9 +135,9 @@ class PostureTask(Task):
         self._q_ref, self._v_ref, self._a_ref = self._core.tick.posture_refs(self._core_i)
         self._offset_stale = True
 
-    q_ref = CoreMirror("_refs_in_core", "_pull_refs", "Reference joint positions (``na``).")
-    v_ref = CoreMirror("_refs_in_core", "_pull_refs", "Reference joint velocities (``na``).")
-    a_ref = CoreMirror("_refs_in_core", "_pull_refs", "Reference joint accelerations (``na``).")
+    q_ref = CoreMirror("Reference joint positions (``na``).")
+    v_ref = CoreMirror("Reference joint velocities (``na``).")
+    a_ref = CoreMirror("Reference joint accelerations (``na``).")
 
     def _update_offset(self) -> None:
         # b = (q̈_r + K_D q̇_r) + K_P e − K_D v: the bracket only changes with the reference/gains

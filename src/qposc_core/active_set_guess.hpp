@@ -25,6 +25,10 @@ namespace qposc {
 
 class ActiveSetGuess {
  public:
+  // osc/active_set_guess.py DEPENDENT_ROWS_RATIO, REFINE_RATIO
+  static constexpr double kDependentRowsRatio = 1e-7;  // smallest diag ratio of S's Cholesky factor
+  static constexpr double kRefineRatio = 1e-3;         // refine when A_W x − b_W exceeds this × tol
+
   using MatrixXd = Eigen::MatrixXd;
   using VectorXd = Eigen::VectorXd;
 
@@ -98,7 +102,7 @@ class ActiveSetGuess {
       if (lls.info() != Eigen::Success) return false;
       // rows of W (nearly) dependent on each other: leave the problem to ProxSuite
       const auto d = S.diagonal().cwiseAbs();
-      if (!(d.minCoeff() > 1e-7 * d.maxCoeff())) return false;
+      if (!(d.minCoeff() > kDependentRowsRatio * d.maxCoeff())) return false;
       yw.noalias() = -G.transpose() * h_;
       yw -= bW_.head(m);
       lls.solveInPlace(yw);
@@ -110,7 +114,7 @@ class ActiveSetGuess {
       // conditioned: force regularisations of 1e-5 on whole-body stacks)
       r2_.head(m) = bW_.head(m);
       r2_.head(m).noalias() -= Aw * x;
-      if (r2_.head(m).cwiseAbs().maxCoeff() > 1e-3 * tol) {
+      if (r2_.head(m).cwiseAbs().maxCoeff() > kRefineRatio * tol) {
         r1_ = -g;
         r1_.noalias() -= H * x;
         r1_.noalias() -= Aw.transpose() * yw;

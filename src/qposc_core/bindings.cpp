@@ -16,8 +16,6 @@ namespace py = pybind11;
 using namespace qposc;
 using RefV = Eigen::Ref<const VectorXd>;
 
-using Arr = py::array_t<double, py::array::c_style | py::array::forcecast>;
-
 // a new 1-D float64 array, straight through numpy's C API (pybind11's array_t constructor costs
 // several times more, and the tick returns a handful of these)
 static py::array_t<double> new_vec(Eigen::Index n) {
@@ -28,24 +26,24 @@ static py::array_t<double> new_vec(Eigen::Index n) {
   if (arr == nullptr) throw py::error_already_set();
   return py::reinterpret_steal<py::array_t<double>>(arr);
 }
-static Eigen::Map<const VectorXd> vec(const Arr& a) { return Eigen::Map<const VectorXd>(a.data(), a.shape(0)); }
 
 // ---- the per-tick entry points read their arrays through numpy's C API: no conversion, no copy
 // of the Python object; anything but a float64 array of the expected length is refused (the
 // Python caller then runs its checked path, which converts or names the bad value).
 
-// the entries of ``o`` if it is a float64 numpy array of shape (n,) (any strides); n2 ≥ 0: or (n2,)
-static bool read_f64(PyObject* o, Eigen::Index n, VectorXd& out, Eigen::Index n2 = -1) {
+// the last out.size() entries of ``o`` if it is a float64 numpy array of shape (n,) (any strides);
+// n2 ≥ 0: or (n2,). ``out`` keeps its size (a joint vector read from a whole q or v takes the tail).
+template <class V>
+static bool read_tail(PyObject* o, Eigen::Index n, V& out, Eigen::Index n2 = -1) {
   const auto& api = py::detail::npy_api::get();
   if (!api.PyArray_Check_(o)) return false;
   const auto* a = py::detail::array_proxy(o);
   if (a->nd != 1 || (a->dimensions[0] != n && a->dimensions[0] != n2)) return false;
   const auto* d = py::detail::array_descriptor_proxy(a->descr);
   if (d->type_num != py::detail::npy_api::NPY_DOUBLE_ || d->byteorder == '>') return false;
-  const Eigen::Index m = a->dimensions[0];
-  out.resize(m);
-  const char* p = a->data;
+  const Eigen::Index m = out.size();
   const Py_intptr_t st = a->strides[0];
+  const char* p = a->data + (a->dimensions[0] - m) * st;
   if (st == sizeof(double)) {
     std::memcpy(out.data(), p, m * sizeof(double));
   } else {
@@ -53,20 +51,22 @@ static bool read_f64(PyObject* o, Eigen::Index n, VectorXd& out, Eigen::Index n2
   }
   return true;
 }
-// as read_f64 for a 3-vector; None reads as zeros
-static bool read3(PyObject* o, Vector3d& out, bool none_is_zero) {
-  if (o == Py_None && none_is_zero) {
-    out.setZero();
-    return true;
-  }
-  VectorXd t(3);
-  if (!read_f64(o, 3, t)) return false;
-  out = t;
+// the entries of ``o`` if it is a float64 numpy array of shape (n,) (any strides)
+template <class V>
+static bool read_f64(PyObject* o, Eigen::Index n, V& out) {
+  out.resize(n);
+  return read_tail(o, n, out);
+}
+// a vector of read_tail, or zeros for None
+template <class V>
+static bool read_or_zero(PyObject* o, Eigen::Index n, V& out, Eigen::Index n2 = -1) {
+  if (o != Py_None) return read_tail(o, n, out, n2);
+  out.setZero();
   return true;
 }
 // three 3-vectors of a reference setter (velocity, acceleration may be None), all finite
 static bool finite3(py::handle a, py::handle b, py::handle c, Vector3d& A, Vector3d& B, Vector3d& C) {
-  if (!read3(a.ptr(), A, false) || !read3(b.ptr(), B, true) || !read3(c.ptr(), C, true)) return false;
+  if (!read_tail(a.ptr(), 3, A) || !read_or_zero(b.ptr(), 3, B) || !read_or_zero(c.ptr(), 3, C)) return false;
   return std::isfinite(A.squaredNorm() + B.squaredNorm() + C.squaredNorm());
 }
 // a new float64 array holding x
@@ -133,11 +133,12 @@ static double perf_counter() {
 }
 
 // fast reference setters: they take the task object and update its Python copies too (fresh
-// arrays, as the Python setters make; the posture and force-reference tasks instead flag that theirs
-// are to be read back from here, see PostureTask._pull_refs). They return False, changing nothing, unless every value is
-// a float64 numpy array of the right length (velocity / acceleration: or None, zeros), finite and
-// (posture) inside the joint limits: the Python setter then runs its checked path, which converts
-// the value or raises the error that names it.
+// arrays, as the Python setters make; the posture and force-reference tasks instead set their
+// ``_refs_in_core`` and read theirs back from here, see tasks/base.py CoreMirror). They return
+// False, changing nothing, unless every value is a float64 numpy array of the right length
+// (velocity / acceleration: or None, zeros), finite and (posture) inside the joint limits: the
+// Python setter then runs its checked path, which converts the value or raises the error that
+// names it.
 // obj.<x> , obj.<v>, obj.<a> = fresh copies of X, V, A
 static void set_refs3(py::handle obj, PyObject* x, PyObject* v, PyObject* a, const Vector3d& X, const Vector3d& V,
                       const Vector3d& A) {
@@ -160,23 +161,13 @@ static bool frame_position_impl(Tick& tk, int i, py::handle obj, py::handle p, p
 static bool posture_reference_impl(Tick& tk, int i, py::handle obj, py::handle q, py::handle v, py::handle a) {
   Item& it = tk.item(i);
   const int na = tk.na();
-  static thread_local VectorXd qj, vj, aj;
-  if (!read_f64(q.ptr(), na, qj, tk.nq())) return false;
-  if (qj.size() != na) qj = VectorXd(qj.tail(na));
-  if (v.is_none()) {
-    vj.setZero(na);
-  } else if (!read_f64(v.ptr(), na, vj, tk.nv())) {
+  static thread_local VectorXd qj, vj, aj;  // the joints' part (a floating base's part is ignored)
+  qj.resize(na);
+  vj.resize(na);
+  aj.resize(na);
+  if (!read_tail(q.ptr(), na, qj, tk.nq()) || !read_or_zero(v.ptr(), na, vj, tk.nv()) ||
+      !read_or_zero(a.ptr(), na, aj, tk.nv()))
     return false;
-  } else if (vj.size() != na) {
-    vj = VectorXd(vj.tail(na));
-  }
-  if (a.is_none()) {
-    aj.setZero(na);
-  } else if (!read_f64(a.ptr(), na, aj, tk.nv())) {
-    return false;
-  } else if (aj.size() != na) {
-    aj = VectorXd(aj.tail(na));
-  }
   if (!std::isfinite(qj.squaredNorm() + vj.squaredNorm() + aj.squaredNorm())) return false;
   if (it.q_lo.size() != na || (qj.array() < it.q_lo.array()).any() || (qj.array() > it.q_hi.array()).any())
     return false;
@@ -203,7 +194,7 @@ static bool force_reference_impl(Tick& tk, int i, py::handle obj, py::handle w) 
   if (!read_f64(w.ptr(), it.dim, W) || !std::isfinite(W.squaredNorm())) return false;
   it.w_ref = W;
   it.b_const = it.scale.cwiseProduct(W);
-  set_attr(obj, ATTR("_ref_in_core"), Py_True);  // the task reads reference, b back on first use
+  set_attr(obj, ATTR("_refs_in_core"), Py_True);  // the task reads reference, b back on first use
   return true;
 }
 static bool hybrid_position_impl(Tick& tk, int i, py::handle obj, py::handle x, py::handle v, py::handle a) {
@@ -233,6 +224,14 @@ static py::object run_impl(PyTick& tk, py::handle q_in, py::handle v_in, double 
   static thread_local VectorXd q, v;
   const py::object refused = py::none();
   if (!read_f64(q_in.ptr(), tk.nq(), q) || !read_f64(v_in.ptr(), nv, v)) return refused;
+#if PY_VERSION_HEX >= 0x030D0000
+  PyObject* c = nullptr;
+  if (PyWeakref_GetRef(tk.ctrl.ptr(), &c) < 0) throw py::error_already_set();
+  const py::object ctrl = py::reinterpret_steal<py::object>(c == nullptr ? Py_NewRef(Py_None) : c);
+#else
+  const py::object ctrl = py::reinterpret_borrow<py::object>(PyWeakref_GetObject(tk.ctrl.ptr()));
+#endif
+  if (ctrl.is_none()) throw std::runtime_error("qposc core: the controller of this tick is gone");
   SensorInput in;
   static thread_local VectorXd pv;
   if (mode == 1 || mode == 2) {  // wrong types or shapes: the Python path names them
@@ -279,14 +278,6 @@ static py::object run_impl(PyTick& tk, py::handle q_in, py::handle v_in, double 
     set_attr(PyList_GET_ITEM(tk.contacts.ptr(), k), ATTR("last_lambda"), l);
   }
   // the controller's state (Controller.step)
-#if PY_VERSION_HEX >= 0x030D0000
-  PyObject* c = nullptr;
-  if (PyWeakref_GetRef(tk.ctrl.ptr(), &c) < 0) throw py::error_already_set();
-  const py::object ctrl = py::reinterpret_steal<py::object>(c == nullptr ? Py_NewRef(Py_None) : c);
-#else
-  const py::object ctrl = py::reinterpret_borrow<py::object>(PyWeakref_GetObject(tk.ctrl.ptr()));
-#endif
-  if (ctrl.is_none()) throw std::runtime_error("qposc core: the controller of this tick is gone");
   set_attr(ctrl, ATTR("_next_t"), py::float_(t + tk.dt));
   set_attr(ctrl, ATTR("_rd_pending"), py::make_tuple(q_in, v_in, t));
   set_attr(ctrl, ATTR("_prev_v"), v_in);
@@ -344,7 +335,6 @@ static double as_double(PyObject* o) {
   if (x == -1.0 && PyErr_Occurred()) throw py::error_already_set();
   return x;
 }
-// the item index of a setter, checked (Tick::item throws on a bad one)
 static PyObject* as_bool(bool b) { return Py_NewRef(b ? Py_True : Py_False); }
 
 static PyObject* fast_run(PyObject* self, PyObject* const* a, Py_ssize_t n) {
@@ -389,7 +379,7 @@ static PyMethodDef fast_methods[] = {
      METH_FASTCALL, "hybrid_position(i, task, x, v, a) -> bool"},
     {nullptr, nullptr, 0, nullptr}};
 
-// add the fast methods to a pybind11 class (Tick, or its base for the setters: they need no PyTick)
+// add the fast methods to the Tick type
 static void add_fast_methods(py::handle type) {
   auto* tp = reinterpret_cast<PyTypeObject*>(type.ptr());
   for (PyMethodDef* d = fast_methods; d->ml_name != nullptr; ++d) {

@@ -30,7 +30,7 @@ struct Kinematics::Impl {
   Vector6d hg, dhg;
   bool dhg_done = false;
   pin::Data::Matrix6x J6;
-  VectorXd zero_nv;
+  VectorXd zero_nv;  // q̈ = 0 (the lean pass's forward kinematics)
 };
 
 static pin::JointModel make_joint(const JointSpec& s) {
@@ -77,6 +77,7 @@ Kinematics::Kinematics(const std::vector<JointSpec>& joints, const std::vector<F
   impl_->damping = damping;
   impl_->has_damping = damping.cwiseAbs().maxCoeff() > 0.0;
   impl_->data = pin::Data(m);
+  impl_->zero_nv = VectorXd::Zero(m.nv);  // q̈ = 0 of the lean pass
   impl_->J6.setZero(6, m.nv);
 }
 
@@ -93,7 +94,6 @@ void Kinematics::compute(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<c
   } else {
     // the same placements, velocities, zero-q̈ accelerations, Jacobians, M and nle as computeAllTerms,
     // without its CoM, CoM Jacobian, centroidal map and energies (≈ 13 % of the pass on the Panda)
-    k.zero_nv.setZero(k.model.nv);
     pin::forwardKinematics(k.model, k.data, q, v, k.zero_nv);
     pin::computeJointJacobians(k.model, k.data);
     pin::crba(k.model, k.data, q, pin::Convention::WORLD);
