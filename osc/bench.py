@@ -274,10 +274,10 @@ def bench_scenario(name: str, ticks: int = 2000, warmup: int = 100, overrides: d
     out["qp_size"] = ctrl.qp_size
     out["robot"] = {"name": ctrl.robot.name, "nq": int(ctrl.robot.nq), "nv": int(ctrl.robot.nv),
                     "na": int(ctrl.robot.na)}
-    out["stack"] = {"tasks": len(ctrl.stack.tasks), "constraints": len(ctrl.stack.constraints),
+    out["stack"] = {"tasks": len(ctrl.tasks), "constraints": len(ctrl.constraints),
                     "contacts": len(ctrl.contacts)}
     out["solver"] = getattr(ctrl.solver, "name", type(ctrl.solver).__name__)
-    out["formulation"] = ctrl.formulation.mode
+    out["formulation"] = ctrl.formulation
     out["metrics"] = scenario_metrics
     out["machine"] = machine_info()
     if keep_samples:

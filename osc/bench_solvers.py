@@ -1,8 +1,8 @@
 """QP solvers compared on the QPs a scenario's controller really solved.
 
-1. :func:`record_qps` runs the scenario in MuJoCo with its controller's solver wrapped in a
-   :class:`RecordingSolver` (a copy of ``H, g, A, b, C, l, u`` and of the ProxSuite answer per
-   tick; the wrapper is only installed here — the controller's hot path is unchanged).
+1. :func:`record_qps` runs the scenario in MuJoCo and keeps, after every tick, a copy of the QP the
+   controller's compiled tick assembled and solved (``ctrl.qp()``: ``H, g, A, b, C, l, u``) and of
+   its ProxSuite answer — the controller's hot path is unchanged.
 2. :func:`compare_solvers` solves every recorded QP again:
 
    * with each ``qpsolvers`` backend installed here (``proxqp``, ``osqp``, ``daqp``, ``quadprog``,
@@ -11,7 +11,7 @@
      quadprog is an exact active-set method and has none) — the time includes qpsolvers'
      own problem checks and conversions, which a user of that interface pays;
    * with ProxSuite's own API, one ``QP`` object kept alive (``update`` + ``solve`` per tick, as
-     the controller does), varying its settings: the active-set guess (:mod:`osc.active_set_guess`)
+     the controller does), varying its settings: the active-set guess (``osc._core.ActiveSetGuess``)
      on/off, warm start on/off, ``eps_abs`` 1e-5 / 1e-7 / 1e-9, dense vs sparse backend.
 
    and reports the median/p90/p99 time [µs], iterations, failures and the agreement
@@ -35,7 +35,6 @@ __all__ = [
     "PROXSUITE_VARIANTS",
     "TOLERANCE_OPTIONS",
     "RecordedQP",
-    "RecordingSolver",
     "compare_solvers",
     "format_solvers",
     "record_qps",
@@ -88,27 +87,9 @@ class RecordedQP(NamedTuple):
     iterations: int
 
 
-class RecordingSolver:
-    """Wraps a solver; keeps a copy of every QP it solves and of its answer (benchmarks only)."""
-
-    def __init__(self, inner) -> None:
-        self.inner = inner
-        self.name = getattr(inner, "name", type(inner).__name__)
-        self.qps: list[RecordedQP] = []
-
-    def reset(self) -> None:
-        self.inner.reset()
-
-    def solve(self, H, g, A, b, C, l, u):
-        sol = self.inner.solve(H, g, A, b, C, l, u)
-        self.qps.append(RecordedQP(np.array(H), np.array(g), np.array(A), np.array(b), np.array(C),
-                                   np.array(l), np.array(u), None if sol.x is None else np.array(sol.x),
-                                   int(sol.iterations)))
-        return sol
-
-
 def record_qps(name: str, ticks: int = 500, warmup: int = 100, overrides: dict | None = None):
-    """The QPs of ``warmup + ticks`` closed-loop ticks of scenario ``name`` (MuJoCo)."""
+    """The QPs (and the controller's own answers) of ``warmup + ticks`` closed-loop ticks of scenario
+    ``name`` (MuJoCo)."""
     from .harness import run_closed_loop
     from .scenarios import get
 
@@ -116,10 +97,17 @@ def record_qps(name: str, ticks: int = 500, warmup: int = 100, overrides: dict |
     params = sc.resolve(overrides)
     dt = params.get("dt", 1e-3)
     st = sc.setup(params, (warmup + ticks) * dt)
-    rec = RecordingSolver(st.controller.solver)
-    st.controller.solver = rec
-    run_closed_loop(st.sim, st.controller, (warmup + ticks) * dt, hook=st.hook, sensors=st.sensors)
-    return rec.qps, st.controller, params
+    ctrl = st.controller
+    qps: list[RecordedQP] = []
+
+    def record(_sim, res):
+        H, g, A, b, C, l, u = (np.array(m) for m in ctrl.qp())
+        x = np.array(ctrl.tick.solver.x) if res.solved else None
+        qps.append(RecordedQP(H, g, A, b, C, l, u, x, int(res.iterations)))
+        return {}
+
+    run_closed_loop(st.sim, ctrl, (warmup + ticks) * dt, hook=st.hook, sensors=st.sensors, record=record)
+    return qps, ctrl, params
 
 
 # ----------------------------------------------------------------------------- solving
@@ -208,12 +196,11 @@ def solve_proxsuite(qps, backend: str = "dense", warm: bool = True, eps: float =
     ``solve`` per tick, timed); ``(times [s], xs, iterations)``. ``rho`` (default: the
     controller's :class:`~osc.solvers.ProxQPSolver` value) and ``update_preconditioner`` as there;
     ``guess``: warm-start from the active-set guess when it holds (as the controller does on small
-    QPs: the compiled ``osc._core.ActiveSetGuess`` if built, else
-    :func:`osc.active_set_guess.active_set_guess`; its time is included)."""
+    QPs: the compiled ``osc._core.ActiveSetGuess``; its time is included)."""
     import proxsuite
 
-    from .active_set_guess import active_set_guess
-    from .solvers import ProxQPSolver, _compiled_guess
+    from . import _core
+    from .solvers import ProxQPSolver
 
     if rho is None:
         rho = ProxQPSolver().rho
@@ -254,7 +241,7 @@ def solve_proxsuite(qps, backend: str = "dense", warm: bool = True, eps: float =
     if guess and not (backend == "dense" and warm):
         raise ValueError("the active-set guess needs the dense backend with warm start")
     z_prev = None
-    fast = _compiled_guess(n, neq, nin) if guess else None  # as the controller's ProxQPSolver
+    fast = _core.ActiveSetGuess(n, neq, nin) if guess else None  # as the controller's solver
     for k, (qp, (H, A, C)) in enumerate(zip(qps, mats)):
         t0 = perf()
         if k:
@@ -262,8 +249,7 @@ def solve_proxsuite(qps, backend: str = "dense", warm: bool = True, eps: float =
                           C if has_in else None, qp.l if has_in else None, qp.u if has_in else None,
                           update_preconditioner)
             if guess and z_prev is not None:
-                start = (active_set_guess(qp.H, qp.g, qp.A, qp.b, qp.C, qp.l, qp.u, z_prev, eps) if fast is None
-                         else fast.solve(qp.H, qp.g, qp.A, qp.b, qp.C, qp.l, qp.u, z_prev, eps))
+                start = fast.solve(qp.H, qp.g, qp.A, qp.b, qp.C, qp.l, qp.u, z_prev, eps)
                 if start is not None:
                     r = solver.results
                     r.x, r.y, r.z = start

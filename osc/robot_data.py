@@ -1,121 +1,92 @@
-"""One pinocchio pass per control tick, read by every task.
+"""What every task reads at a tick: the state and the one pinocchio pass of the compiled core.
 
-:meth:`RobotData.update` runs ``pinocchio.computeAllTerms`` (mass matrix ``M``, nonlinear
-effects ``h = C(q, v) v + g(q) + D v`` with ``D`` the description's viscous joint damping
-(zero for most robots; 0.003 N·m·s/rad per Panda joint), joint Jacobians, joint placements, velocities and the
-zero-``q̈`` accelerations that give ``J̇ v``). Frame quantities are then read by the
-tasks from that pass (a frame placement is one ``updateFramePlacement``).
+The controller's :class:`RobotData` (``ctrl.rd``) is filled by each tick before the tasks compute
+their rows; a user's own task (:class:`tasks.Task`) receives it in ``compute(rd)``:
 
-Frame conventions (pinocchio's ``LOCAL_WORLD_ALIGNED``): a twist or acceleration of a
-frame is ``[linear; angular]``, expressed in world axes, at the frame's origin. The
-"drift" ``J̇ v`` is the *classical* acceleration of the frame origin when ``q̈ = 0``, so
-that ``p̈ = J_lin q̈ + (J̇ v)_lin`` exactly.
+* ``rd.q``, ``rd.v``: the state given to ``step`` (pinocchio convention, float64 arrays);
+  ``rd.t`` the controller time [s], ``rd.dt`` the control period;
+* ``rd.M``, ``rd.h``: the mass matrix and ``h = C(q, v) v + g(q) + D v`` (``D``: the
+  description's viscous joint damping) — read-only views, valid until the next tick;
+* ``rd.frame_placement(fid)`` (a ``pinocchio.SE3``), ``rd.frame_jacobian(fid)`` (6 × nv),
+  ``rd.frame_drift(fid)`` (``J̇ v``, 6), ``rd.frame_velocity(fid)`` (6): ``LOCAL_WORLD_ALIGNED``,
+  i.e. ``[linear; angular]`` in world axes at the frame origin; ``J̇ v`` is the *classical*
+  acceleration of the frame origin at ``q̈ = 0``, so ``p̈ = J_lin q̈ + (J̇ v)_lin``;
+* ``rd.com()``, ``rd.com_velocity()``, ``rd.com_jacobian()``, ``rd.com_drift()``,
+  ``rd.centroidal_matrix()`` (``A_G``), ``rd.centroidal_momentum()``, ``rd.centroidal_drift()``;
+* ``rd.wrench`` (``[f; m]``, the robot on the environment, world axes about the tool frame
+  origin, from the wrist F/T sensor with the payload compensated; ``None`` before a valid
+  reading) and ``rd.wrench_stale`` (ticks since the last valid reading), ``rd.sensors``;
+* ``rd.pinocchio_data()``: a Python pinocchio ``Data`` at ``(q, v)`` after ``computeAllTerms``,
+  made on first request in a tick, for what the list above does not have.
+
+Frame ids are the robot's (``robot.frame_id(name)``). The arrays returned by the methods are new
+arrays; ``M`` and ``h`` are views.
 """
 
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
+
+from . import _core
+from .model import kinematics, model_sizes
 
 __all__ = ["RobotData"]
 
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
+class RobotData(_core.RobotData):
+    """The state and pinocchio pass of one tick (see the module docstring).
 
-class RobotData:
-    """pinocchio ``Data`` plus the per-tick state, shared by the tasks of one controller."""
+    ``RobotData(robot)`` alone is a model evaluator: :meth:`update` runs the pass at ``(q, v)``, and
+    a bound task's ``compute(rd)`` fills its rows there (used by the tests' row checks).
+    """
 
-    def __init__(self, robot, dt: float) -> None:
-        self.robot = robot
-        self.model = robot.model
-        self.data = self.model.createData()
-        self.dt = float(dt)
-        self.nv = robot.nv
-        self.na = robot.na
-        self.q = robot.q_home.copy()
-        self.v = np.zeros(robot.nv)
-        self.t = 0.0
-        #: latest sensor readings passed to ``Controller.step`` (``None`` if none)
-        self.sensors = None
-        #: wrench the robot applies to the environment ``[f; m]`` (world axes, moment about the
-        #: tool frame origin), from the wrist F/T sensor; ``None`` until a reading arrives
-        self.wrench: np.ndarray | None = None
-        #: ticks since the last valid wrench reading (0 = fresh)
-        self.wrench_stale = 0
-        self.M = np.zeros((self.nv, self.nv))
-        self.h = np.zeros(self.nv)
-        #: viscous joint damping of the description (URDF ``<dynamics damping>``), also
-        #: simulated by MuJoCo; it is part of ``h`` so that inverse dynamics cancels it
-        self.damping = np.array(self.model.damping, dtype=float)
-        self._has_damping = bool(np.any(self.damping != 0.0))
-        self._tick = 0
-        self._com_tick = self._momentum_tick = -1
+    def __init__(self, robot, dt: float = 1e-3) -> None:
+        super().__init__(kinematics(robot.model), model_sizes(robot), robot, float(dt))
 
-    def update(self, q: np.ndarray, v: np.ndarray, sensors=None) -> None:
-        """The one pinocchio pass of the tick."""
-        model, data = self.model, self.data
-        self.q = q
-        self.v = v
-        self.sensors = sensors
-        pin.computeAllTerms(model, data, q, v)
-        self.M = data.M  # computeAllTerms fills the full symmetric matrix (pinocchio ≥ 3)
-        self.h = data.nle + self.damping * v if self._has_damping else data.nle
-        self._tick += 1
+    @property
+    def model(self):
+        """The robot's pinocchio ``Model``."""
+        return self.robot.model
 
-    # ------------------------------------------------------------- centre of mass, momentum
-    # computeAllTerms already holds c, ċ, J_com, the centroidal momentum matrix A_G and the
-    # zero-q̈ accelerations of every body; the drifts below reuse them (no second pass).
-    def com(self) -> np.ndarray:
-        """Centre of mass ``c`` [m], world frame."""
-        return self.data.com[0]
+    def update(self, q, v, sensors=None, t: float = 0.0) -> None:
+        """The pinocchio pass at ``(q, v)`` (CoM and centroidal terms included), outside a controller."""
+        q = np.array(q, dtype=float)
+        v = np.array(v, dtype=float)
+        if q.shape != (self.nq,) or v.shape != (self.nv,):
+            raise ValueError(f"q and v must have shapes ({self.nq},), ({self.nv},), got {q.shape}, {v.shape}")
+        self._pass(q, v, float(t), True)
+        self.q, self.v, self.sensors = q, v, sensors
 
-    def com_velocity(self) -> np.ndarray:
-        """``ċ = J_com v`` [m/s]."""
-        return self.data.vcom[0]
+    def frame_placement(self, frame_id: int):
+        """World placement ``oMf`` of frame ``frame_id`` (a ``pinocchio.SE3``)."""
+        import pinocchio as pin
 
-    def com_jacobian(self) -> np.ndarray:
-        """3 × nv ``J_com`` with ``ċ = J_com v``."""
-        return self.data.Jcom
-
-    def com_drift(self) -> np.ndarray:
-        """``J̇_com v``: CoM acceleration at ``q̈ = 0`` [m/s²] (computed once per tick)."""
-        if self._com_tick != self._tick:
-            pin.centerOfMass(self.model, self.data, pin.KinematicLevel.ACCELERATION, False)
-            self._com_tick = self._tick
-        return self.data.acom[0]
-
-    def centroidal_matrix(self) -> np.ndarray:
-        """6 × nv centroidal momentum matrix ``A_G``: ``h_G = A_G v = [m ċ; k_G]`` (linear; angular
-        about the CoM), world axes."""
-        return self.data.Ag
-
-    def centroidal_momentum(self) -> np.ndarray:
-        """``h_G = [m ċ; k_G]`` (6)."""
-        return self.data.hg.vector
-
-    def centroidal_drift(self) -> np.ndarray:
-        """``Ȧ_G v``: rate of centroidal momentum at ``q̈ = 0`` (6, computed once per tick)."""
-        if self._momentum_tick != self._tick:
-            self._dhg = pin.computeCentroidalMomentumTimeVariation(self.model, self.data).vector
-            self._momentum_tick = self._tick
-        return self._dhg
-
-    # ------------------------------------------------------------- frames
-    def frame_placement(self, frame_id: int) -> pin.SE3:
-        """World placement ``oMf`` of the frame (updated from the joint placements of this tick)."""
-        return pin.updateFramePlacement(self.model, self.data, frame_id)
+        self._check_frame(frame_id)
+        R, p = self._placement(frame_id)
+        return pin.SE3(R, p)
 
     def frame_jacobian(self, frame_id: int) -> np.ndarray:
-        """6 × nv Jacobian ``J`` with ``[v; ω] = J v`` in world axes at the frame origin."""
-        J = pin.getFrameJacobian(self.model, self.data, frame_id, _LWA)
-        if self.nv == 1:  # eigenpy returns a 6 × 1 matrix as a flat (6,) array
-            J = J.reshape(6, 1)
-        return J
+        """6 × nv ``J`` with ``[v; ω] = J v`` in world axes at the frame origin."""
+        self._check_frame(frame_id)
+        return self._jacobian(frame_id)
 
     def frame_drift(self, frame_id: int) -> np.ndarray:
-        """``J̇ v`` (6): classical acceleration of the frame origin at ``q̈ = 0``, world axes."""
-        return pin.getFrameClassicalAcceleration(self.model, self.data, frame_id, _LWA).vector
+        """``J̇ v`` (6): the classical acceleration of the frame origin at ``q̈ = 0``, world axes."""
+        self._check_frame(frame_id)
+        return self._drift(frame_id)
 
     def frame_velocity(self, frame_id: int) -> np.ndarray:
         """Twist ``[v; ω]`` of the frame, world axes at its origin."""
-        return pin.getFrameVelocity(self.model, self.data, frame_id, _LWA).vector
+        self._check_frame(frame_id)
+        return self._velocity(frame_id)
+
+    def pinocchio_data(self):
+        """A Python pinocchio ``Data`` after ``computeAllTerms`` at this tick's ``(q, v)`` (made once per tick)."""
+        data = self._cached_pin_data()
+        if data is None:
+            import pinocchio as pin
+
+            data = self.model.createData()
+            pin.computeAllTerms(self.model, data, np.asarray(self.q, dtype=float), np.asarray(self.v, dtype=float))
+            self._cache_pin_data(data)
+        return data

@@ -24,10 +24,12 @@ controller applies, in order:
    The result is accepted under the same checks (on the kept rows).
 2. **hold** — the safe hold ``τ = clip(h(q, v) − M(q) K_hold v, −τ_max, τ_max)``: gravity,
    Coriolis and joint-damping compensation plus joint damping ``K_hold``, inside the
-   torque limits.
+   torque limits (computed by the compiled tick, ``Tick.hold``).
 
-Last, every returned τ is clamped to ``±τ_max`` (:func:`clamp_torque`); the result reports
-it when the excess was above the tolerance (a QP without :class:`~tasks.TorqueLimit`).
+Last, every returned τ is clamped to ``±τ_max`` by the compiled tick; the result reports it
+when the excess was above the tolerance (a QP without :class:`~tasks.TorqueLimit`).
+The relaxed QP is built here from the QP the tick assembled (``Tick.qp()``), never assembled
+a second time.
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ import numpy as np
 
 from .solvers import ProxQPSolver, QPSolution
 
-__all__ = ["Relaxation", "clamp_torque", "constraint_violation", "relaxation_masks", "safe_hold"]
+__all__ = ["Relaxation", "constraint_violation"]
 
 
 def constraint_violation(x: np.ndarray, A, b, C, l, u) -> float:
@@ -54,41 +56,27 @@ def constraint_violation(x: np.ndarray, A, b, C, l, u) -> float:
     return r
 
 
-def relaxation_masks(form) -> tuple[np.ndarray, np.ndarray]:
-    """Boolean masks of the equality and inequality rows of ``form`` that may be relaxed.
-
-    Equality rows: the dynamics rows (``full`` formulation) never; a hard task's rows unless
-    the task sets ``relaxable = False``. Inequality rows: a constraint's rows unless it sets
-    ``relaxable = False`` (torque limits, contact friction cones and normal-force bounds).
-    """
-    eq = np.zeros(form.A.shape[0], dtype=bool)
-    off = form.m_dyn
-    for task, rows in zip(form.hard, form.hard_rows):
-        eq[rows.start + off: rows.stop + off] = getattr(task, "relaxable", True)
-    ineq = np.zeros(form.C.shape[0], dtype=bool)
-    for con, rows in zip(form.constraints, form.cons_rows):
-        ineq[rows] = getattr(con, "relaxable", True)
-    return eq, ineq
-
-
 class Relaxation:
     """The elastic (exact-penalty) QP of a failed tick; see the module docstring.
 
     Args:
-        form: the controller's :class:`~osc.formulation.Formulation` (for the row masks).
+        eq_mask, in_mask: which equality / inequality rows may be relaxed (``Tick.relaxable_rows()``:
+            hard tasks and joint limits; never the dynamics, torque limits, friction cones and
+            normal-force bounds).
         rho: ``ρ₁``, the L1 penalty per unit of violation of a relaxed row.
         rho2: ``ρ₂``, a small quadratic penalty that makes the slacks' Hessian positive.
     """
 
-    def __init__(self, form, rho: float = 1e4, rho2: float = 100.0) -> None:
+    def __init__(self, eq_mask, in_mask, rho: float = 1e4, rho2: float = 100.0) -> None:
         if not (np.isfinite(rho) and rho > 0 and np.isfinite(rho2) and rho2 > 0):
             raise ValueError(f"relaxation penalties must be finite and > 0, got rho={rho!r}, rho2={rho2!r}")
         self.rho, self.rho2 = float(rho), float(rho2)
-        self.eq_mask, self.in_mask = relaxation_masks(form)
+        self.eq_mask = np.asarray(eq_mask, dtype=bool)
+        self.in_mask = np.asarray(in_mask, dtype=bool)
         self.n_slack = int(self.eq_mask.sum() + self.in_mask.sum())
         # its own solver: other sizes than the nominal QP, whose warm start must survive
         self.solver = ProxQPSolver(eps_abs=1e-6, max_iter=5000, warm_start=False, eps_infeasible=1e-12)
-        self.slack: np.ndarray = np.zeros(self.n_slack)
+        self.slack: np.ndarray = np.zeros(self.n_slack)  # the last relaxed solve's slacks [s_e; s_i]
 
     @property
     def possible(self) -> bool:
@@ -151,39 +139,15 @@ class Relaxation:
             return None, sol, float("nan")
         n = H.shape[0]
         x = sol.x[:n]
-        self.slack = np.maximum(sol.x[n:], 0.0)
+        #: the violations of the relaxed rows (the solver's slacks, not clipped: a negative one is an error)
+        self.slack = sol.x[n:].copy()
         kept = constraint_violation(x, A[~self.eq_mask], b[~self.eq_mask],
                                     C[~self.in_mask], l[~self.in_mask], u[~self.in_mask])
-        # the relaxed rows must hold up to their own slacks (a check of the solver, not of the task)
+        # the relaxed rows must hold up to their own slacks, and every slack be ≥ 0 (a check of the
+        # solver and of the elastic problem's rows, not of the task)
         elastic = constraint_violation(sol.x, Az, bz, Cz, lz, uz)
-        res = max(kept, elastic)
+        negative = -float(self.slack.min()) if self.slack.size else 0.0
+        res = max(kept, elastic, negative)
         if not res <= tol:
             return None, sol, res
         return x.copy(), sol, res
-
-
-def safe_hold(rd, tau_max: np.ndarray, damping: float) -> np.ndarray:
-    """``clip((h − M K_hold v)_a, −τ_max, τ_max)``: compensate gravity and velocity terms, damp the
-    joints (the actuated rows ``_a``: all of them for a fixed base, the joints below a floating one)."""
-    nu = rd.nv - rd.na
-    tau = rd.h[nu:] - rd.M[nu:] @ (damping * rd.v)
-    np.clip(tau, -tau_max, tau_max, out=tau)
-    return tau
-
-
-def clamp_torque(tau: np.ndarray, tau_max: np.ndarray, tol: float) -> bool | None:
-    """Clamp ``tau`` in place to ``±tau_max``.
-
-    Returns ``False`` if it was inside (up to ``tol``), ``True`` if it was clamped by more
-    than ``tol``, ``None`` if ``tau`` is not finite (left unchanged).
-    """
-    excess = np.abs(tau)
-    excess -= tau_max
-    worst = excess.max()
-    if worst <= 0.0:
-        return False
-    if not worst < np.inf:  # NaN or inf
-        return None
-    np.minimum(tau, tau_max, out=tau)
-    np.maximum(tau, -tau_max, out=tau)
-    return bool(worst > tol)

@@ -1,9 +1,12 @@
 """QP back ends for ``min ½ xᵀ H x + gᵀ x  s.t.  A x = b,  l ≤ C x ≤ u``.
 
-:class:`ProxQPSolver` (default) keeps one ProxSuite dense ``QP`` object alive between
-ticks: the first call (or a change of problem size) runs ``init``; every later call runs
-``update`` with the new matrices and solves warm-started from the previous solution.
-:class:`QpsolversSolver` calls any backend of ``qpsolvers`` by name, for comparison.
+:class:`ProxQPSolver` (default) holds ProxSuite's settings. The controller's compiled tick solves
+its QP with them in C++ (``osc._core.ProxQP``: one dense ProxSuite ``QP`` kept alive, ``init`` once,
+then ``update`` and a warm-started ``solve`` per tick, the active-set guess on small QPs, one cold
+retry after a failed warm start); :meth:`ProxQPSolver.solve` runs the same C++ solver on a QP given
+from Python (the relaxed QP of a failed tick, the benchmarks). :class:`QpsolversSolver` calls any
+``qpsolvers`` backend by name, for comparison: the controller then hands it the QP its tick
+assembled and checks its answer the same way.
 """
 
 from __future__ import annotations
@@ -13,8 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._proxsuite import proxsuite
-from .active_set_guess import active_set_guess
+from . import _core
 
 __all__ = ["QPSolution", "ProxQPSolver", "QpsolversSolver", "make_solver"]
 
@@ -28,44 +30,29 @@ class QPSolution(NamedTuple):
     iterations: int
 
 
-def _compiled_guess(n: int, neq: int, nin: int):
-    """``osc._core.ActiveSetGuess`` for a QP of this size, or ``None`` without the compiled tick."""
-    from . import core
-
-    if not core.available()[0]:
-        return None
-    return core._core.ActiveSetGuess(n, neq, nin)
-
-
 class ProxQPSolver:
-    """ProxSuite ``proxqp.dense`` kept alive and warm-started.
+    """ProxSuite ``proxqp.dense``, kept alive and warm-started.
 
     Args:
         eps_abs: absolute primal/dual residual tolerance.
         max_iter: iteration cap (the solve reports failure past it).
-        warm_start: start each solve from the previous tick's primal and dual solution.
-        eps_infeasible: ProxSuite's primal/dual infeasibility thresholds (``None``: its
-            defaults); tiny values for problems feasible by construction, where the default
-            test can report a false infeasibility.
-        update_preconditioner: recompute ProxSuite's Ruiz equilibration at every tick (default:
-            only when the QP is initialised, which halves the solve time of the larger stacks).
+        warm_start: start each solve from the previous solution.
+        eps_infeasible: ProxSuite's primal/dual infeasibility thresholds (``None``: its defaults); tiny
+            values for problems feasible by construction, where the default test can report a false
+            infeasibility.
+        update_preconditioner: recompute ProxSuite's Ruiz equilibration at every solve (default: only
+            when the QP is initialised; the matrices of one stack keep their structure and scale).
         max_iter_in: ProxSuite's inner-iteration cap (bounds the time of a failing solve).
-        rho: ProxSuite's proximal parameter (its default is 1e-6). The stacks here are positive
-            definite by construction (``ε I`` in the cost), so a small ρ only speeds up and
-            sharpens the solve: on talos-stand's recorded QPs 1e-8 takes 1.0 iteration instead
-            of 4.6 (177 vs 352 µs) and lands 10× closer to an exact active-set solution (max
-            |Δλ| 0.07 N instead of 0.7 N); on panda-wipe and s2 it is as fast and closer too.
-        active_set_guess: warm-start ProxSuite from the exact KKT solution on the previous
-            tick's active set when that solution is the QP's optimum
-            (:mod:`osc.active_set_guess`); ProxSuite then accepts it at iteration 0. ``None``
-            (default): for QPs of at most :attr:`GUESS_AUTO_MAX_N` variables, where it pays
-            (S2's Panda contact QP, 10 variables: 4.8 instead of 14.5 µs per solve); above,
-            the extra Cholesky factorisation costs more than the ProxSuite iterations it saves
-            (go2-stand, 30 variables: 33 instead of 25 µs). Needs ``warm_start``.
+        rho: ProxSuite's proximal parameter (its default is 1e-6). The stacks are positive definite by
+            construction (``ε I`` in the cost), so a small ρ speeds up and sharpens the solve.
+        active_set_guess: warm-start from the exact KKT solution on the previous solve's active set when
+            that solution is the QP's optimum (ProxSuite then accepts it at iteration 0). ``None``
+            (default): for QPs of at most :attr:`GUESS_AUTO_MAX_N` variables, where the extra Cholesky
+            factorisation costs less than the iterations it saves. Needs ``warm_start``.
     """
 
     #: the largest QP (number of variables) that uses the active-set guess by default
-    GUESS_AUTO_MAX_N = 20
+    GUESS_AUTO_MAX_N = _core.ACTIVE_SET_GUESS_AUTO_MAX_N
 
     name = "proxsuite"
 
@@ -74,33 +61,32 @@ class ProxQPSolver:
                  max_iter_in: int = 200, rho: float = 1e-8, active_set_guess: bool | None = None) -> None:
         if not (math.isfinite(eps_abs) and eps_abs > 0):
             raise ValueError(f"eps_abs must be finite and > 0, got {eps_abs!r}")
+        if not (math.isfinite(rho) and rho > 0):
+            raise ValueError(f"rho must be finite and > 0, got {rho!r}")
+        if int(max_iter) < 1 or int(max_iter_in) < 1:
+            raise ValueError(f"max_iter and max_iter_in must be >= 1, got {max_iter!r}, {max_iter_in!r}")
+        if eps_infeasible is not None and not (math.isfinite(eps_infeasible) and eps_infeasible > 0):
+            raise ValueError(f"eps_infeasible must be None or finite and > 0, got {eps_infeasible!r}")
+        if active_set_guess not in (None, True, False):
+            raise ValueError(f"active_set_guess must be None (auto), True or False, got {active_set_guess!r}")
         self.eps_abs = float(eps_abs)
         self.max_iter = int(max_iter)
         self.warm_start = bool(warm_start)
         self.eps_infeasible = eps_infeasible
         self.update_preconditioner = bool(update_preconditioner)
         self.max_iter_in = int(max_iter_in)
-        if not (math.isfinite(rho) and rho > 0):
-            raise ValueError(f"rho must be finite and > 0, got {rho!r}")
         self.rho = float(rho)
-        if active_set_guess not in (None, True, False):
-            raise ValueError(f"active_set_guess must be None (auto), True or False, got {active_set_guess!r}")
         self.active_set_guess = active_set_guess
-        #: ticks the active-set guess was computed / accepted by ProxSuite at iteration 0
-        self.guess_tries = 0
-        self.guess_hits = 0
-        self._z_prev = None
         self._qp = None
-        self._dims: tuple[int, int, int] | None = None
-        self._solved_status = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
-        #: solves that failed warm-started and were retried from scratch
-        self.cold_retries = 0
 
-    def reset(self) -> None:
-        """Forget the QP object (next solve re-initialises)."""
-        self._qp = None
-        self._dims = None
-        self._z_prev = None
+    def settings(self) -> "_core.SolverSettings":
+        """These settings as the compiled solver takes them."""
+        s = _core.SolverSettings()
+        s.eps_abs, s.max_iter, s.max_iter_in, s.rho = self.eps_abs, self.max_iter, self.max_iter_in, self.rho
+        s.warm_start, s.update_preconditioner = self.warm_start, self.update_preconditioner
+        s.eps_infeasible = -1.0 if self.eps_infeasible is None else float(self.eps_infeasible)
+        s.active_set_guess = -1 if self.active_set_guess is None else int(bool(self.active_set_guess))
+        return s
 
     def uses_active_set_guess(self, n: int) -> bool:
         """Whether a QP of ``n`` variables is warm-started from the active-set guess."""
@@ -108,79 +94,32 @@ class ProxQPSolver:
             return False
         return self.active_set_guess is True or n <= self.GUESS_AUTO_MAX_N
 
-    def _make(self, n: int, neq: int, nin: int):
-        qp = proxsuite.proxqp.dense.QP(n, neq, nin)
-        s = qp.settings
-        s.eps_abs = self.eps_abs
-        s.eps_rel = 0.0
-        s.max_iter = self.max_iter
-        s.max_iter_in = self.max_iter_in
-        s.default_rho = self.rho
-        s.verbose = False
-        s.compute_timings = False
-        if self.eps_infeasible is not None:
-            s.eps_primal_inf = s.eps_dual_inf = float(self.eps_infeasible)
-        s.initial_guess = (
-            proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-            if self.warm_start
-            else proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
-        )
-        return qp
+    def reset(self) -> None:
+        """Forget the QP object (the next solve initialises)."""
+        if self._qp is not None:
+            self._qp.reset()
+
+    @property
+    def cold_retries(self) -> int:
+        """Solves that failed warm-started and were retried from scratch."""
+        return 0 if self._qp is None else self._qp.cold_retries
+
+    @property
+    def guess_tries(self) -> int:
+        return 0 if self._qp is None else self._qp.guess_tries
+
+    @property
+    def guess_hits(self) -> int:
+        return 0 if self._qp is None else self._qp.guess_hits
 
     def solve(self, H, g, A, b, C, l, u) -> QPSolution:
+        """Solve one QP (the solver is kept between calls: warm start, active-set guess)."""
+        if self._qp is None:
+            self._qp = _core.ProxQP(self.settings())
         qp = self._qp
-        if qp is None or (H.shape[0], A.shape[0], C.shape[0]) != self._dims:
-            n, neq, nin = H.shape[0], A.shape[0], C.shape[0]
-            self._dims = (n, neq, nin)
-            self._args = (neq > 0, nin > 0)
-            qp = self._qp = self._make(n, neq, nin)
-            self._z_prev = None
-            self._guess = self.uses_active_set_guess(n)
-            # the compiled guess if osc._core is built (numpy's linalg calls cost ≈ 5 µs each)
-            self._guess_core = _compiled_guess(n, neq, nin) if self._guess else None
-            has_eq, has_in = self._args
-            qp.init(H, g, A if has_eq else None, b if has_eq else None,
-                    C if has_in else None, l if has_in else None, u if has_in else None)
-        else:
-            has_eq, has_in = self._args
-            # the Ruiz equilibration computed at init is kept (the matrices of one stack keep their
-            # structure and scale from tick to tick); recomputing it every tick doubled the solve
-            # time of talos-stand (measured 477 → 226 µs on its recorded QPs)
-            qp.update(H, g, A if has_eq else None, b if has_eq else None, C if has_in else None,
-                      l if has_in else None, u if has_in else None, self.update_preconditioner)
-        guessed = False
-        if self._guess and self._z_prev is not None:
-            self.guess_tries += 1
-            core = self._guess_core
-            guess = (active_set_guess(H, g, A, b, C, l, u, self._z_prev, self.eps_abs) if core is None else
-                     core.solve(H, g, A, b, C, l, u, self._z_prev, self.eps_abs))
-            if guess is not None:
-                res = qp.results
-                res.x, res.y, res.z = guess
-                guessed = True
-        qp.solve()
-        res = qp.results
-        info = res.info
-        ok = info.status == self._solved_status
-        if guessed and ok and info.iter == 0:
-            self.guess_hits += 1
-        if not ok and self.warm_start:
-            # A warm start from a far-away previous solution can end in a false "primal infeasible"
-            # (seen on Talos: daqp and a cold ProxSuite solve the same QP to 1e-13); retry once cold.
-            first = info.status.name
-            s = qp.settings
-            s.initial_guess = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
-            qp.solve()
-            s.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-            res = qp.results
-            info = res.info
-            ok = info.status == self._solved_status
-            self.cold_retries += 1
-            if not ok:
-                self._z_prev = None
-                return QPSolution(None, False, f"{first}, cold retry {info.status.name}", info.iter)
-        self._z_prev = np.array(res.z) if ok else None
-        return QPSolution(res.x if ok else None, ok, info.status.name, info.iter)
+        n = H.shape[0]
+        ok = qp.solve(H, g, A.reshape(-1, n), b, C.reshape(-1, n), l, u)
+        return QPSolution(qp.x if ok else None, ok, qp.status, qp.iterations)
 
 
 class QpsolversSolver:
@@ -212,13 +151,14 @@ class QpsolversSolver:
             h = np.concatenate([u[up], -l[lo]])
         Aeq = A if A is not None and A.shape[0] else None
         beq = b if Aeq is not None else None
+        H = np.array(H)
         if self.name in ("osqp", "scs", "clarabel", "piqp"):  # sparse-matrix back ends
             import scipy.sparse as sp
 
             H = sp.csc_matrix(H)
             G = None if G is None else sp.csc_matrix(G)
             Aeq = None if Aeq is None else sp.csc_matrix(Aeq)
-        problem = self._qpsolvers.Problem(H, g, G, h, Aeq, beq)
+        problem = self._qpsolvers.Problem(H, np.array(g), G, h, Aeq, None if beq is None else np.array(beq))
         sol = self._qpsolvers.solve_problem(problem, solver=self.name, **self.options)
         ok = bool(sol.found) and sol.x is not None and bool(np.all(np.isfinite(sol.x)))
         iters = -1
@@ -230,7 +170,8 @@ class QpsolversSolver:
 
 
 def make_solver(solver) -> ProxQPSolver | QpsolversSolver:
-    """``"proxsuite"`` (default, persistent), ``"qpsolvers:<name>"`` or a bare qpsolvers name, or an instance."""
+    """``"proxsuite"`` (default), ``"qpsolvers:<name>"`` or a bare qpsolvers name, or a solver object
+    (with ``solve(H, g, A, b, C, l, u) -> QPSolution`` and ``reset()``)."""
     if not isinstance(solver, str):
         return solver
     if solver in ("proxsuite", "proxqp-dense"):

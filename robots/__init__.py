@@ -1,19 +1,22 @@
-"""Robot loading: one description → a pinocchio model and a MuJoCo model, plus scenes.
+"""Robot loading: one description → a pinocchio model (and, when a simulation asks, a MuJoCo model), plus scenes.
 
 >>> import robots
 >>> panda = robots.load("panda")
 >>> panda.model.nv, panda.mj_model.nu
 (7, 7)
+
+The controller side (``robots.load``, :class:`Robot`) needs pinocchio only; MuJoCo is imported
+when a MuJoCo model or a scene is used (:mod:`robots.mujoco_model`, :mod:`robots.scene`).
 """
 
 from .catalog import available, load
-from .robot import ContactSphere, MujocoRobot, Robot
-from .scene import CompliantSurface, Ground, slanted_plane, table, wall
+from .robot import ContactSphere, Foot, Robot
 
 __all__ = [
     "load",
     "available",
     "Robot",
+    "Foot",
     "MujocoRobot",
     "ContactSphere",
     "Ground",
@@ -22,3 +25,18 @@ __all__ = [
     "wall",
     "slanted_plane",
 ]
+
+# simulation-side names, imported on first use (PEP 562): they need MuJoCo
+_LAZY = {"MujocoRobot": "mujoco_model", "Ground": "scene", "CompliantSurface": "scene", "table": "scene",
+         "wall": "scene", "slanted_plane": "scene"}
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'robots' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value

@@ -1,7 +1,8 @@
 """One robot description → a pinocchio ``Model`` and a MuJoCo ``MjModel``.
 
 :class:`Robot` holds the geometry-free URDF text, the pinocchio model built from it, and
-builds MuJoCo models from the *same* text with :class:`mujoco.MjSpec`, adding one torque
+builds MuJoCo models from the *same* text with ``mujoco.MjSpec`` (:mod:`robots.mujoco_model`,
+imported only when a simulation asks for it: the controller needs no MuJoCo), adding one torque
 (motor) actuator per actuated joint (``ctrl`` = joint torque [N·m] or force [N], range =
 the URDF effort limit), the robot's contact geometry and, on request, a scene.
 
@@ -31,13 +32,10 @@ import difflib
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
-import mujoco
 import numpy as np
 import pinocchio as pin
 
-from .urdf import add_mujoco_compiler_block
-
-__all__ = ["ContactSphere", "Foot", "MujocoRobot", "Robot", "close_matches_message"]
+__all__ = ["ContactSphere", "Foot", "Robot", "close_matches_message"]
 
 
 def close_matches_message(kind: str, name: str, candidates: Iterable[str]) -> str:
@@ -86,70 +84,6 @@ class Foot:
             raise ValueError(f"foot kind must be 'surface' or 'point', got {self.kind!r}")
 
 
-@dataclass
-class MujocoRobot:
-    """A compiled MuJoCo model of a robot (plus scene) and its state-vector mapping.
-
-    Attributes:
-        model: the ``MjModel``.
-        qpos_adr: indices into ``data.qpos`` of pinocchio's ``q`` entries, in order.
-        dof_adr: indices into ``data.qvel`` of pinocchio's ``v`` entries, in order.
-        actuator_ids: MuJoCo actuator index of each actuated joint, in the robot's order.
-        scene: the scene objects that were added (with their MuJoCo ids resolved).
-    """
-
-    robot: Robot
-    model: mujoco.MjModel
-    qpos_adr: np.ndarray
-    dof_adr: np.ndarray
-    actuator_ids: np.ndarray
-    scene: list = field(default_factory=list)
-    ft_adr: tuple[int, int] | None = None
-
-    def read_ft(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
-        """Raw wrist F/T reading: (force [N], torque [N·m]) the sensor link's parent exerts on the
-        payload beyond it, in the sensor frame. Use :class:`osc.sensing.WrenchEstimator` to get
-        the contact wrench."""
-        if self.ft_adr is None:
-            raise RuntimeError(f"robot {self.robot.name!r} has no force/torque sensor")
-        fa, ta = self.ft_adr
-        return data.sensordata[fa:fa + 3].copy(), data.sensordata[ta:ta + 3].copy()
-
-    def make_data(self) -> mujoco.MjData:
-        return mujoco.MjData(self.model)
-
-    def get_state(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
-        """(q, v) in pinocchio's convention, read from MuJoCo ``data`` (see the module table)."""
-        q = data.qpos[self.qpos_adr]  # fancy indexing: new arrays
-        v = data.qvel[self.dof_adr]
-        if self.robot.floating_base:
-            w, x, y, z = q[3:7]
-            q[3:7] = (x, y, z, w)
-            # world-frame linear velocity → base frame: v_lin = Rᵀ ṗ
-            R = np.empty(9)
-            mujoco.mju_quat2Mat(R, data.qpos[self.qpos_adr[3:7]])
-            v[0:3] = R.reshape(3, 3).T @ v[0:3]
-        return q, v
-
-    def set_state(self, data: mujoco.MjData, q: np.ndarray, v: np.ndarray | None = None) -> None:
-        """Write pinocchio ``q`` (and ``v``, default zero) into MuJoCo ``data`` and run ``mj_forward``."""
-        q = np.array(q, dtype=float)
-        v = np.zeros(len(self.dof_adr)) if v is None else np.array(v, dtype=float)
-        if self.robot.floating_base:
-            x, y, z, w = q[3:7] / np.linalg.norm(q[3:7])
-            q[3:7] = (w, x, y, z)
-            R = np.empty(9)
-            mujoco.mju_quat2Mat(R, q[3:7])
-            v[0:3] = R.reshape(3, 3) @ v[0:3]
-        data.qpos[self.qpos_adr] = q
-        data.qvel[self.dof_adr] = v
-        mujoco.mj_forward(self.model, data)
-
-    def set_torque(self, data: mujoco.MjData, tau: np.ndarray) -> None:
-        """Command joint torques ``tau`` (robot's actuated-joint order) to the motors."""
-        data.ctrl[self.actuator_ids] = tau
-
-
 class Robot:
     """A robot described once, available to pinocchio and MuJoCo.
 
@@ -171,19 +105,23 @@ class Robot:
         name: str,
         urdf: str,
         *,
-        tool_frame: str,
+        tool_frame: str | None,
         q_home: Sequence[float],
         contact_spheres: Sequence[ContactSphere] = (),
         ft_sensor_link: str | None = None,
         description: str = "",
         floating_base: bool = False,
         feet: Sequence[Foot] = (),
+        model: pin.Model | None = None,
     ) -> None:
         self.name = name
         self.description = description
+        #: the geometry-free URDF text (``None`` for a robot made from a pinocchio model: no simulation)
         self.urdf = urdf
         self.floating_base = bool(floating_base)
-        if self.floating_base:
+        if model is not None:
+            self.model = model
+        elif self.floating_base:
             self.model: pin.Model = pin.buildModelFromXML(urdf, pin.JointModelFreeFlyer())
         else:
             self.model = pin.buildModelFromXML(urdf)
@@ -220,7 +158,8 @@ class Robot:
         if self.floating_base:
             self.q_home[3:7] /= np.linalg.norm(self.q_home[3:7])
         self.tool_frame = tool_frame
-        self.frame_id(tool_frame)  # validates
+        if tool_frame is not None:
+            self.frame_id(tool_frame)  # validates
         #: feet of a floating-base robot (contact frames and their geometry)
         self.feet = tuple(feet)
         for foot in self.feet:
@@ -233,8 +172,23 @@ class Robot:
             from .payload import payload_beyond
 
             self.frame_id(ft_sensor_link)
+            if urdf is None:
+                raise ValueError(f"robot {name!r}: a wrist F/T sensor needs the URDF (its payload's inertia)")
             self.payload = payload_beyond(urdf, ft_sensor_link)
-        self._mj_model: mujoco.MjModel | None = None
+        self._mj_model = None
+
+    @classmethod
+    def from_pinocchio(cls, model: pin.Model, *, name: str | None = None, tool_frame: str | None = None,
+                       q_home: Sequence[float] | None = None) -> "Robot":
+        """A robot for the controller alone, from a pinocchio ``Model`` (no URDF: nothing to simulate).
+
+        A first joint ``JointModelFreeFlyer`` is a floating base; the effort limits are the model's;
+        ``q_home`` defaults to ``pinocchio.neutral(model)``.
+        """
+        floating = model.njoints > 1 and model.joints[1].shortname() == "JointModelFreeFlyer"
+        q0 = pin.neutral(model) if q_home is None else q_home
+        return cls(name or model.name or "robot", None, tool_frame=tool_frame, q_home=q0, floating_base=floating,
+                   model=model, description="from a pinocchio model")
 
     # ------------------------------------------------------------------ frames
     def frame_names(self) -> list[str]:
@@ -260,94 +214,22 @@ class Robot:
         """Total mass [kg]."""
         return float(sum(inertia.mass for inertia in self.model.inertias))
 
-    # ------------------------------------------------------------------ MuJoCo
-    def mujoco_spec(self) -> mujoco.MjSpec:
-        """A fresh ``MjSpec`` of the robot: URDF + motors + contact spheres, nothing else.
+    # ------------------------------------------------------------------ MuJoCo (validation side)
+    def mujoco_spec(self):
+        """A fresh ``mujoco.MjSpec`` of the robot: URDF + motors + contact spheres (:mod:`robots.mujoco_model`)."""
+        from .mujoco_model import mujoco_spec
 
-        Each call returns a new spec, so scenes added to it never leak into another model.
-        """
-        spec = mujoco.MjSpec.from_string(add_mujoco_compiler_block(self.urdf))
-        spec.option.timestep = 5e-4
-        spec.modelname = self.name
-        if self.floating_base:
-            spec.worldbody.first_body().add_freejoint(name="root_joint")
-        for jname, effort in zip(self.actuated_joints, self.effort_limit):
-            act = spec.add_actuator(name=f"{jname}_motor", target=jname, trntype=mujoco.mjtTrn.mjTRN_JOINT)
-            # A pure torque source: force = gain * ctrl with gain 1, no bias.
-            act.gainprm[0] = 1.0
-            act.ctrlrange = [-float(effort), float(effort)]
-            act.ctrllimited = True
-        if self.ft_sensor_link is not None:
-            # a wrist F/T sensor: MuJoCo reports the force and torque the parent link exerts on
-            # everything beyond the site, in the site frame (= the sensor link frame)
-            spec.body(self.ft_sensor_link).add_site(name="ft_site", pos=[0.0, 0.0, 0.0], size=[0.005, 0, 0])
-            for kind, typ in (("force", mujoco.mjtSensor.mjSENS_FORCE), ("torque", mujoco.mjtSensor.mjSENS_TORQUE)):
-                spec.add_sensor(name=f"ft_{kind}", type=typ, objtype=mujoco.mjtObj.mjOBJ_SITE, objname="ft_site")
-        for k, sph in enumerate(self.contact_spheres):
-            body = spec.body(sph.body)
-            if body is None:
-                raise KeyError(f"contact sphere body {sph.body!r} is not a body of the MuJoCo model")
-            body.add_geom(
-                name=f"contact_sphere_{k}",
-                type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                size=[sph.radius, 0.0, 0.0],
-                pos=list(sph.pos),
-                mass=0.0,
-                density=0.0,
-                rgba=[0.9, 0.4, 0.1, 1.0],
-            )
-        return spec
+        return mujoco_spec(self)
 
-    def build_mujoco(self, scene: Sequence = (), timestep: float = 5e-4) -> MujocoRobot:
-        """Compile the robot with the given scene objects (see :mod:`robots.scene`).
+    def build_mujoco(self, scene: Sequence = (), timestep: float = 5e-4):
+        """Compile the robot with the given scene objects into a :class:`~robots.mujoco_model.MujocoRobot`
+        (see :mod:`robots.scene`); ``timestep`` is MuJoCo's integration step [s]."""
+        from .mujoco_model import build_mujoco
 
-        ``timestep`` is MuJoCo's integration step [s]; the default 0.5 ms (two physics steps
-        per 1 kHz control tick) resolves the stiff tool–surface contacts of the scenes.
-        """
-        if not timestep > 0:
-            raise ValueError(f"timestep must be positive [s], got {timestep!r}")
-        spec = self.mujoco_spec()
-        spec.option.timestep = float(timestep)
-        added = [obj.add_to(spec, self) for obj in scene]
-        model = spec.compile()
-        return self._bind(model, added)
-
-    def _bind(self, model: mujoco.MjModel, scene: list) -> MujocoRobot:
-        qpos_adr, dof_adr, act_ids = [], [], []
-        if self.floating_base:
-            jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "root_joint")
-            qpos_adr += list(range(model.jnt_qposadr[jid], model.jnt_qposadr[jid] + 7))
-            dof_adr += list(range(model.jnt_dofadr[jid], model.jnt_dofadr[jid] + 6))
-        for jname in self.joint_names:
-            jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, jname)
-            if jid < 0:
-                raise RuntimeError(f"joint {jname!r} is missing from the MuJoCo model")
-            qpos_adr.append(model.jnt_qposadr[jid])
-            dof_adr.append(model.jnt_dofadr[jid])
-        for jname in self.actuated_joints:
-            act_ids.append(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{jname}_motor"))
-        # MuJoCo may order the joints differently from pinocchio (Talos: its URDF parser visits
-        # the tree in another order); the address vectors map every entry, only repeats are wrong
-        if len(set(dof_adr)) != len(dof_adr):  # pragma: no cover - defensive
-            raise RuntimeError("two pinocchio joints map to the same MuJoCo dof")
-        for obj in scene:
-            if hasattr(obj, "resolve"):
-                obj.resolve(model)
-        ft_adr = None
-        if self.ft_sensor_link is not None:
-            ft_adr = (int(model.sensor("ft_force").adr[0]), int(model.sensor("ft_torque").adr[0]))
-        return MujocoRobot(
-            robot=self,
-            model=model,
-            qpos_adr=np.array(qpos_adr, dtype=int),
-            dof_adr=np.array(dof_adr, dtype=int),
-            actuator_ids=np.array(act_ids, dtype=int),
-            scene=scene,
-            ft_adr=ft_adr,
-        )
+        return build_mujoco(self, scene, timestep)
 
     @property
-    def mj_model(self) -> mujoco.MjModel:
+    def mj_model(self):
         """The robot alone in MuJoCo (no scene), compiled once and cached."""
         if self._mj_model is None:
             self._mj_model = self.build_mujoco().model

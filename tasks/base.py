@@ -1,18 +1,43 @@
 """The small interface every task and constraint implements.
 
-Decision variables of the QP (see :mod:`osc.formulation`)::
+Decision variables of the QP (see :class:`osc.Controller`)::
 
     x = [ q̈ (nv) ,  τ (na) ,  λ (nλ) ]
 
-A :class:`Task` writes ``dim`` rows ``A x ≈ b`` as three blocks (``A_qdd``, ``A_tau``,
-``A_lam``; a block left ``None`` is zero) and is used either as a weighted cost
+A :class:`Task` writes ``dim`` rows ``A x ≈ b`` and is used either as a weighted cost
 ``weight · ‖A x − b‖²`` or, with ``hard=True``, as an equality constraint ``A x = b``.
-A :class:`Constraint` writes ``lower ≤ A x ≤ upper`` the same way. Tasks know nothing about
-the solver and the formulation knows nothing about any particular task.
+A :class:`Constraint` writes ``lower ≤ A x ≤ upper``. Tasks know nothing about the solver and
+the controller's QP formulation knows nothing about any particular task.
+
+**Your own task.** Subclass :class:`Task` (or :class:`Constraint`), set ``dim`` and implement
+
+* ``bind(robot, dt)``: resolve names (``robot.frame_id(name)``) and allocate the row blocks;
+* ``compute(rd)``: fill the rows for the state in ``rd`` (:class:`osc.RobotData`: ``rd.q``,
+  ``rd.v``, ``rd.M``, ``rd.frame_jacobian(fid)``, ``rd.frame_drift(fid)``, …), as numpy arrays:
+
+  - ``A_qdd``: ``dim × nv`` block on q̈ (or ``None``);
+  - ``A_tau``: ``dim × na`` block on τ (or ``None``);
+  - ``lam_blocks``: ``[(contact, B)]`` with ``B`` of ``dim × contact.dim`` on that contact's λ, or
+    ``A_lam`` (``dim × nλ``) on the whole λ vector (or ``None``);
+  - ``b`` (a task) or ``lower`` / ``upper`` (a constraint), ``dim`` each;
+  - ``error``: the task-space error (reference − measured) reported in ``StepResult.task_errors``.
+
+The controller calls ``compute`` from its compiled tick for this task's rows only; the rest of the
+stack stays compiled. The blocks a task sets in ``bind`` are the ones it uses (a block ``None`` at
+bind stays ``None``); set ``constant_jacobian = True`` if they never change (they are then read
+once). A block of the wrong shape, or a ``compute`` that raises, is an error naming the task;
+rows that are not finite give the safe hold (``result.fallback = "hold: task '…' wrote
+non-finite rows (…)"``). ``examples/custom_task.py`` is a complete example.
+
+The library's own task families (:mod:`tasks.frame`, :mod:`tasks.posture`, …) compute their rows
+in the compiled core: their Python classes hold no state of their own, their setters write
+through to the compiled object and their attributes read from it. A subclass of one that
+overrides nothing stays compiled; it cannot override ``compute`` (derive from :class:`Task` to
+write your own rows).
 
 Gains: proportional ``kp`` [1/s²] and derivative ``kd`` [1/s] act on the task error ``e``
 (reference minus measured) as ``ẍ* = ẍ_ref + kp e + kd ė``; ``kd`` defaults to the critical
-value ``2 √kp``. Both may be scalars or one value per row and may change at any time.
+value ``2 √kp``. Both may be scalars or one value per row and may change at any tick.
 """
 
 from __future__ import annotations
@@ -21,6 +46,8 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from osc import _core
 
 if TYPE_CHECKING:  # pragma: no cover
     from osc.robot_data import RobotData
@@ -32,45 +59,12 @@ __all__ = ["Task", "Constraint", "check_gain", "check_vector", "check_rotation",
 ZERO3 = np.zeros(3)
 ZERO3.flags.writeable = False
 
-
-class CoreMirror:
-    """A task attribute whose newest value the compiled stack may hold (:mod:`osc.core`).
-
-    A fast per-tick setter hands its values to the compiled stack and sets the task's
-    ``_refs_in_core`` instead of copying them into the task; reading or assigning the attribute
-    then first calls the task's ``_pull_refs()``, which takes them back and clears the flag.
-    Stored as ``task._<name>``.
-    """
-
-    def __init__(self, doc: str = "") -> None:
-        self.__doc__ = doc
-
-    def __set_name__(self, owner, name: str) -> None:
-        self.slot = "_" + name
-
-    def __get__(self, obj, objtype=None):
-        if obj is None:
-            return self
-        if obj._refs_in_core:
-            obj._pull_refs()
-        return obj.__dict__.get(self.slot)
-
-    def __set__(self, obj, value) -> None:
-        if obj._refs_in_core:
-            obj._pull_refs()
-        obj.__dict__[self.slot] = value
-
-
 #: tolerance of the unit-norm test of a quaternion and of ``RᵀR = I`` for a rotation matrix
 ROTATION_TOL = 1e-6
 
 
 def check_vector(name: str, value, size: int, *, finite: bool = True) -> np.ndarray:
-    """``value`` as a new float array of shape ``(size,)``, or a ``ValueError`` that names it.
-
-    Called on every reference update, so the common case (a float64 array of the right
-    shape) costs two cheap tests: the shape and ``isfinite(v·v)``.
-    """
+    """``value`` as a new float array of shape ``(size,)``, or a ``ValueError`` that names it."""
     if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
         arr = value.copy()
     else:
@@ -96,6 +90,14 @@ def check_gain(name: str, value, size: int, *, positive: bool = False) -> np.nda
     if np.any(arr < 0):
         raise ValueError(f"{name} must be >= 0, got {arr}")
     return arr
+
+
+def check_scalar(name: str, value, *, positive: bool = False) -> float:
+    """A finite float ≥ 0 (or > 0), or a ``ValueError`` that names it."""
+    x = float(value)
+    if not math.isfinite(x) or (x <= 0 if positive else x < 0):
+        raise ValueError(f"{name} must be finite and {'> 0' if positive else '>= 0'}, got {value!r}")
+    return x
 
 
 def check_rotation(name: str, value) -> np.ndarray:
@@ -154,28 +156,85 @@ def check_joint_reference(name: str, robot, q) -> np.ndarray:
     return q
 
 
+def model_sizes(robot) -> "_core.ModelSizes":
+    """The sizes a compiled task binds to."""
+    from osc.model import model_sizes as sizes
+
+    return sizes(robot)
+
+
+class Param:
+    """A parameter the compiled task object holds: read from it, checked and written through to it.
+
+    ``check(task, value)`` returns the value to store (or raises a ``ValueError`` naming the task);
+    without a check the parameter is read-only. A write takes effect at the next tick.
+    """
+
+    def __init__(self, doc: str = "", check=None, attr: str | None = None) -> None:
+        self.__doc__ = doc
+        self.check = check
+        self.attr = attr
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.name = name
+        if self.attr is None:
+            self.attr = name
+
+    def __get__(self, obj, objtype=None):
+        return self if obj is None else getattr(obj._impl, self.attr)
+
+    def __set__(self, obj, value) -> None:
+        if self.check is None:
+            raise AttributeError(f"{obj.name!r}: {self.name} is set at construction only")
+        setattr(obj._impl, self.attr, self.check(obj, value))
+
+
+def nonnegative(label: str):
+    """A :class:`Param` check: a finite float ≥ 0."""
+    return lambda task, value: check_scalar(f"{task.name} {label}", value)
+
+
+def positive(label: str):
+    """A :class:`Param` check: a finite float > 0."""
+    return lambda task, value: check_scalar(f"{task.name} {label}", value, positive=True)
+
+
 class _Rows:
-    """Storage shared by tasks and constraints: the three column blocks of the rows."""
+    """What tasks and constraints share: a name, a size, the row blocks and the compiled object."""
 
+    #: number of rows
     dim: int = 0
-    name: str = ""
-
     #: ``dim × nv`` block on q̈ (or ``None``)
     A_qdd: np.ndarray | None = None
     #: ``dim × na`` block on τ (or ``None``)
     A_tau: np.ndarray | None = None
-    #: ``dim × nλ`` block on λ (or ``None``)
+    #: ``dim × nλ`` block on the whole λ vector (or ``None``)
     A_lam: np.ndarray | None = None
-    #: True if the blocks set in ``bind`` never change (the formulation then precomputes them)
+    #: ``[(contact, B)]`` blocks on one contact's λ each (or ``None``)
+    lam_blocks: list | None = None
+    #: the blocks set in ``bind`` never change (they are read once)
     constant_jacobian: bool = False
-    #: True if ``A_tau`` is the identity and ``A_qdd``, ``A_lam`` are ``None`` (rows on τ alone)
+    #: the rows are τ itself (``A_tau = I``, ``dim = na``, no other block): torque limits
     tau_identity: bool = False
-    #: False for rows that are physics or hardware (torque limits, friction cones): the relaxed
-    #: QP of a failed tick (:mod:`osc.safety`) keeps them hard; hard tasks and joint limits
-    #: may be violated there, at an exact L1 penalty
+    #: False for rows that are physics or hardware (torque limits, friction cones): the relaxed QP
+    #: of a failed tick keeps them hard; hard tasks and joint limits may be violated there, at an
+    #: exact L1 penalty
     relaxable: bool = True
-    #: the controller's compiled stack (:mod:`osc.core`) this item's parameter changes go to, if any
-    _core = None
+    #: the task uses the measured wrench (``rd.wrench``): the controller then needs the F/T reading
+    uses_wrench: bool = False
+    _impl = None
+    _controller = None
+
+    @property
+    def name(self) -> str:
+        """The task's name (unique in a controller; the key of ``StepResult.task_errors``)."""
+        return self._impl.name
+
+    @name.setter
+    def name(self, value: str) -> None:
+        if self._controller is not None and self._controller() is not None:
+            raise AttributeError(f"{self._impl.name!r}: a task's name cannot change once it belongs to a controller")
+        self._impl.name = str(value)
 
     def bind(self, robot: "Robot", dt: float) -> None:
         """Resolve names against ``robot`` and allocate arrays; called once by the controller."""
@@ -185,48 +244,65 @@ class _Rows:
         """Fill the rows for the state held by ``rd`` (one pinocchio pass, shared by every task)."""
         raise NotImplementedError
 
+    def _check_compiled(self) -> None:
+        """Called by the controller: a user's rows need a compute of their own (nothing to check here)."""
+
+    def _owner(self):
+        ref = self._controller
+        return None if ref is None else ref()
+
 
 class Task(_Rows):
     """Rows ``A x ≈ b``: a weighted cost, or an equality constraint when ``hard``.
 
-    Subclasses set ``dim``, fill ``A_*`` and ``b`` in :meth:`compute`, and keep the current
-    task-space error in ``error`` (reference − measured, the task's own units).
+    Subclasses set ``dim``, fill the row blocks and ``b`` in :meth:`compute`, and keep the
+    current task-space error in ``error`` (reference − measured, the task's own units).
     """
 
-    def __init__(self, name: str, weight: float = 1.0, hard: bool = False) -> None:
+    def __init__(self, name: str, weight: float = 1.0, hard: bool = False, *, _impl=None) -> None:
+        if _impl is None:  # a user's task: its rows are its own attributes, copied by the trampoline
+            _impl = _core.PyTask(self, False)
+            self.b: np.ndarray = np.zeros(0)
+            self.error: np.ndarray = np.zeros(0)
+        self._impl = _impl
         self.name = name
         self.weight = weight
-        self.hard = bool(hard)
-        self.b: np.ndarray = np.zeros(0)
-        self.error: np.ndarray = np.zeros(0)
+        self._impl.hard = bool(hard)
 
     @property
     def weight(self) -> float:
         """Cost weight ``w`` of ``w ‖A x − b‖²`` (ignored when ``hard``); finite and > 0."""
-        return self._weight
+        return self._impl.weight
 
     @weight.setter
     def weight(self, value: float) -> None:
         value = float(value)
         if not (math.isfinite(value) and value > 0):
             raise ValueError(f"task {self.name!r}: weight must be finite and > 0, got {value!r}")
-        self._weight = value
-        owner = getattr(self, "_controller", None)
-        ctrl = owner() if owner is not None else None
-        if ctrl is not None:  # both paths of the controller that owns the task
-            ctrl._weight_changed(self)
+        self._impl.weight = value
+
+    @property
+    def hard(self) -> bool:
+        """An equality constraint instead of a cost. Changing it re-layouts the owning controller's QP."""
+        return self._impl.hard
+
+    @hard.setter
+    def hard(self, value: bool) -> None:
+        value = bool(value)
+        if value == self._impl.hard:
+            return
+        self._impl.hard = value
+        ctrl = self._owner()
+        if ctrl is not None:
+            ctrl.rebuild()
 
     def configure(self, mode: str, weight: float | None = None) -> "Task":
-        """PlaCo-style switch: ``configure("hard")`` or ``configure("soft", 10.0)``.
-
-        Changing between hard and soft changes the QP's structure: call it before
-        :class:`~osc.Controller` is built, or call ``controller.rebuild()`` afterwards.
-        """
+        """PlaCo-style switch: ``configure("hard")`` or ``configure("soft", 10.0)``."""
         if mode not in ("hard", "soft"):
             raise ValueError(f"task {self.name!r}: mode must be 'hard' or 'soft', got {mode!r}")
-        self.hard = mode == "hard"
         if weight is not None:
             self.weight = weight
+        self.hard = mode == "hard"
         return self
 
     def __repr__(self) -> str:
@@ -237,10 +313,45 @@ class Task(_Rows):
 class Constraint(_Rows):
     """Rows ``lower ≤ A x ≤ upper`` (always hard)."""
 
-    def __init__(self, name: str) -> None:
+    def __init__(self, name: str, *, _impl=None) -> None:
+        if _impl is None:  # a user's constraint
+            _impl = _core.PyTask(self, True)
+            self.lower: np.ndarray = np.zeros(0)
+            self.upper: np.ndarray = np.zeros(0)
+            self.error = None
+        self._impl = _impl
         self.name = name
-        self.lower: np.ndarray = np.zeros(0)
-        self.upper: np.ndarray = np.zeros(0)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.name!r}, dim={self.dim})"
+
+
+class Compiled:
+    """Mixin of the library's task families: the rows are the compiled object's (read after a tick).
+
+    ``A_qdd``, ``A_tau``, ``A_lam``, ``b``, ``lower``, ``upper``, ``error`` are copies of the rows of
+    the last tick (or of the last :meth:`compute`).
+    """
+
+    dim = property(lambda self: self._impl.dim, doc="number of rows")
+    A_qdd = property(lambda self: self._impl.A, doc="rows on q̈ (dim × nv) at the last tick, or None")
+    A_tau = property(lambda self: self._impl.A_tau, doc="rows on τ (dim × na), or None")
+    A_lam = property(lambda self: self._impl.A_lam, doc="rows on the whole λ (dim × nλ), or None")
+    lam_blocks = property(lambda self: self._impl.lam_blocks, doc="[(compiled contact, B)] rows on contacts' λ")
+    b = property(lambda self: self._impl.b, doc="right-hand side of the rows at the last tick")
+    lower = property(lambda self: self._impl.lower, doc="lower bounds at the last tick")
+    upper = property(lambda self: self._impl.upper, doc="upper bounds at the last tick")
+    error = property(lambda self: self._impl.error, doc="reference − measured at the last tick")
+
+    def compute(self, rd) -> None:
+        """The rows at the state of ``rd`` (the compiled core computes them; the controller calls it
+        itself every tick, this is for inspection)."""
+        self._impl.update(rd)
+
+    def _check_compiled(self) -> None:
+        if type(self).compute is not Compiled.compute:
+            raise TypeError(f"{type(self).__name__} {self.name!r} overrides compute(): the rows of a library task "
+                            f"are computed by the compiled core; derive from tasks.Task to write your own rows")
+
+    def _bind_sizes(self, robot) -> None:
+        self._impl.bind(model_sizes(robot))

@@ -7,21 +7,24 @@ the task asks::
 
 (``error = c_r − c`` [m]). ``axes`` keeps a subset of the world axes (``"xy"`` for a
 horizontal CoM task, leaving the height to a posture). The Jacobian and the drift come from
-the tick's one pinocchio pass (:class:`osc.robot_data.RobotData`).
+the tick's one pinocchio pass; the rows are computed by the compiled core
+(``src/qposc_core/tasks/com.cpp``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .base import Task, check_gain, check_vector
+from osc import _core
+
+from .base import Compiled, Task, check_gain, check_vector
 
 __all__ = ["CoMTask"]
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 
 
-class CoMTask(Task):
+class CoMTask(Compiled, Task):
     """Track a centre-of-mass reference ``c_r`` (with ``ċ_r``, ``c̈_r`` feedforward).
 
     Args:
@@ -33,52 +36,43 @@ class CoMTask(Task):
 
     def __init__(self, *, kp=10.0, kd=None, weight: float = 1.0, hard: bool = False, reference=None,
                  axes: str = "xyz", name: str = "com") -> None:
-        super().__init__(name, weight, hard)
         if not axes or any(a not in _AXES for a in axes) or len(set(axes)) != len(axes):
             raise ValueError(f"{name}: axes must be distinct letters of 'xyz', got {axes!r}")
-        self.axes = [_AXES[a] for a in axes]
-        self.dim = len(self.axes)
-        self._all = self.dim == 3
+        super().__init__(name, weight, hard, _impl=_core.CoMTask([_AXES[a] for a in axes]))
+        self.axes = list(self._impl.axes)
         self.set_gains(kp, kd)
         self._ref_in = reference
-        self.error = np.zeros(self.dim)
+        self._has_reference = False
+
+    kp = property(lambda self: self._impl.kp, doc="Stiffness ``K_P`` [1/s²] per kept axis.")
+    kd = property(lambda self: self._impl.kd, doc="Damping ``K_D`` [1/s] per kept axis.")
+    c_ref = property(lambda self: self._impl.c_ref, doc="Reference CoM position [m] (world).")
+    v_ref = property(lambda self: self._impl.v_ref, doc="Reference CoM velocity [m/s].")
+    a_ref = property(lambda self: self._impl.a_ref, doc="Reference CoM acceleration [m/s²].")
 
     def set_gains(self, kp, kd=None) -> None:
-        self.kp = check_gain(f"{self.name} kp", kp, self.dim)
-        self.kd = 2.0 * np.sqrt(self.kp) if kd is None else check_gain(f"{self.name} kd", kd, self.dim)
-        if self._core is not None:
-            self._core.push(self)
+        n = len(self.axes)
+        kp = check_gain(f"{self.name} kp", kp, n)
+        kd = 2.0 * np.sqrt(kp) if kd is None else check_gain(f"{self.name} kd", kd, n)
+        self._impl.kp, self._impl.kd = kp, kd
 
     def bind(self, robot, dt: float) -> None:
         import pinocchio as pin
 
-        self.robot = robot
-        if self._ref_in is None:
-            c0 = pin.centerOfMass(robot.model, robot.model.createData(), robot.q_home)
-            self.set_reference(c0)
-        else:
+        self._bind_sizes(robot)
+        if self._ref_in is not None:
             self.set_reference(self._ref_in)
+            self._ref_in = None
+        elif not self._has_reference:
+            self.set_reference(pin.centerOfMass(robot.model, robot.model.createData(), robot.q_home))
 
     def set_reference(self, c, v=None, a=None) -> None:
         """CoM position [m], velocity [m/s] and acceleration [m/s²] references (world, 3 each)."""
-        core = self._core
-        # compiled stack: one call checks the values and updates its copy and this task's
-        if core is not None and core.tick.com_reference(self._core_i, self, c, v, a):
+        impl = self._impl
+        self._has_reference = True
+        if impl.set_reference(c, v, a):  # finite float64 (3,) arrays: one call
             return
-        self.c_ref = check_vector(f"{self.name} reference", c, 3)
-        self.v_ref = np.zeros(3) if v is None else check_vector(f"{self.name} reference velocity", v, 3)
-        self.a_ref = np.zeros(3) if a is None else check_vector(f"{self.name} reference acceleration", a, 3)
-        if self._core is not None:
-            self._core.push(self)
-
-    def compute(self, rd) -> None:
-        e = self.c_ref - rd.com()
-        de = self.v_ref - rd.com_velocity()
-        acc = self.a_ref - rd.com_drift()
-        J = rd.com_jacobian()
-        if not self._all:
-            ax = self.axes
-            e, de, acc, J = e[ax], de[ax], acc[ax], J[ax]
-        self.error = e
-        self.A_qdd = J
-        self.b = acc + self.kp * e + self.kd * de
+        c = check_vector(f"{self.name} reference", c, 3)
+        v = np.zeros(3) if v is None else check_vector(f"{self.name} reference velocity", v, 3)
+        a = np.zeros(3) if a is None else check_vector(f"{self.name} reference acceleration", a, 3)
+        impl.set_reference(c, v, a)

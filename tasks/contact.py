@@ -1,10 +1,10 @@
 """Contacts: the wrench variables λ of the QP, their friction cones and their motion.
 
 Sign convention (the same for every contact): ``λ`` is the wrench the **environment
-applies to the robot**, expressed in **world axes** at the contact frame's **origin**
-(``[force; torque about the origin]``), so the dynamics read
+applies to the robot**, expressed in **world axes** at the contact point
+(``[force; torque about the point]``), so the dynamics read
 
-    M q̈ + h = Sᵀ τ + Σ J_cᵀ λ_c ,    J_c = LOCAL_WORLD_ALIGNED frame Jacobian (3 or 6 rows).
+    M q̈ + h = Sᵀ τ + Σ J_cᵀ λ_c ,    J_c = LOCAL_WORLD_ALIGNED Jacobian of the contact point.
 
 The force the robot applies to the environment is ``−λ``. With ``n`` the surface's outward
 normal (pointing from the surface towards the robot), the normal force the robot pushes
@@ -16,43 +16,38 @@ rectangular sole) carry:
 * a linearised friction pyramid ``|d_k · λ_t| ≤ μ cos(π/m) f_n`` over ``m`` facet directions
   ``d_k`` of the tangent plane (an inner approximation of the cone);
 * unilateral normal bounds ``f_min ≤ f_n ≤ f_max``;
-* for a surface, centre-of-pressure bounds ``|τ_x| ≤ l_y f_n``, ``|τ_y| ≤ l_x f_n`` (sole axes);
+* for a surface, centre-of-pressure bounds ``|τ·y_s| ≤ l_x f_n``, ``|τ·x_s| ≤ l_y f_n`` (sole axes);
 * optionally a rigid-contact acceleration constraint
-  ``J_c q̈ + J̇_c v = −K_P e − K_D J_c v`` (stabilisation towards the placement at activation);
+  ``J_c q̈ + J̇_c v = K_P e − K_D J_c v`` (stabilisation towards the placement at activation);
 * switching on/off with a linear ramp of the normal-force bound over ``transition`` seconds,
   from the force of the last tick down to zero (or from zero up), so the force has no jump.
 
 A contact can instead be *pinned*: its λ is set every tick by the task that owns it
-(force and impedance tasks), without cone rows.
+(force and impedance tasks), without cone rows. The rows are computed by the compiled core
+(``src/qposc_core/contact.cpp``); the objects here hold no state of their own.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pinocchio as pin
 
-from .base import Constraint, Task, check_gain, check_vector
+from osc import _core
+
+from .base import Compiled, Constraint, Task, check_gain, check_scalar, check_vector
 
 __all__ = ["Contact", "PointContact", "SurfaceContact", "friction_pyramid", "tangent_basis"]
 
 
-def tangent_basis(normal: np.ndarray) -> np.ndarray:
+def tangent_basis(normal) -> np.ndarray:
     """3 × 3 rotation whose columns are ``(t1, t2, n)`` for a unit normal ``n``."""
     n = np.asarray(normal, dtype=float)
-    norm = np.linalg.norm(n)
-    if not (np.isfinite(norm) and norm > 1e-12):
+    if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) <= 1e-12:
         raise ValueError(f"contact normal must be a non-zero finite 3-vector, got {normal!r}")
-    n = n / norm
-    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    t1 = np.cross(helper, n)
-    t1 /= np.linalg.norm(t1)
-    t2 = np.cross(n, t1)
-    return np.column_stack([t1, t2, n])
+    return _core.tangent_basis(n)
 
 
-def friction_pyramid(normal: np.ndarray, mu: float, facets: int = 4) -> np.ndarray:
+def friction_pyramid(normal, mu: float, facets: int = 4) -> np.ndarray:
     """Rows ``G`` (facets × 3) with ``G f ≤ 0`` ⇔ ``f`` inside the inner pyramid of the cone.
 
     Facet ``k`` has tangent direction ``d_k = cos θ_k t1 + sin θ_k t2`` (θ_k = 2πk/m) and
@@ -63,52 +58,48 @@ def friction_pyramid(normal: np.ndarray, mu: float, facets: int = 4) -> np.ndarr
         raise ValueError(f"friction coefficient mu must be finite and >= 0, got {mu!r}")
     if int(facets) != facets or facets < 3:
         raise ValueError(f"a friction pyramid needs at least 3 facets, got {facets!r}")
-    R = tangent_basis(normal)
-    t1, t2, n = R[:, 0], R[:, 1], R[:, 2]
-    m = int(facets)
-    mu_in = mu * math.cos(math.pi / m)
-    rows = []
-    for k in range(m):
-        th = 2.0 * math.pi * k / m
-        rows.append(math.cos(th) * t1 + math.sin(th) * t2 - mu_in * n)
-    return np.array(rows)
+    tangent_basis(normal)  # validates the normal
+    return _core.friction_pyramid(np.asarray(normal, dtype=float), float(mu), int(facets))
 
 
 class Contact:
-    """Base class: owns ``dim`` columns of λ (assigned by the formulation as ``lam_slice``)."""
+    """Base class of the contacts: a compiled contact owning ``dim`` columns of λ."""
 
-    dim: int = 3
-    name: str = ""
-    frame: str = ""
-    pinned: bool = False
-    #: the controller's compiled stack (:mod:`osc.core`) the activation ramp is pushed to, if any
-    _core = None
+    _impl = None
+    _controller = None
 
-    def __init__(self, frame: str, name: str | None = None) -> None:
-        self.frame = frame
-        self.name = name or f"{type(self).__name__}:{frame}"
-        self.frame_id = -1
-        self.lam_slice = slice(0, 0)
-        self._J_tick = None
-        self._J = None
+    @property
+    def name(self) -> str:
+        return self._impl.name
+
+    @property
+    def dim(self) -> int:
+        """Number of λ components: 3 (point) or 6 (sole)."""
+        return self._impl.dim
+
+    @property
+    def frame_id(self) -> int:
+        return self._impl.fid
+
+    @property
+    def lam_slice(self) -> slice:
+        """This contact's columns in ``StepResult.lam`` (set when a controller is built)."""
+        start = self._impl.lam0
+        return slice(start, start + self._impl.dim)
+
+    @property
+    def last_lambda(self) -> np.ndarray:
+        """λ of this contact at the last solved tick (environment on robot, world axes)."""
+        return self._impl.last_lambda
 
     def bind(self, robot, dt: float) -> None:
-        self.frame_id = robot.frame_id(self.frame)
+        self._impl.fid = robot.frame_id(self.frame)
         self.robot = robot
         self.dt = float(dt)
 
     def jacobian(self, rd) -> np.ndarray:
-        """``dim × nv`` Jacobian of the contact point (world axes), read once per tick (the
-        formulation's λ columns and the contact's motion rows share it)."""
-        tick = (id(rd), rd._tick)
-        if self._J_tick != tick:
-            self._J = self._point_jacobian(rd.frame_jacobian(self.frame_id))
-            self._J_tick = tick
-        return self._J
-
-    def _point_jacobian(self, J6: np.ndarray) -> np.ndarray:
-        """The contact's rows of the frame Jacobian ``J6`` (6 × nv, frame origin)."""
-        return J6[:3] if self.dim == 3 else J6
+        """``dim × nv`` Jacobian of the contact point (world axes) at the state of ``rd``."""
+        return self._impl.jacobian(rd)
 
     # rows this contact adds to the stack (constraint on λ, optional motion task)
     def items(self) -> list:
@@ -118,83 +109,44 @@ class Contact:
         return f"{type(self).__name__}({self.name!r}, frame={self.frame!r}, dim={self.dim})"
 
 
-class _ContactRows(Constraint):
+class _ContactRows(Compiled, Constraint):
     """Friction pyramid, normal bounds (and CoP bounds) of one contact, on its λ block."""
 
-    relaxable = False  # physics: a contact never pulls, not even in the relaxed QP
-
     def __init__(self, contact: "PointContact") -> None:
-        super().__init__(f"{contact.name}:cone")
+        super().__init__(f"{contact.name}:cone", _impl=_core.ContactCone(contact._impl))
         self.contact = contact
 
     def bind(self, robot, dt: float) -> None:
-        c = self.contact
-        G = c.cone_rows()
-        self.dim = G.shape[0]
-        self.lam_blocks = [(c, G)]
-        self.constant_jacobian = True
-        self.lower = np.full(self.dim, -np.inf)
-        self.upper = np.zeros(self.dim)
-        self._normal_row = c.normal_row_index
-
-    def compute(self, rd) -> None:
-        c = self.contact
-        alpha = c.activation(rd.t)
-        lo, hi = self.lower, self.upper
-        i = self._normal_row
-        # −f_n ≤ −f_min·α  and  f_n ≤ α f_ramp  (rows i, i+1); f_ramp = f_max once fully active
-        lo[i] = -np.inf
-        hi[i] = -c.f_min * alpha
-        hi[i + 1] = (c.f_max if alpha >= 1.0 else c.ramp_force) * alpha
+        self._bind_sizes(robot)
 
 
-class _ContactMotion(Task):
-    """Rigid-contact acceleration constraint ``J q̈ + J̇ v = −K_P e − K_D J v`` (hard)."""
+class _ContactMotion(Compiled, Task):
+    """Rigid-contact acceleration constraint ``J q̈ + J̇ v = K_P e − K_D J v`` (hard)."""
 
     def __init__(self, contact: "PointContact", kp, kd) -> None:
-        super().__init__(f"{contact.name}:motion", weight=1.0, hard=True)
+        super().__init__(f"{contact.name}:motion", 1.0, True, _impl=_core.ContactMotion(contact._impl))
         self.contact = contact
-        self._kp, self._kd = kp, kd
+        self._gains_in = (kp, kd)
+        check_gain(f"{self.name} kp", kp, 1) if np.ndim(kp) == 0 else None
+
+    kp = property(lambda self: self._impl.kp, doc="Stiffness ``K_P`` [1/s²] per row.")
+    kd = property(lambda self: self._impl.kd, doc="Damping ``K_D`` [1/s] per row.")
+
+    def set_gains(self, kp, kd=None) -> None:
+        n = self.contact.dim
+        kp = check_gain(f"{self.name} kp", kp, n)
+        kd = 2.0 * np.sqrt(kp) if kd is None else check_gain(f"{self.name} kd", kd, n)
+        self._impl.kp, self._impl.kd = kp, kd
 
     def bind(self, robot, dt: float) -> None:
-        c = self.contact
-        self.dim = c.dim
-        self.kp = check_gain(f"{self.name} kp", self._kp, self.dim)
-        self.kd = 2.0 * np.sqrt(self.kp) if self._kd is None else check_gain(f"{self.name} kd", self._kd, self.dim)
-        self.error = np.zeros(self.dim)
-        self._ref: pin.SE3 | None = None
-
-    def compute(self, rd) -> None:
-        c = self.contact
-        fid = c.frame_id
-        oMf = rd.frame_placement(fid)
-        if self._ref is None:
-            self._ref = oMf.copy()  # hold the placement at the first tick the contact is used
-        J = c.jacobian(rd)
-        if self.dim == 3:
-            e = self._ref.translation - oMf.translation
-            if c.radius:  # rolling: only the normal position is held
-                n = c.basis[:, 2]
-                e = (n @ e) * n
-            drift = c.contact_drift(rd)
-        else:
-            drift = rd.frame_drift(fid)
-            e = np.empty(6)
-            np.subtract(self._ref.translation, oMf.translation, out=e[:3])
-            e[3:] = pin.log3(self._ref.rotation @ oMf.rotation.T)
-        self.error = e
-        active = c.motion_active(rd.t)
-        if active:
-            self.A_qdd = J
-            self.b = self.kp * e - self.kd * (J @ rd.v) - drift
-        else:  # released: the rows become 0 = 0 (the QP keeps its size)
-            self.A_qdd = np.zeros_like(J)
-            self.b = np.zeros(self.dim)
+        self._bind_sizes(robot)
+        if self._gains_in is not None:
+            self.set_gains(*self._gains_in)
+            self._gains_in = None
 
     def reset_reference(self) -> None:
-        self._ref = None
-        if self._core is not None:
-            self._core.reset_motion(self.contact)
+        """Hold the placement of the next tick (instead of the one held since activation)."""
+        self.contact._impl.has_ref = False
 
 
 class PointContact(Contact):
@@ -217,68 +169,121 @@ class PointContact(Contact):
             (position feedback along the normal only: rolling legitimately moves the centre).
     """
 
-    dim = 3
+    _dim = 3
 
     def __init__(self, frame: str, normal=(0.0, 0.0, 1.0), *, mu: float = 0.5, facets: int = 4,
                  f_min: float = 0.0, f_max: float = 1000.0, rigid: bool = True, kp: float = 0.0,
                  kd: float | None = None, transition: float = 0.1, active: bool = True,
                  pinned: bool = False, radius: float = 0.0, name: str | None = None) -> None:
-        super().__init__(frame, name)
+        name = name or f"{type(self).__name__}:{frame}"
+        self.frame = frame
         if not (np.isfinite(radius) and radius >= 0):
-            raise ValueError(f"{self.name}: radius must be finite and >= 0 [m], got {radius!r}")
-        self.radius = float(radius)
-        self.pinned = bool(pinned)
-        self.normal = check_vector(f"{self.name} normal", normal, 3)
-        self.basis = tangent_basis(self.normal)
-        friction_pyramid(self.normal, mu, facets)  # validates
-        self.mu, self.facets = float(mu), int(facets)
+            raise ValueError(f"{name}: radius must be finite and >= 0 [m], got {radius!r}")
+        normal = check_vector(f"{name} normal", normal, 3)
+        friction_pyramid(normal, mu, facets)  # validates mu, facets and the normal
         if not (np.isfinite(f_min) and np.isfinite(f_max) and 0 <= f_min <= f_max):
-            raise ValueError(f"{self.name}: need 0 <= f_min <= f_max (finite) [N], got f_min={f_min}, f_max={f_max}")
-        self.f_min, self.f_max = float(f_min), float(f_max)
-        if not (np.isfinite(transition) and transition >= 0):
-            raise ValueError(f"{self.name}: transition must be finite and >= 0 [s], got {transition!r}")
-        self.transition = float(transition)
+            raise ValueError(f"{name}: need 0 <= f_min <= f_max (finite) [N], got f_min={f_min}, f_max={f_max}")
+        c = self._impl = _core.Contact()
+        c.name, c.dim, c.radius, c.pinned = name, self._dim, float(radius), bool(pinned)
+        c.basis = tangent_basis(normal)
+        c.mu, c.facets, c.f_min, c.f_max = float(mu), int(facets), float(f_min), float(f_max)
+        c.last_lambda = np.zeros(self._dim)
+        # activation ramp α(t) = clip(a0 + slope (t − t0), 0, 1) scaling the normal force bound
+        c.t0, c.a0, c.slope, c.ramp_force = 0.0, 1.0 if active else 0.0, 0.0, float(f_max)
+        self.transition = transition
         self.rigid = bool(rigid)
-        self._kp, self._kd = kp, kd
-        # activation ramp: alpha(t) = clip(a0 + slope (t - t0), 0, 1)
-        self._ramp = (0.0, 1.0 if active else 0.0, 0.0)
-        #: normal force the ramp scales: the force at the start of a deactivation, ``f_max`` otherwise
-        self.ramp_force = self.f_max
-        #: λ of this contact at the last solved tick (set by the controller)
-        self.last_lambda = np.zeros(self.dim)
-        n = self.basis[:, 2]
-        #: r [n]× (the rolling offset of a sphere foot's contact point; zero for a plain point)
-        self._rNx = self.radius * np.array([[0.0, -n[2], n[1]], [n[2], 0.0, -n[0]], [-n[1], n[0], 0.0]])
         self._rows = _ContactRows(self)
         self._motion = _ContactMotion(self, kp, kd) if rigid else None
 
-    def _point_jacobian(self, J6: np.ndarray) -> np.ndarray:
-        """For a sphere foot, the velocity Jacobian of its material point at the contact point,
-        ``J_lin + r [n]× J_ang``; otherwise the frame origin's rows."""
-        if self.radius == 0.0:
-            return super()._point_jacobian(J6)
-        return J6[:3] + self._rNx @ J6[3:]
+    # --------------------------------------------------------------- parameters
+    @property
+    def normal(self) -> np.ndarray:
+        """The outward surface normal ``n`` (unit, world)."""
+        return self._impl.basis[:, 2]
+
+    @property
+    def basis(self) -> np.ndarray:
+        """Columns ``(t1, t2, n)``: tangents and normal (for a sole, its axes ``x_s``, ``y_s`` and ``n``)."""
+        return self._impl.basis
+
+    @property
+    def radius(self) -> float:
+        return self._impl.radius
+
+    @property
+    def pinned(self) -> bool:
+        return self._impl.pinned
+
+    @property
+    def facets(self) -> int:
+        return self._impl.facets
+
+    @property
+    def mu(self) -> float:
+        """Friction coefficient (takes effect at the next tick)."""
+        return self._impl.mu
+
+    @mu.setter
+    def mu(self, value: float) -> None:
+        friction_pyramid(self.normal, value, self.facets)  # validates
+        self._impl.mu = float(value)
+
+    @property
+    def f_min(self) -> float:
+        """Lower bound of the normal force [N]."""
+        return self._impl.f_min
+
+    @f_min.setter
+    def f_min(self, value: float) -> None:
+        value = check_scalar(f"{self.name} f_min", value)
+        if value > self._impl.f_max:
+            raise ValueError(f"{self.name}: need f_min <= f_max = {self._impl.f_max}, got f_min={value}")
+        self._impl.f_min = value
+
+    @property
+    def f_max(self) -> float:
+        """Upper bound of the normal force [N]."""
+        return self._impl.f_max
+
+    @f_max.setter
+    def f_max(self, value: float) -> None:
+        value = check_scalar(f"{self.name} f_max", value)
+        if value < self._impl.f_min:
+            raise ValueError(f"{self.name}: need f_max >= f_min = {self._impl.f_min}, got f_max={value}")
+        self._impl.f_max = value
+
+    @property
+    def transition(self) -> float:
+        """Default ramp duration [s] of :meth:`activate` / :meth:`deactivate`."""
+        return self._transition
+
+    @transition.setter
+    def transition(self, value: float) -> None:
+        if not (np.isfinite(value) and value >= 0):
+            raise ValueError(f"{self.name}: transition must be finite and >= 0 [s], got {value!r}")
+        self._transition = float(value)
+
+    @property
+    def ramp_force(self) -> float:
+        """The normal force the ramp scales: the force at the start of a deactivation, ``f_max`` otherwise."""
+        return self._impl.ramp_force
 
     def contact_drift(self, rd) -> np.ndarray:
-        """``J̇ v`` of the contact point's rows: the centre's classical acceleration plus
-        ``r n × ω̇`` at ``q̈ = 0`` for a sphere foot."""
-        d6 = rd.frame_drift(self.frame_id)
-        if self.radius == 0.0:
-            return d6[:3]
-        return d6[:3] + self._rNx @ d6[3:]
+        """``J̇ v`` of the contact point's rows: the frame's classical acceleration, plus ``r n × ω̇`` at
+        ``q̈ = 0`` for a sphere foot."""
+        return self._impl.point_drift(rd)
 
     def contact_point(self, rd) -> np.ndarray:
         """World position of the contact point (the frame origin, or ``c − r n``)."""
-        c = rd.frame_placement(self.frame_id).translation
-        return c if self.radius == 0.0 else c - self.radius * self.basis[:, 2]
+        return self._impl.point(rd)
 
     @property
     def normal_row_index(self) -> int:
         return self.facets
 
     def cone_rows(self) -> np.ndarray:
-        n = self.basis[:, 2]
-        return np.vstack([friction_pyramid(n, self.mu, self.facets), -n, n])
+        """``G`` with ``G λ ≤ (0, …, −f_min α, f_max α)``: friction pyramid, normal bounds (and CoP bounds)."""
+        return self._impl.cone_rows()
 
     def items(self) -> list:
         if self.pinned:  # λ is set by the owning task's rows: no cone, no motion constraint
@@ -288,8 +293,7 @@ class PointContact(Contact):
     # --------------------------------------------------------------- switching
     def activation(self, t: float) -> float:
         """Ramp factor α(t) ∈ [0, 1] scaling the admissible normal force."""
-        t0, a0, slope = self._ramp
-        return min(1.0, max(0.0, a0 + slope * (t - t0)))
+        return self._impl.activation(float(t))
 
     def motion_active(self, t: float) -> bool:
         """The rigid motion constraint holds while α > 0 (until the force has ramped to zero)."""
@@ -301,29 +305,19 @@ class PointContact(Contact):
         The bound grows from 0 to ``force`` (default ``f_max``), so the normal force changes by at
         most ``force · Δt / duration`` per tick; once fully active the bound is ``f_max``.
         """
-        T = self.transition if duration is None else float(duration)
-        a = self.activation(t)
-        self.ramp_force = self.f_max if force is None else min(self.f_max, max(0.0, float(force)))
-        if self._motion is not None and a == 0.0:
-            self._motion.reset_reference()
-        self._ramp = (t, a, math.inf if T == 0 else 1.0 / T)
-        if self._core is not None:
-            self._core.push(self)
+        T = self.transition if duration is None else check_scalar(f"{self.name} duration", duration)
+        self._impl.activate(float(t), T, self.f_max if force is None else float(force))
 
     def deactivate(self, t: float, duration: float | None = None) -> None:
         """Ramp the force bound down to zero from time ``t``, starting at the normal force of the
         last solved tick (so the force decreases linearly, no jump); the motion rows are released
         when it reaches zero."""
-        T = self.transition if duration is None else float(duration)
-        a = self.activation(t)
-        self.ramp_force = min(self.f_max, max(self.normal_force(self.last_lambda), 0.0)) / max(a, 1e-12)
-        self._ramp = (t, a, -math.inf if T == 0 else -1.0 / T)
-        if self._core is not None:
-            self._core.push(self)
+        T = self.transition if duration is None else check_scalar(f"{self.name} duration", duration)
+        self._impl.deactivate(float(t), T)
 
     def normal_force(self, lam: np.ndarray) -> float:
         """``f_n = n · λ``: the normal force the robot pushes with [N]."""
-        return float(self.basis[:, 2] @ lam[:3])
+        return float(self.normal @ np.asarray(lam)[:3])
 
 
 class SurfaceContact(PointContact):
@@ -341,7 +335,7 @@ class SurfaceContact(PointContact):
     The friction pyramid acts on the force part.
     """
 
-    dim = 6
+    _dim = 6
 
     def __init__(self, frame: str, half_length: float, half_width: float, normal=(0.0, 0.0, 1.0), *,
                  sole_x=None, **kw) -> None:
@@ -350,10 +344,18 @@ class SurfaceContact(PointContact):
             if not (np.isfinite(val) and val > 0):
                 raise ValueError(f"{self.name}: half_length and half_width must be finite and > 0 [m], "
                                  f"got {label}={val!r}")
-        self.half_length, self.half_width = float(half_length), float(half_width)
+        self._impl.half_length, self._impl.half_width = float(half_length), float(half_width)
         self._sole_x_in = None if sole_x is None else check_vector(f"{self.name} sole_x", sole_x, 3)
         if sole_x is not None:
             self._set_sole_axes(self._sole_x_in)
+
+    @property
+    def half_length(self) -> float:
+        return self._impl.half_length
+
+    @property
+    def half_width(self) -> float:
+        return self._impl.half_width
 
     def bind(self, robot, dt: float) -> None:
         super().bind(robot, dt)
@@ -363,26 +365,11 @@ class SurfaceContact(PointContact):
             self._set_sole_axes(data.oMf[self.frame_id].rotation[:, 0])
 
     def _set_sole_axes(self, x: np.ndarray) -> None:
-        n = self.basis[:, 2]
+        n = self.normal
         x = x - (x @ n) * n
         norm = np.linalg.norm(x)
         if norm < 1e-6:
             raise ValueError(f"{self.name}: the sole x axis is parallel to the contact normal {n}")
         x = x / norm
-        y = np.array([n[1] * x[2] - n[2] * x[1], n[2] * x[0] - n[0] * x[2], n[0] * x[1] - n[1] * x[0]])
-        self.basis = np.column_stack([x, y, n])
+        self._impl.basis = np.column_stack([x, np.cross(n, x), n])
 
-    def cone_rows(self) -> np.ndarray:
-        base = super().cone_rows()  # friction pyramid and normal bounds on the force part
-        xs, ys, n = self.basis[:, 0], self.basis[:, 1], self.basis[:, 2]
-        r = base.shape[0]
-        G = np.zeros((r + 6, 6))
-        G[:r, :3] = base
-        yaw = self.mu * min(self.half_length, self.half_width)
-        # ±τ·y_s ≤ half_length f_n (CoP along x_s); ±τ·x_s ≤ half_width f_n; ±τ·n ≤ yaw f_n
-        for k, (axis, arm) in enumerate(((ys, self.half_length), (xs, self.half_width), (n, yaw))):
-            G[r + 2 * k, 3:] = axis
-            G[r + 2 * k + 1, 3:] = -axis
-            G[r + 2 * k, :3] = -arm * n
-            G[r + 2 * k + 1, :3] = -arm * n
-        return G

@@ -13,7 +13,8 @@ twist and acceleration ``[linear; angular]`` in world axes at the frame origin. 
 exact dynamics and the task satisfied, each row obeys ``ë + K_D ė + K_P e = 0``
 (for the rotation rows, to first order in the error).
 
-:class:`PositionTask` keeps rows 0–2, :class:`OrientationTask` rows 3–5.
+:class:`PositionTask` keeps rows 0–2, :class:`OrientationTask` rows 3–5. The rows are computed
+by the compiled core (``src/qposc_core/tasks/frame.cpp``).
 """
 
 from __future__ import annotations
@@ -21,15 +22,16 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .base import ZERO3, Task, check_gain, check_rotation, check_vector
+from osc import _core
+
+from .base import Compiled, Task, check_gain, check_rotation, check_vector
 
 __all__ = ["FrameTask", "PositionTask", "OrientationTask"]
 
 
-class _FrameMotionTask(Task):
-    _rows: slice = slice(0, 6)
-    #: ``_offset`` lags ``_vel_ref``/``_acc_ref`` (after a compiled-stack fast update, see :meth:`_fresh_offset`)
-    _offset_stale = False
+class _FrameMotionTask(Compiled, Task):
+    #: first row and number of rows of ``[linear; angular]`` this task keeps
+    _rows = (0, 6)
 
     def __init__(
         self,
@@ -41,23 +43,28 @@ class _FrameMotionTask(Task):
         hard: bool = False,
         name: str | None = None,
     ) -> None:
-        super().__init__(name or f"{type(self).__name__}:{frame}", weight, hard)
+        super().__init__(name or f"{type(self).__name__}:{frame}", weight, hard, _impl=_core.FrameTask(*self._rows))
         self.frame = frame
-        self.dim = self._rows.stop - self._rows.start
-        self._p_ref: np.ndarray | None = None
-        self._R_ref = np.eye(3)
-        self._vel_ref = np.zeros(6)
-        self._acc_ref = np.zeros(6)
+        self._has_reference = False
         self.set_gains(kp, kd)
-        self.error = np.zeros(self.dim)
-        self.frame_id = -1
 
     # ------------------------------------------------------------ settings
+    @property
+    def kp(self) -> np.ndarray:
+        """Stiffness ``K_P`` [1/s²] per row."""
+        return self._impl.kp
+
+    @property
+    def kd(self) -> np.ndarray:
+        """Damping ``K_D`` [1/s] per row."""
+        return self._impl.kd
+
     def set_gains(self, kp, kd=None) -> None:
         """``kp`` [1/s²] and ``kd`` [1/s] (scalar or per row); ``kd`` defaults to ``2 √kp``."""
-        self.kp = check_gain(f"{self.name} kp", kp, self.dim)
-        self.kd = 2.0 * np.sqrt(self.kp) if kd is None else check_gain(f"{self.name} kd", kd, self.dim)
-        self._update_offset()
+        n = self._rows[1]
+        kp = check_gain(f"{self.name} kp", kp, n)
+        kd = 2.0 * np.sqrt(kp) if kd is None else check_gain(f"{self.name} kd", kd, n)
+        self._impl.kp, self._impl.kd = kp, kd
 
     def set_reference(self, pose: pin.SE3, velocity=None, acceleration=None) -> None:
         """Reference placement (world), twist and acceleration (6-vectors ``[lin; ang]``, world axes).
@@ -67,133 +74,89 @@ class _FrameMotionTask(Task):
         if not isinstance(pose, pin.SE3):
             raise TypeError(f"{self.name}: pose must be a pinocchio.SE3, got {type(pose).__name__}")
         p = check_vector(f"{self.name} reference position", np.array(pose.translation), 3)
-        self._R_ref = np.ascontiguousarray(check_rotation(f"{self.name} reference rotation", pose.rotation))
-        self._p_ref = p
-        self._vel_ref = np.zeros(6) if velocity is None else check_vector(f"{self.name} velocity", velocity, 6)
-        self._acc_ref = np.zeros(6) if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 6)
-        self._update_offset()
+        R = check_rotation(f"{self.name} reference rotation", pose.rotation)
+        vel = np.zeros(6) if velocity is None else check_vector(f"{self.name} velocity", velocity, 6)
+        acc = np.zeros(6) if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 6)
+        impl = self._impl
+        impl.p_ref, impl.R_ref, impl.v_ref, impl.a_ref = p, R, vel, acc
+        self._has_reference = True
 
     def set_position_reference(self, position, velocity=None, acceleration=None) -> None:
         """Change only the translational part of the reference (keeps the reference rotation).
 
-        The fast path for trajectories: ``position``, ``velocity``, ``acceleration`` are 3-vectors
+        The per-tick path for trajectories: ``position``, ``velocity``, ``acceleration`` are 3-vectors
         [m, m/s, m/s²] in world axes (velocity and acceleration default to zero).
         """
-        if self._p_ref is None:
+        if not self._has_reference:
             raise RuntimeError(f"{self.name}: bind the task to a controller (or set a full reference) first")
-        if self._rows.start >= 3:
+        if self._rows[0] >= 3:
             raise TypeError(f"{self.name}: an orientation task has no position reference")
-        core = self._core
-        # compiled stack: one call checks the values and updates its copy and this task's
-        if core is not None and core.tick.frame_position(self._core_i, self, position, velocity, acceleration):
+        impl = self._impl
+        if impl.set_position_reference(position, velocity, acceleration):  # finite float64 (3,) arrays
             return
         p = check_vector(f"{self.name} position", position, 3)
-        v = ZERO3 if velocity is None else check_vector(f"{self.name} velocity", velocity, 3)
-        a = ZERO3 if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 3)
-        self._p_ref = p
-        self._vel_ref[:3] = v
-        self._acc_ref[:3] = a
-        # the translational rows of the offset a_r + K_D v_r
-        kd = self.kd[:3]
-        off = kd * v
-        off += a
-        self._offset[:3] = off
-        if self._core is not None:
-            self._core.push_frame_position(self)
+        v = np.zeros(3) if velocity is None else check_vector(f"{self.name} velocity", velocity, 3)
+        a = np.zeros(3) if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 3)
+        impl.set_position_reference(p, v, a)
 
     def set_orientation_reference(self, rotation, angular_velocity=None, angular_acceleration=None) -> None:
         """Change only the rotational part of the reference: a 3×3 matrix or a unit
         ``pinocchio.Quaternion`` (world), angular velocity and acceleration 3-vectors (world axes)."""
-        if self._p_ref is None:
+        if not self._has_reference:
             raise RuntimeError(f"{self.name}: bind the task to a controller (or set a full reference) first")
         R = check_rotation(f"{self.name} orientation", rotation)
-        w = ZERO3 if angular_velocity is None else check_vector(f"{self.name} angular velocity", angular_velocity, 3)
-        dw = ZERO3 if angular_acceleration is None else check_vector(f"{self.name} angular acceleration",
-                                                                       angular_acceleration, 3)
-        self._R_ref = np.ascontiguousarray(R)
-        self._vel_ref[3:] = w
-        self._acc_ref[3:] = dw
-        self._update_offset()
-
-    def _update_offset(self) -> None:
-        # b = (a_r + K_D v_r) + K_P e − K_D J v − J̇ v: the bracket changes only with reference/gains
-        if self._acc_ref is not None and hasattr(self, "kd"):
-            self._refresh_offset()
-            if self._core is not None:
-                self._core.push(self)
-
-    def _refresh_offset(self) -> None:
-        rows = self._rows
-        self._offset = self._acc_ref[rows] + self.kd * self._vel_ref[rows]
-        self._offset_stale = False
-
-    def _fresh_offset(self) -> np.ndarray:
-        """``a_r + K_D v_r`` (rows of the task), recomputed if a fast update left it behind."""
-        if self._offset_stale:
-            self._refresh_offset()
-        return self._offset
+        w = np.zeros(3) if angular_velocity is None else check_vector(f"{self.name} angular velocity",
+                                                                      angular_velocity, 3)
+        dw = np.zeros(3) if angular_acceleration is None else check_vector(f"{self.name} angular acceleration",
+                                                                           angular_acceleration, 3)
+        impl = self._impl
+        vel, acc = impl.v_ref, impl.a_ref
+        vel[3:], acc[3:] = w, dw
+        impl.R_ref, impl.v_ref, impl.a_ref = R, vel, acc
 
     @property
     def reference(self) -> pin.SE3 | None:
         """The reference placement (a copy)."""
-        return None if self._p_ref is None else pin.SE3(self._R_ref, self._p_ref)
+        return pin.SE3(self._impl.R_ref, self._impl.p_ref) if self._has_reference else None
+
+    @property
+    def reference_velocity(self) -> np.ndarray:
+        """The reference twist ``[linear; angular]`` (world axes)."""
+        return self._impl.v_ref
+
+    @property
+    def reference_acceleration(self) -> np.ndarray:
+        """The reference acceleration ``[linear; angular]`` (world axes)."""
+        return self._impl.a_ref
 
     # ------------------------------------------------------------ binding
+    @property
+    def frame_id(self) -> int:
+        return self._impl.fid
+
     def bind(self, robot, dt: float) -> None:
-        self.frame_id = robot.frame_id(self.frame)
-        self.nv = robot.nv
-        if self._p_ref is None:
+        self._impl.fid = robot.frame_id(self.frame)
+        self._bind_sizes(robot)
+        if not self._has_reference:
             # default reference: the frame's placement at the robot's home configuration
             data = robot.model.createData()
             pin.framesForwardKinematics(robot.model, data, robot.q_home)
             self.set_reference(data.oMf[self.frame_id])
 
-    # ------------------------------------------------------------ rows
-    def _error(self, oMf: pin.SE3) -> np.ndarray:
-        e = np.empty(6)
-        e[:3] = self._p_ref - oMf.translation
-        e[3:] = pin.log3(self._R_ref @ oMf.rotation.T)
-        return e
-
-    def compute(self, rd) -> None:
-        fid = self.frame_id
-        e = self._error(rd.frame_placement(fid))
-        J = rd.frame_jacobian(fid)
-        drift = rd.frame_drift(fid)
-        if self.dim != 6:
-            J = J[self._rows]
-            drift = drift[self._rows]
-        self.error = e
-        self.A_qdd = J
-        # b = K_P e + (a_r + K_D v_r) − K_D (J v) − J̇ v
-        b = self.kp * e
-        b += self._fresh_offset()
-        b -= drift
-        Jv = J @ rd.v
-        Jv *= self.kd
-        b -= Jv
-        self.b = b
-
 
 class FrameTask(_FrameMotionTask):
     """Full pose of a frame (6 rows: position then orientation, world axes)."""
 
-    _rows = slice(0, 6)
+    _rows = (0, 6)
 
 
 class PositionTask(_FrameMotionTask):
     """Position of a frame origin (3 rows, world axes)."""
 
-    _rows = slice(0, 3)
-
-    def _error(self, oMf: pin.SE3) -> np.ndarray:
-        return self._p_ref - oMf.translation
+    _rows = (0, 3)
 
 
 class OrientationTask(_FrameMotionTask):
     """Orientation of a frame (3 rows: rotation-vector error, world axes)."""
 
-    _rows = slice(3, 6)
-
-    def _error(self, oMf: pin.SE3) -> np.ndarray:
-        return pin.log3(self._R_ref @ oMf.rotation.T)
+    _rows = (3, 3)

@@ -12,24 +12,26 @@ the force the robot applies, which the wrist sensor reports).
 * **with inertia shaping** (``inertia=M_d`` given; needs the wrist F/T sensor): desired
   acceleration ``ẍ* = ẍ_r + M_d⁻¹ (F_ext − K_D ė − K_P e)``, and the measured ``F_ext`` is
   put into the dynamics as a pinned contact wrench (``λ = F_ext``), so inverse dynamics
-  cancels it: this is seed 000's impedance law ``u = B y + C q̇ + G − Jᵀ f_e``.
+  cancels it: the impedance law ``u = B(q) y + C q̇ + G − Jᵀ f_e`` with
+  ``y = J⁻¹ (ẍ* − J̇ q̇)``.
 * **without inertia shaping** (``inertia=None``; no force sensing): ``ẍ* = ẍ_r − Λ⁻¹ (K_D ė +
-  K_P e)`` with ``Λ⁻¹ = D ᵀJ M⁻¹ Jᵀ D``, which gives ``Λ(q) ë + K_D ė + K_P e = F_ext`` with the
+  K_P e)`` with ``Λ⁻¹ = Dᵀ J M⁻¹ Jᵀ D``, which gives ``Λ(q) ë + K_D ė + K_P e = F_ext`` with the
   robot's own task-space inertia ``Λ``.
 
-**Stiffness control** (seed 001: PD + gravity compensation, ``τ = Jᵀ(K_P (x_d − x) − K_v ẋ) + G``)
+**Stiffness control** (PD plus gravity compensation, ``τ = Jᵀ(K_P (x_d − x) − K_v ẋ) + G``)
 is an impedance without force sensing: :class:`StiffnessTask` is ``ImpedanceTask`` with
-``inertia=None``. For the seed's 1-DOF and Cartesian robots it is exactly the seed's law
-(``J`` constant, no Coriolis terms); its static equilibrium against an environment of
-stiffness ``k_e`` is ``x̄ = (k_p x_d + k_e x_e)/(k_p + k_e)``, ``f̄ = k_p k_e (x_d − x_e)/(k_p + k_e)``.
+``inertia=None``. For a 1-DoF and a Cartesian robot it is exactly that law (``J`` constant, no
+Coriolis terms); its static equilibrium against an environment of stiffness ``k_e`` is
+``x̄ = (k_p x_d + k_e x_e)/(k_p + k_e)``, ``f̄ = k_p k_e (x_d − x_e)/(k_p + k_e)``.
 
-Damping: ``damping`` [N·s/m] per axis, or ``damping_ratio`` ζ: with inertia shaping
-``K_D = 2ζ √(K_P M_d)`` per axis; without, ``K_D = ζ (Λ^{½} K_P^{½} + K_P^{½} Λ^{½})``
+Damping: ``damping`` [N·s/m] per axis, or ``damping_ratio`` ζ (``damping=None``): with inertia
+shaping ``K_D = 2ζ √(K_P M_d)`` per axis; without, ``K_D = ζ (Λ^{½} K_P^{½} + K_P^{½} Λ^{½})``,
 recomputed every tick (exactly ζ on every mode when ``K_P`` is isotropic).
 
-Joint space (:class:`JointImpedanceTask`, seed 002): ``τ = M q̈_r + K_D (q̇_r − q̇) + K_P (q_r −
-q) + C q̇ + g`` written as the rows ``M q̈ = M q̈_r + K_D ė + K_P e`` (``e = q_r − q``), giving
+Joint space (:class:`JointImpedanceTask`): ``τ = M q̈_r + K_D (q̇_r − q̇) + K_P (q_r − q) + C q̇ + g``
+written as the rows ``M q̈ = M q̈_r + K_D ė + K_P e`` (``e = q_r − q``), giving
 ``M ë + K_D ė + K_P e = Jᵀ F`` for a force ``F`` the robot applies to the environment.
+The rows are computed by the compiled core (``src/qposc_core/tasks/impedance.cpp``).
 """
 
 from __future__ import annotations
@@ -37,7 +39,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .base import Task, check_gain, check_joint_reference, check_rotation, check_vector
+from osc import _core
+
+from .base import Compiled, Task, check_gain, check_joint_reference, check_rotation, check_vector
 from .contact import PointContact
 
 __all__ = ["ImpedanceTask", "StiffnessTask", "JointImpedanceTask"]
@@ -51,7 +55,7 @@ def _axes_matrix(rotation, axes) -> np.ndarray:
     return R[:, axes].copy()
 
 
-class ImpedanceTask(Task):
+class ImpedanceTask(Compiled, Task):
     """Cartesian impedance of ``frame`` along ``axes`` of a task frame; see the module docstring.
 
     Args:
@@ -66,101 +70,104 @@ class ImpedanceTask(Task):
     def __init__(self, frame: str, stiffness, *, damping=None, damping_ratio: float | None = None,
                  inertia=None, rotation=None, axes=(0, 1, 2), weight: float = 1.0, hard: bool = False,
                  name: str | None = None) -> None:
-        super().__init__(name or f"{type(self).__name__}:{frame}", weight, hard)
-        self.frame = frame
-        self.D = _axes_matrix(rotation, axes)
-        k = self.D.shape[1]
-        self.k = k
-        self.stiffness = check_gain(f"{self.name} stiffness", stiffness, k)
-        self.damping = None if damping is None else check_gain(f"{self.name} damping", damping, k)
-        zeta = 1.0 if damping_ratio is None else float(damping_ratio)
+        name = name or f"{type(self).__name__}:{frame}"
         if damping is not None and damping_ratio is not None:
-            raise ValueError(f"{self.name}: give damping or damping_ratio, not both")
-        if not (np.isfinite(zeta) and zeta >= 0):
-            raise ValueError(f"{self.name}: damping_ratio must be finite and >= 0, got {zeta!r}")
-        self.damping_ratio = zeta
-        self.inertia = None if inertia is None else check_gain(f"{self.name} inertia", inertia, k, positive=True)
-        self.shaping = self.inertia is not None
-        self.uses_wrench = self.shaping
-        self.contacts = [PointContact(frame, pinned=True, rigid=False, name=f"{self.name}:wrench")] if self.shaping else []
-        self.dim = k + (3 if self.shaping else 0)
-        self.error = np.zeros(k)
-        self._x_ref: np.ndarray | None = None
-        self._v_ref = np.zeros(3)
-        self._a_ref = np.zeros(3)
-        if self.shaping and self.damping is None:
-            self.damping = 2.0 * zeta * np.sqrt(self.stiffness * self.inertia)
+            raise ValueError(f"{name}: give damping or damping_ratio, not both")
+        D = _axes_matrix(rotation if rotation is None else check_rotation(f"{name} task frame rotation", rotation),
+                         axes)
+        self.frame = frame
+        shaping = inertia is not None
+        self.contacts = [PointContact(frame, pinned=True, rigid=False, name=f"{name}:wrench")] if shaping else []
+        super().__init__(name, weight, hard,
+                         _impl=_core.ImpedanceTask(D, self.contacts[0]._impl if shaping else None))
+        self.uses_wrench = shaping
+        self.stiffness = stiffness
+        self.damping = damping
+        self.damping_ratio = 1.0 if damping_ratio is None else damping_ratio
+        if shaping:
+            self.inertia = inertia
+        self._has_reference = False
 
+    # ---------------------------------------------------------------- parameters (next tick)
+    D = property(lambda self: self._impl.D, doc="The task axes (3 × k, world).")
+    k = property(lambda self: self._impl.k, doc="Number of axes.")
+    shaping = property(lambda self: self._impl.shaping, doc="Inertia shaping (with the measured wrench).")
+
+    @property
+    def stiffness(self) -> np.ndarray:
+        """``K_P`` [N/m] per axis."""
+        return self._impl.stiffness
+
+    @stiffness.setter
+    def stiffness(self, value) -> None:
+        self._impl.stiffness = check_gain(f"{self.name} stiffness", value, self.k)
+
+    @property
+    def damping(self) -> np.ndarray | None:
+        """``K_D`` [N·s/m] per axis, or ``None``: from ``damping_ratio``."""
+        d = self._impl.damping
+        return d if d.size else None
+
+    @damping.setter
+    def damping(self, value) -> None:
+        self._impl.damping = np.zeros(0) if value is None else check_gain(f"{self.name} damping", value, self.k)
+
+    @property
+    def damping_ratio(self) -> float:
+        """ζ of the damping when ``damping`` is ``None``."""
+        return self._impl.damping_ratio
+
+    @damping_ratio.setter
+    def damping_ratio(self, value: float) -> None:
+        zeta = float(value)
+        if not (np.isfinite(zeta) and zeta >= 0):
+            raise ValueError(f"{self.name}: damping_ratio must be finite and >= 0, got {value!r}")
+        self._impl.damping_ratio = zeta
+
+    @property
+    def inertia(self) -> np.ndarray | None:
+        """``M_d`` [kg] per axis (inertia shaping), or ``None``."""
+        return self._impl.inertia if self.shaping else None
+
+    @inertia.setter
+    def inertia(self, value) -> None:
+        if not self.shaping:
+            raise ValueError(f"{self.name}: built without inertia shaping (inertia=None)")
+        self._impl.inertia = check_gain(f"{self.name} inertia", value, self.k, positive=True)
+
+    # ---------------------------------------------------------------- reference
     def set_reference(self, position, velocity=None, acceleration=None) -> None:
         """Equilibrium ``x_r`` (world, [m]) with optional ``ẋ_r``, ``ẍ_r``."""
-        self._x_ref = check_vector(f"{self.name} position", position, 3)
-        self._v_ref = np.zeros(3) if velocity is None else check_vector(f"{self.name} velocity", velocity, 3)
-        self._a_ref = np.zeros(3) if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 3)
-        if self._core is not None:
-            self._core.push(self)
+        impl = self._impl
+        impl.p_ref = check_vector(f"{self.name} position", position, 3)
+        impl.v_ref = np.zeros(3) if velocity is None else check_vector(f"{self.name} velocity", velocity, 3)
+        impl.a_ref = np.zeros(3) if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 3)
+        self._has_reference = True
 
     @property
     def reference(self) -> np.ndarray | None:
-        return None if self._x_ref is None else self._x_ref.copy()
+        return self._impl.p_ref if self._has_reference else None
+
+    @property
+    def frame_id(self) -> int:
+        return self._impl.fid
 
     def bind(self, robot, dt: float) -> None:
         self.robot = robot
-        self.frame_id = robot.frame_id(self.frame)
-        if self._x_ref is None:
+        self._impl.fid = robot.frame_id(self.frame)
+        self._bind_sizes(robot)
+        if not self._has_reference:
             data = robot.model.createData()
             pin.framesForwardKinematics(robot.model, data, robot.q_home)
-            self._x_ref = data.oMf[self.frame_id].translation.copy()
-        nv = robot.nv
-        self.A_qdd = np.zeros((self.dim, nv))
-        if self.shaping:
-            B = np.zeros((self.dim, 3))
-            B[self.k:, :] = np.eye(3)
-            self.lam_blocks = [(self.contacts[0], B)]
-
-    def compute(self, rd) -> None:
-        fid = self.frame_id
-        D = self.D
-        k = self.k
-        J = rd.frame_jacobian(fid)[:3]
-        JD = D.T @ J
-        x = rd.frame_placement(fid).translation
-        xdot = J @ rd.v
-        e = D.T @ (x - self._x_ref)
-        edot = D.T @ (xdot - self._v_ref)
-        self.error = -e  # reference − measured, like every task
-        a_ref = D.T @ self._a_ref
-        if self.shaping:
-            if rd.wrench is None:
-                raise ValueError(f"{self.name}: inertia shaping needs the measured wrench (pass the F/T sensors to step)")
-            F_ext = -rd.wrench[:3]  # environment on robot
-            a = a_ref + (D.T @ F_ext - self.damping * edot - self.stiffness * e) / self.inertia
-        else:
-            Minv_JT = np.linalg.solve(rd.M, JD.T)
-            Linv = JD @ Minv_JT  # Λ⁻¹ along the axes
-            if self.damping is None:
-                w, V = np.linalg.eigh(Linv)
-                s = np.where(w > 1e-12 * max(w.max(), 1e-300), 1.0 / np.sqrt(np.maximum(w, 1e-300)), 0.0)
-                L_half = (V * s) @ V.T
-                Kp_half = np.sqrt(self.stiffness)
-                KD = self.damping_ratio * (L_half * Kp_half + Kp_half[:, None] * L_half)
-                damp = KD @ edot
-            else:
-                damp = self.damping * edot
-            a = a_ref - Linv @ (damp + self.stiffness * e)
-        drift = D.T @ rd.frame_drift(fid)[:3]
-        self.A_qdd[:k] = JD
-        b = np.empty(self.dim)
-        b[:k] = a - drift
-        if self.shaping:
-            b[k:] = -rd.wrench[:3]
-        self.b = b
+            self.set_reference(data.oMf[self.frame_id].translation.copy())
 
 
 class StiffnessTask(ImpedanceTask):
-    """Stiffness control (seed 001): an :class:`ImpedanceTask` without force sensing.
+    """Stiffness control: an :class:`ImpedanceTask` without force sensing.
 
     ``StiffnessTask(frame, k_p, damping=k_v)`` gives ``τ = Jᵀ(k_p (x_d − x) − k_v ẋ) + G`` on the
-    seed's robots; the equilibrium against a spring environment is the seed's ``x̄``, ``f̄``.
+    1-DoF and Cartesian robots; the equilibrium against a spring environment is
+    ``x̄ = (k_p x_d + k_e x_e)/(k_p + k_e)``.
     """
 
     def __init__(self, frame: str, stiffness, **kw) -> None:
@@ -169,8 +176,8 @@ class StiffnessTask(ImpedanceTask):
         super().__init__(frame, stiffness, **kw)
 
 
-class JointImpedanceTask(Task):
-    """Joint-space impedance with feedforward dynamics (seed 002): ``M ë + K_D ė + K_P e = Jᵀ F``.
+class JointImpedanceTask(Compiled, Task):
+    """Joint-space impedance with feedforward dynamics: ``M ë + K_D ė + K_P e = Jᵀ F``.
 
     ``damping`` defaults to ``2 √K_P`` (critical for unit inertia); give it for the joint
     inertias you have (``2 ζ √(K_P M_ii)``).
@@ -178,9 +185,25 @@ class JointImpedanceTask(Task):
 
     def __init__(self, *, stiffness=50.0, damping=None, weight: float = 1.0, hard: bool = False,
                  reference=None, name: str = "joint_impedance") -> None:
-        super().__init__(name, weight, hard)
-        self._k_in, self._d_in, self._ref_in = stiffness, damping, reference
-        self.dim = 0
+        super().__init__(name, weight, hard, _impl=_core.JointImpedanceTask())
+        self._gains_in, self._ref_in = (stiffness, damping), reference
+        self.robot = None
+
+    stiffness = property(lambda self: self._impl.stiffness, doc="``K_P`` [N·m/rad] per joint.")
+    damping = property(lambda self: self._impl.damping, doc="``K_D`` [N·m·s/rad] per joint.")
+    q_ref = property(lambda self: self._impl.q_ref, doc="Reference joint positions.")
+    v_ref = property(lambda self: self._impl.v_ref, doc="Reference joint velocities.")
+    a_ref = property(lambda self: self._impl.a_ref, doc="Reference joint accelerations.")
+
+    def set_gains(self, stiffness, damping=None) -> None:
+        """``K_P`` and ``K_D`` (scalar or per joint; ``K_D`` defaults to ``2 √K_P``)."""
+        if self.robot is None:
+            self._gains_in = (stiffness, damping)
+            return
+        n = self.robot.nv
+        kp = check_gain(f"{self.name} stiffness", stiffness, n)
+        kd = 2.0 * np.sqrt(kp) if damping is None else check_gain(f"{self.name} damping", damping, n)
+        self._impl.stiffness, self._impl.damping = kp, kd
 
     def bind(self, robot, dt: float) -> None:
         if robot.floating_base:
@@ -188,23 +211,21 @@ class JointImpedanceTask(Task):
                 f"{self.name}: JointImpedanceTask is for fixed-base robots (robot {robot.name!r} has a floating "
                 "base); use PostureTask for the joints and CoM / frame tasks for the base")
         self.robot = robot
-        self.dim = robot.nv
-        self.kp = check_gain(f"{self.name} stiffness", self._k_in, self.dim)
-        self.kd = 2.0 * np.sqrt(self.kp) if self._d_in is None else check_gain(f"{self.name} damping", self._d_in, self.dim)
-        self.q_ref = robot.q_home.copy() if self._ref_in is None else check_joint_reference(f"{self.name} q", robot, self._ref_in)
-        self.v_ref = np.zeros(robot.nv)
-        self.a_ref = np.zeros(robot.nv)
-        self.error = np.zeros(self.dim)
+        self._bind_sizes(robot)
+        if self._gains_in is not None:
+            self.set_gains(*self._gains_in)
+            self._gains_in = None
+        if self._ref_in is not None or not self._impl.q_ref.size:
+            self.set_reference(robot.q_home if self._ref_in is None else self._ref_in)
+            self._ref_in = None
 
     def set_reference(self, q, v=None, a=None) -> None:
-        self.q_ref = check_joint_reference(f"{self.name} q", self.robot, q)
-        self.v_ref = np.zeros(self.dim) if v is None else check_vector(f"{self.name} v", v, self.dim)
-        self.a_ref = np.zeros(self.dim) if a is None else check_vector(f"{self.name} a", a, self.dim)
-        if self._core is not None:
-            self._core.push(self)
-
-    def compute(self, rd) -> None:
-        e = self.q_ref - rd.q
-        self.error = e
-        self.A_qdd = rd.M
-        self.b = rd.M @ self.a_ref + self.kd * (self.v_ref - rd.v) + self.kp * e
+        """Reference joint positions (inside the joint limits), velocities and accelerations."""
+        if self.robot is None:
+            self._ref_in = q
+            return
+        n = self.robot.nv
+        impl = self._impl
+        impl.q_ref = check_joint_reference(f"{self.name} q", self.robot, q)
+        impl.v_ref = np.zeros(n) if v is None else check_vector(f"{self.name} v", v, n)
+        impl.a_ref = np.zeros(n) if a is None else check_vector(f"{self.name} a", a, n)

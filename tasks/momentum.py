@@ -8,48 +8,50 @@ towards a reference (zero by default)::
 
 on the selected components (``"angular"`` by default: the usual "keep the angular momentum
 small" regulariser of balance controllers; ``"linear"``; ``"both"``). ``error = h_r − h_G``
-(N·s, N·m·s).
+(N·s, N·m·s). The rows are computed by the compiled core (``src/qposc_core/tasks/momentum.cpp``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .base import Task, check_gain, check_vector
+from osc import _core
+
+from .base import Compiled, Task, check_gain, check_vector
 
 __all__ = ["MomentumTask"]
 
-_ROWS = {"linear": slice(0, 3), "angular": slice(3, 6), "both": slice(0, 6)}
+_ROWS = {"linear": (0, 3), "angular": (3, 3), "both": (0, 6)}
 
 
-class MomentumTask(Task):
+class MomentumTask(Compiled, Task):
     """Regulate centroidal momentum: ``ḣ = ḣ_r + K_D (h_r − h)`` on ``components``."""
 
     def __init__(self, *, kd=10.0, weight: float = 1e-2, hard: bool = False, components: str = "angular",
                  name: str = "momentum") -> None:
-        super().__init__(name, weight, hard)
         if components not in _ROWS:
             raise ValueError(f"{name}: components must be one of {sorted(_ROWS)}, got {components!r}")
-        self.rows = _ROWS[components]
-        self.dim = self.rows.stop - self.rows.start
-        self.kd = check_gain(f"{name} kd", kd, self.dim)
-        self.h_ref = np.zeros(self.dim)
-        self.dh_ref = np.zeros(self.dim)
-        self.error = np.zeros(self.dim)
+        super().__init__(name, weight, hard, _impl=_core.MomentumTask(*_ROWS[components]))
+        self.components = components
+        self.kd = kd
+
+    @property
+    def kd(self) -> np.ndarray:
+        """Damping ``K_D`` [1/s] per row (takes effect at the next tick)."""
+        return self._impl.kd
+
+    @kd.setter
+    def kd(self, value) -> None:
+        self._impl.kd = check_gain(f"{self.name} kd", value, self._impl.dim)
+
+    h_ref = property(lambda self: self._impl.h_ref, doc="Momentum reference (``dim``).")
+    dh_ref = property(lambda self: self._impl.dh_ref, doc="Momentum rate reference (``dim``).")
 
     def set_reference(self, h, dh=None) -> None:
         """Momentum reference (``dim``) and its rate (default zero)."""
-        self.h_ref = check_vector(f"{self.name} reference", h, self.dim)
-        self.dh_ref = np.zeros(self.dim) if dh is None else check_vector(f"{self.name} reference rate", dh, self.dim)
-        if self._core is not None:
-            self._core.push(self)
+        n = self._impl.dim
+        self._impl.h_ref = check_vector(f"{self.name} reference", h, n)
+        self._impl.dh_ref = np.zeros(n) if dh is None else check_vector(f"{self.name} reference rate", dh, n)
 
     def bind(self, robot, dt: float) -> None:
-        self.robot = robot
-
-    def compute(self, rd) -> None:
-        r = self.rows
-        e = self.h_ref - rd.centroidal_momentum()[r]
-        self.error = e
-        self.A_qdd = rd.centroidal_matrix()[r]
-        self.b = self.dh_ref + self.kd * e - rd.centroidal_drift()[r]
+        self._bind_sizes(robot)

@@ -7,7 +7,7 @@ import osc
 import robots
 import tasks
 from osc._proxsuite import proxsuite
-from osc.active_set_guess import active_set_guess
+from oracles.active_set_guess import active_set_guess
 from osc.solvers import ProxQPSolver
 
 
@@ -138,15 +138,12 @@ def test_guess_settings():
         ProxQPSolver(active_set_guess="yes")
 
 
-@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "python"])
-def test_the_controller_reports_the_guesses(compiled):
+def test_the_controller_reports_the_guesses():
     panda = robots.load("panda")
     contact = tasks.PointContact(panda.tool_frame, normal=(0.0, 0.0, 1.0), mu=0.5, f_max=200.0, rigid=True)
     stack = [contact, tasks.ContactForceTask(contact, reference=np.array([0.0, 0.0, 10.0])),
              tasks.OrientationTask(panda.tool_frame), tasks.PostureTask(), tasks.TorqueLimit()]
-    ctrl = osc.Controller(panda, stack, compiled=compiled)
-    if compiled and not ctrl.compiled:
-        pytest.skip(ctrl.core_status)
+    ctrl = osc.Controller(panda, stack)
     q, v = panda.q_home.copy(), np.zeros(7)
     for k in range(20):
         q[2] = panda.q_home[2] + 0.001 * k
@@ -168,15 +165,13 @@ def test_large_stacks_do_not_use_the_guess():
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_the_compiled_guess_is_the_python_guess(seed):
-    from osc import core
+def test_the_compiled_guess_is_the_numpy_oracle(seed):
+    from osc import _core
 
-    if core._core is None:
-        pytest.skip("osc._core not built")
     rng = np.random.default_rng(100 + seed)
     H, g, A, b, C, l, u = _random_qp(rng)
     _, _, z = _tight(H, g, A, b, C, l, u)
-    cg = core._core.ActiveSetGuess(H.shape[0], A.shape[0], C.shape[0])
+    cg = _core.ActiveSetGuess(H.shape[0], A.shape[0], C.shape[0])
     for z_prev in (np.where(np.abs(z) > 1e-9, z, 0.0), np.zeros_like(z), -z):
         py, cc = active_set_guess(H, g, A, b, C, l, u, z_prev, 1e-7), cg.solve(H, g, A, b, C, l, u, z_prev, 1e-7)
         assert (py is None) == (cc is None)

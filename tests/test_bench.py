@@ -9,7 +9,6 @@ import pytest
 from osc import bench
 from osc.bench_solvers import (
     RecordedQP,
-    RecordingSolver,
     compare_solvers,
     record_qps,
     solve_proxsuite,
@@ -130,28 +129,14 @@ def test_backends_solve_known_qps(qp, x):
         assert xs[0] is not None and np.allclose(xs[0], x, atol=1e-5), s
 
 
-def test_recording_solver_copies():
-    class Inner:
-        name = "inner"
-
-        def reset(self):
-            pass
-
-        def solve(self, H, g, A, b, C, l, u):
-            from osc.solvers import QPSolution
-
-            return QPSolution(np.array([1.0]), True, "ok", 3)
-
-    rec = RecordingSolver(Inner())
-    H = np.eye(1)
-    rec.solve(H, np.zeros(1), np.zeros((0, 1)), np.zeros(0), np.zeros((0, 1)), np.zeros(0), np.zeros(0))
-    H[0, 0] = 5.0
-    assert rec.qps[0].H[0, 0] == 1.0 and rec.qps[0].x[0] == 1.0 and rec.qps[0].iterations == 3
-
-
 def test_solver_comparison_agrees_on_recorded_s2():
     qps, ctrl, _ = record_qps("s2", ticks=15, warmup=5)
     assert len(qps) == 20 and ctrl.qp_size["equalities"] == 3
+    # copies of each tick's QP (not views of the controller's buffers) with the controller's answer
+    assert not np.array_equal(qps[0].g, qps[-1].g)
+    for qp in qps:
+        np.testing.assert_allclose(qp.A @ qp.x, qp.b, atol=1e-6)
+        assert np.all(qp.C @ qp.x <= qp.u + 1e-6) and np.all(qp.C @ qp.x >= qp.l - 1e-6)
     res = compare_solvers("s2", warmup=5, qps=qps, solvers=["quadprog", "daqp", "osqp"], pin_core=False)
     rows = {r["solver"]: r for r in res["rows"]}
     assert "proxsuite dense warm eps=1e-7" in rows and "daqp direct (daqp.solve)" in rows

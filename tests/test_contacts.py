@@ -57,9 +57,7 @@ def _pressing_panda(formulation="reduced"):
     contact = tasks.PointContact("panda_hand_tcp", normal=(0, 0, 1), mu=0.5, f_max=200.0, rigid=True, kp=100.0)
     fref = tasks.ContactForceTask(contact, reference=[0.0, 0.0, 10.0], weight=1.0)
     rot = tasks.OrientationTask("panda_hand_tcp", kp=100.0)
-    # compiled=False: the test reads the motion task's rows, which only the Python path fills
-    ctrl = osc.Controller(panda, [contact, fref, rot, tasks.PostureTask(), tasks.TorqueLimit()], formulation=formulation,
-                          compiled=False)
+    ctrl = osc.Controller(panda, [contact, fref, rot, tasks.PostureTask(), tasks.TorqueLimit()], formulation=formulation)
     return panda, contact, fref, ctrl
 
 
@@ -72,7 +70,7 @@ def test_qp_with_contact_wrench_satisfies_the_dynamics(formulation):
         q = panda.q_home + rng.uniform(-0.1, 0.1, 7)
         v = rng.normal(scale=0.1, size=7)
         tau, res = ctrl.step(q, v)
-        assert res.solved, res.status
+        assert res.solved, res.solver_status
         lam = ctrl.contact_forces(res)[contact.name]
         J = ctrl.rd.frame_jacobian(contact.frame_id)[:3]
         # M q̈ + h = τ + Jᵀ λ, with h including the URDF joint damping

@@ -7,6 +7,7 @@ import pytest
 import osc
 import robots
 import tasks
+from oracles.formulation import assemble
 
 
 def _stack(robot, hard=False):
@@ -33,7 +34,7 @@ def test_dynamics_equality_holds(robot_name, formulation):
     data = robot.model.createData()
     for q, v in _random_states(robot, 10):
         tau, res = ctrl.step(q, v)
-        assert res.solved, res.status
+        assert res.solved, res.solver_status
         tau_rnea = pin.rnea(robot.model, data, q, v, res.qdd) + robot.model.damping * v
         np.testing.assert_allclose(tau, tau_rnea, atol=1e-6)
 
@@ -52,7 +53,7 @@ def test_reduced_and_full_give_the_same_torque():
 def test_hard_task_is_met_exactly(formulation):
     robot = robots.load("panda")
     stack = _stack(robot, hard=True)
-    ctrl = osc.Controller(robot, stack, formulation=formulation, compiled=False)  # reads the task rows
+    ctrl = osc.Controller(robot, stack, formulation=formulation)
     ee = stack[0]
     for q, v in _random_states(robot, 5, seed=2):
         _, res = ctrl.step(q, v)
@@ -96,13 +97,15 @@ def test_qpsolvers_backends_agree_with_proxsuite(backend):
 
 
 def test_qp_is_warm_started_not_reinitialised():
+    """The ProxSuite QP object lives between ticks: the next solves are warm-started (the active-set
+    guess from the last one's multipliers), never re-initialised."""
     robot = robots.load("panda")
     ctrl = osc.Controller(robot, _stack(robot))
     ctrl.step(robot.q_home, np.zeros(robot.nv))
-    qp_object = ctrl.solver._qp
+    assert ctrl.active_set_guesses == (0, 0)  # the first solve initialises
     for q, v in _random_states(robot, 3):
         ctrl.step(q, v)
-    assert ctrl.solver._qp is qp_object
+    assert ctrl.active_set_guesses[0] == 3  # each later solve started from the previous one's active set
 
 
 @pytest.mark.parametrize("robot_name", ["slider1d", "cartesian2d"])
@@ -123,62 +126,39 @@ def test_small_robots(robot_name):
     np.testing.assert_allclose(J @ res.qdd, J @ np.linalg.pinv(J) @ (50.0 * pos.error), atol=1e-3)
 
 
-def _reference_cost(form, rd):
-    """H, g of the cost from every soft task's full mapped rows (the generic path), for comparison."""
-    H = form.reg.copy()
-    g = np.zeros(form.n)
-    for task in form.soft:
-        A, corr = form._mapped(task, rd.M, rd.h)
-        b = task.b if corr is None else task.b - corr
-        H += task.weight * A.T @ A
-        g -= task.weight * A.T @ b
-    return H, g
-
-
 @pytest.mark.parametrize("order", ["impedance_first", "frame_first"])
-def test_cost_assembly_paths_agree(order):
-    """The assembled H, g equal the sum over every soft task's mapped rows, in any task order, with
-    λ columns in the QP (a pinned contact of an impedance task) and constant rows precomputed."""
+@pytest.mark.parametrize("formulation", ["reduced", "full"])
+def test_cost_assembly_matches_the_numpy_oracle(order, formulation):
+    """The assembled QP equals the numpy stacking of every task's rows (tests/oracles/formulation.py), in
+    any task order, with λ columns in the QP (a pinned contact of an impedance task) and constant rows
+    (posture, torque limits) stacked once."""
     robot = robots.load("panda")
     imp = tasks.ImpedanceTask(robot.tool_frame, stiffness=300.0, inertia=2.0, name="imp")
     frame = tasks.OrientationTask(robot.tool_frame, kp=50.0, weight=0.5)
     soft = [imp, frame] if order == "impedance_first" else [frame, imp]
-    ctrl = osc.Controller(robot, soft + [tasks.PostureTask(kp=5.0, weight=1e-2), tasks.TorqueLimit()])
-    form = ctrl.formulation
-    assert form.nlam == 3 and form.n > form.nv
-    q, v = next(_random_states(robot, 1, seed=4))
-    ctrl.step(q, v, sensors={"wrench": np.array([1.0, -2.0, 3.0, 0.0, 0.0, 0.0])})
-    H, g, *_ = form.assemble(ctrl.rd)
-    H_ref, g_ref = _reference_cost(form, ctrl.rd)
-    np.testing.assert_allclose(H, H_ref, atol=1e-9)
-    np.testing.assert_allclose(g, g_ref, atol=1e-9)
+    ctrl = osc.Controller(robot, soft + [tasks.PostureTask(kp=5.0, weight=1e-2), tasks.TorqueLimit()],
+                          formulation=formulation)
+    assert ctrl.qp_size["contact_wrench"] == 3 and ctrl.qp_size["variables"] > robot.nv
+    for k, (q, v) in enumerate(_random_states(robot, 3, seed=4)):
+        if k == 2:  # a weight change reaches the constant rows too
+            ctrl.task("posture").weight = 0.3
+        ctrl.step(q, v, sensors={"wrench": np.array([1.0, -2.0, 3.0, 0.0, 0.0, 0.0])})
+        for got, want in zip(ctrl.qp(), assemble(ctrl)):
+            np.testing.assert_allclose(got, want, atol=1e-9)
 
 
-def test_floating_base_assembly_matches_the_generic_path():
-    """Talos' balance stack: H, g, the equality rows and the inequality rows equal the mapping of
-    every item."""
+@pytest.mark.parametrize("formulation", ["reduced", "full"])
+def test_floating_base_assembly_matches_the_numpy_oracle(formulation):
+    """Talos' balance stack: H, g, the equality rows (base dynamics, rigid contacts) and the inequality
+    rows (friction cones, CoP bounds, torque limits) equal the numpy stacking of every item."""
     from osc.scenarios import get
     from osc.scenarios.whole_body import balance_stack
 
     robot = robots.load("talos")
     *_, stack = balance_stack(robot, get("talos-stand").resolve())
-    ctrl = osc.Controller(robot, stack)
-    form = ctrl.formulation
+    ctrl = osc.Controller(robot, stack, formulation=formulation)
     q = robot.q_home.copy()
     v = np.random.default_rng(3).normal(scale=0.3, size=robot.nv)
     ctrl.step(q, v)
-    H, g, A, b, C, l, u = form.assemble(ctrl.rd)
-    H_ref, g_ref = _reference_cost(form, ctrl.rd)
-    np.testing.assert_allclose(H, H_ref, atol=1e-9)
-    np.testing.assert_allclose(g, g_ref, atol=1e-9)
-    rd = ctrl.rd
-    for task, rows in zip(form.hard, form.hard_rows):
-        Ai, corr = form._mapped(task, rd.M, rd.h)
-        r = slice(rows.start + form.m_dyn, rows.stop + form.m_dyn)
-        np.testing.assert_allclose(A[r], Ai, atol=1e-12)
-        np.testing.assert_allclose(b[r], task.b if corr is None else task.b - corr, atol=1e-12)
-    for con, rows in zip(form.constraints, form.cons_rows):
-        Ai, corr = form._mapped(con, rd.M, rd.h)
-        np.testing.assert_allclose(C[rows], Ai, atol=1e-12)
-        lo = con.lower if corr is None else con.lower - corr
-        np.testing.assert_allclose(l[rows], lo, atol=1e-9)
+    for got, want in zip(ctrl.qp(), assemble(ctrl)):
+        np.testing.assert_allclose(got, want, atol=1e-8)

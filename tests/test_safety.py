@@ -153,7 +153,7 @@ def test_conflicting_hard_tasks_are_relaxed(panda, formulation):
     v = np.full(7, 0.1)
     tau, res = ctrl.step(panda.q_home, v)
     assert not res.solved and res.relaxed and res.fallback.startswith("relaxed: QP not solved")
-    assert "INFEASIBLE" in res.status
+    assert "INFEASIBLE" in res.solver_status
     r1 = ee.A_qdd @ res.qdd - ee.b
     r2 = ee2.A_qdd @ res.qdd - ee2.b
     np.testing.assert_allclose(np.abs(r1) + np.abs(r2), np.abs(ee2.b - ee.b), rtol=1e-4)
@@ -253,13 +253,13 @@ def test_the_penalty_is_exact_on_feasible_problems(panda):
     stack = [tasks.FrameTask("panda_hand_tcp", kp=100.0, hard=True), tasks.PostureTask(), tasks.TorqueLimit(),
              tasks.JointPositionLimit(), tasks.JointVelocityLimit()]
     ctrl = osc.Controller(panda, stack)
-    relax = Relaxation(ctrl.formulation)
+    relax = Relaxation(*ctrl.tick.relaxable_rows())
     rng = np.random.default_rng(3)
     nominal = ProxQPSolver(eps_abs=1e-9)
     for _ in range(5):
         q = np.clip(panda.q_home + rng.uniform(-0.3, 0.3, 7), panda.q_lower + 0.05, panda.q_upper - 0.05)
-        ctrl.rd.update(q, rng.normal(scale=0.3, size=7))
-        qp = ctrl.formulation.assemble(ctrl.rd)
+        ctrl.step(q, rng.normal(scale=0.3, size=7))
+        qp = [np.array(a) for a in ctrl.qp()]  # the QP the tick assembled
         x0 = nominal.solve(*qp).x.copy()
         x1, _, res = relax.solve(*qp, tol=1e-5)
         assert x1 is not None and res <= 1e-5

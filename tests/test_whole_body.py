@@ -90,13 +90,13 @@ def _balance(robot):
 def test_floating_base_dynamics_hold(talos, formulation):
     """The solution satisfies the whole M q̈ + h = Sᵀ τ + J_cᵀ λ, base rows included, and the
     feet do not accelerate (rigid contacts), for both formulations."""
-    ctrl = osc.Controller(talos, _balance(talos), formulation=formulation, compiled=False)  # reads the task rows
+    ctrl = osc.Controller(talos, _balance(talos), formulation=formulation)
     data = talos.model.createData()
     for seed in range(3):
         q, v = _state(talos, seed)
         v *= 0.1
         tau, res = ctrl.step(q, v)
-        assert res.solved, res.status
+        assert res.solved, res.solver_status
         rhs = talos.selection.T @ tau
         for c in ctrl.contacts:
             rhs += c.jacobian(ctrl.rd).T @ res.lam[c.lam_slice]

@@ -1,15 +1,15 @@
-// The pinocchio side of the compiled tick (the only translation unit that includes pinocchio).
-#include "core.hpp"
+// The pinocchio side of the compiled core (the only translation unit that includes pinocchio).
+#include "model.hpp"
 
 #include <pinocchio/algorithm/center-of-mass.hpp>
 #include <pinocchio/algorithm/centroidal.hpp>
 #include <pinocchio/algorithm/compute-all-terms.hpp>
 #include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
-#include <pinocchio/algorithm/rnea.hpp>
-#include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/model.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/spatial.hpp>
 
@@ -25,12 +25,14 @@ struct Kinematics::Impl {
   VectorXd damping;
   bool has_damping = false;
   VectorXd h;
-  Vector3d acom;
+  VectorXd q, v;      // the state of the last pass (for the CoM terms computed on demand)
+  VectorXd zero_nv;   // q̈ = 0 (the lean pass's forward kinematics)
+  bool com_terms = false;
   bool com_drift_done = false;
-  Vector6d hg, dhg;
   bool dhg_done = false;
+  Vector3d acom = Vector3d::Zero();
+  Vector6d hg = Vector6d::Zero(), dhg = Vector6d::Zero();
   pin::Data::Matrix6x J6;
-  VectorXd zero_nv;  // q̈ = 0 (the lean pass's forward kinematics)
 };
 
 static pin::JointModel make_joint(const JointSpec& s) {
@@ -48,8 +50,7 @@ static pin::JointModel make_joint(const JointSpec& s) {
     case RUBY: return pin::JointModelRUBY();
     case RUBZ: return pin::JointModelRUBZ();
   }
-  throw std::invalid_argument("qposc core: unsupported joint type code " + std::to_string(s.type) + " for joint " +
-                              s.name);
+  throw std::invalid_argument("unsupported joint type code " + std::to_string(s.type) + " for joint " + s.name);
 }
 
 Kinematics::Kinematics(const std::vector<JointSpec>& joints, const std::vector<FrameSpec>& frames,
@@ -67,27 +68,34 @@ Kinematics::Kinematics(const std::vector<JointSpec>& joints, const std::vector<F
                                                      static_cast<pin::FrameType>(f.type)),
                                           false);
     if (static_cast<size_t>(id) != i)
-      throw std::invalid_argument("qposc core: frame " + f.name + " got id " + std::to_string(id) + ", expected " +
+      throw std::invalid_argument("frame " + f.name + " got id " + std::to_string(id) + ", expected " +
                                   std::to_string(i) + " (duplicate frame name and type?)");
   }
   if (damping.size() != m.nv || armature.size() != m.nv)
-    throw std::invalid_argument("qposc core: damping and armature need nv entries");
+    throw std::invalid_argument("damping and armature need nv entries");
   m.armature = armature;
   m.gravity.linear(gravity);
-  impl_->damping = damping;
-  impl_->has_damping = damping.cwiseAbs().maxCoeff() > 0.0;
-  impl_->data = pin::Data(m);
-  impl_->zero_nv = VectorXd::Zero(m.nv);  // q̈ = 0 of the lean pass
-  impl_->J6.setZero(6, m.nv);
+  Impl& k = *impl_;
+  k.damping = damping;
+  k.has_damping = damping.size() > 0 && damping.cwiseAbs().maxCoeff() > 0.0;
+  k.data = pin::Data(m);
+  k.zero_nv = VectorXd::Zero(m.nv);
+  k.q = pin::neutral(m);
+  k.v = VectorXd::Zero(m.nv);
+  k.h = VectorXd::Zero(m.nv);
+  k.J6.setZero(6, m.nv);
 }
 
 Kinematics::~Kinematics() = default;
 int Kinematics::nq() const { return impl_->model.nq; }
 int Kinematics::nv() const { return impl_->model.nv; }
 int Kinematics::nframes() const { return static_cast<int>(impl_->model.nframes); }
+const std::string& Kinematics::frame_name(int fid) const { return impl_->model.frames.at(fid).name; }
 
 void Kinematics::compute(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v, bool com_terms) {
   Impl& k = *impl_;
+  k.q = q;
+  k.v = v;
   if (com_terms) {
     pin::computeAllTerms(k.model, k.data, q, v);
     k.hg = k.data.hg.toVector();
@@ -99,7 +107,7 @@ void Kinematics::compute(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<c
     pin::crba(k.model, k.data, q, pin::Convention::WORLD);
     pin::nonLinearEffects(k.model, k.data, q, v);
   }
-  // the other quantities are read from data where the pass left them
+  k.com_terms = com_terms;
   k.data.M.triangularView<Eigen::StrictlyLower>() = k.data.M.transpose();
   k.h = k.data.nle;
   if (k.has_damping) k.h += k.damping.cwiseProduct(v);
@@ -107,16 +115,14 @@ void Kinematics::compute(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<c
   k.dhg_done = false;
 }
 
-const Matrix6Xd& Kinematics::centroidal_matrix() const { return impl_->data.Ag; }
-const Vector6d& Kinematics::centroidal_momentum() const { return impl_->hg; }
-
-const Vector6d& Kinematics::centroidal_drift() {
+void Kinematics::ensure_com_terms() {
   Impl& k = *impl_;
-  if (!k.dhg_done) {  // as RobotData.centroidal_drift: from this tick's zero-q̈ accelerations
-    k.dhg = pin::computeCentroidalMomentumTimeVariation(k.model, k.data).toVector();
-    k.dhg_done = true;
-  }
-  return k.dhg;
+  if (k.com_terms) return;
+  // a lean pass ran and something asks for the CoM: the whole pass at the same state (same M, h, frames)
+  pin::computeAllTerms(k.model, k.data, k.q, k.v);
+  k.data.M.triangularView<Eigen::StrictlyLower>() = k.data.M.transpose();
+  k.hg = k.data.hg.toVector();
+  k.com_terms = true;
 }
 
 const MatrixXd& Kinematics::M() const { return impl_->data.M; }
@@ -129,7 +135,7 @@ void Kinematics::placement(int fid, Matrix3d& R, Vector3d& p) {
 }
 
 void Kinematics::jacobian(int fid, Matrix6Xd& J) {
-  J.setZero();
+  J.setZero(6, impl_->model.nv);
   pin::getFrameJacobian(impl_->model, impl_->data, static_cast<pin::FrameIndex>(fid), pin::LOCAL_WORLD_ALIGNED, J);
 }
 
@@ -139,33 +145,64 @@ Vector6d Kinematics::drift(int fid) {
       .toVector();
 }
 
-const Vector3d& Kinematics::com() const { return impl_->data.com[0]; }
-const Vector3d& Kinematics::com_velocity() const { return impl_->data.vcom[0]; }
-const Matrix3Xd& Kinematics::com_jacobian() const { return impl_->data.Jcom; }
+Vector6d Kinematics::velocity(int fid) {
+  return pin::getFrameVelocity(impl_->model, impl_->data, static_cast<pin::FrameIndex>(fid), pin::LOCAL_WORLD_ALIGNED)
+      .toVector();
+}
 
-Vector3d Kinematics::com_drift() {
+const Vector3d& Kinematics::com() {
+  ensure_com_terms();
+  return impl_->data.com[0];
+}
+const Vector3d& Kinematics::com_velocity() {
+  ensure_com_terms();
+  return impl_->data.vcom[0];
+}
+const Matrix3Xd& Kinematics::com_jacobian() {
+  ensure_com_terms();
+  return impl_->data.Jcom;
+}
+const Vector3d& Kinematics::com_drift() {
+  ensure_com_terms();
   Impl& k = *impl_;
-  if (!k.com_drift_done) {
+  if (!k.com_drift_done) {  // from this pass's zero-q̈ accelerations
     pin::centerOfMass(k.model, k.data, pin::ACCELERATION, false);
     k.acom = k.data.acom[0];
     k.com_drift_done = true;
   }
   return k.acom;
 }
+const Matrix6Xd& Kinematics::centroidal_matrix() {
+  ensure_com_terms();
+  return impl_->data.Ag;
+}
+const Vector6d& Kinematics::centroidal_momentum() {
+  ensure_com_terms();
+  return impl_->hg;
+}
+const Vector6d& Kinematics::centroidal_drift() {
+  ensure_com_terms();
+  Impl& k = *impl_;
+  if (!k.dhg_done) {
+    k.dhg = pin::computeCentroidalMomentumTimeVariation(k.model, k.data).toVector();
+    k.dhg_done = true;
+  }
+  return k.dhg;
+}
 
 Vector3d Kinematics::log3(const Matrix3d& R) { return pin::log3(R); }
 
-Vector6d Kinematics::payload_compensated_wrench(int sensor_fid, int tool_fid, double mass, const Vector3d& com,
-                                                const Matrix3d& inertia, const Vector3d& force,
-                                                const Vector3d& torque, const VectorXd* qdd_est) {
+Vector6d Kinematics::payload_compensated_wrench(int sensor_fid, int tool_fid, const Payload& payload,
+                                                const Vector3d& force, const Vector3d& torque,
+                                                const VectorXd* qdd_est) {
   Impl& k = *impl_;
   const auto sid = static_cast<pin::FrameIndex>(sensor_fid);
   const pin::SE3 oMs = pin::updateFramePlacement(k.model, k.data, sid);
   pin::Force w(force, torque);
-  if (mass > 0.0) {  // w_s = F_sensor − Y (a − a_g) − v ×* (Y v), sensor frame
-    const pin::Inertia Y(mass, com, pin::Symmetric3(inertia));
+  if (payload.mass > 0.0) {  // w_s = F_sensor − Y (a − a_g) − v ×* (Y v), sensor frame
+    const pin::Inertia Y(payload.mass, payload.com, pin::Symmetric3(payload.inertia));
     const pin::Motion vs = pin::getFrameVelocity(k.model, k.data, sid, pin::LOCAL);
-    pin::Motion as = pin::getFrameAcceleration(k.model, k.data, sid, pin::LOCAL);
+    pin::Motion as = pin::getFrameAcceleration(k.model, k.data, sid, pin::LOCAL);  // spatial, at q̈ = 0
     if (qdd_est != nullptr) {
       k.J6.setZero();
       pin::getFrameJacobian(k.model, k.data, sid, pin::LOCAL, k.J6);
@@ -174,6 +211,7 @@ Vector6d Kinematics::payload_compensated_wrench(int sensor_fid, int tool_fid, do
     const pin::Motion ag(Vector3d(oMs.rotation().transpose() * k.model.gravity.linear()), Vector3d::Zero());
     w = w - Y * (as - ag) - vs.cross(Y * vs);
   }
+  // world axes about the tool origin: the frame (I, p_tool) sees oMs as (I, −p) oMs
   const Vector3d p = pin::updateFramePlacement(k.model, k.data, static_cast<pin::FrameIndex>(tool_fid)).translation();
   return pin::SE3(Matrix3d::Identity(), -p).act(oMs.act(w)).toVector();
 }

@@ -1,4 +1,5 @@
-"""Active-set guess for ProxSuite's warm start: the previous tick's active set, solved exactly.
+"""The numpy oracle of the compiled active-set guess (``src/qposc_core/active_set_guess.hpp``): the
+previous tick's active set, solved exactly. Tests only: the library has the compiled one alone.
 
 For the QP of a tick
 
@@ -29,7 +30,7 @@ changed (a contact starts to slide, a torque saturates), or ``W`` is degenerate 
 variables, nearly dependent rows), the guess is dropped and ProxSuite starts from the previous
 solution as it did before: ProxSuite solves every tick either way.
 
-The compiled tick uses the same algorithm (``src/qposc_core/active_set_guess.hpp``).
+``tests/test_active_set_guess.py`` checks the compiled guess against this readable one.
 """
 
 from __future__ import annotations

@@ -1,0 +1,156 @@
+// Contacts (tasks/contact.py): λ columns, friction cone rows, rigid motion rows, activation ramps.
+#include "contact.hpp"
+
+#include "geometry.hpp"
+#include "model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace qposc {
+
+void Task::size_rows(int nv, int error_dim) {
+  A.setZero(dim, nv);
+  b.setZero(dim);
+  error.setZero(error_dim < 0 ? dim : error_dim);
+}
+
+void Contact::update_jacobian(Kinematics& kin) {
+  kin.jacobian(fid, J6);
+  if (dim == 6) {
+    J = J6;
+  } else if (radius == 0.0) {
+    J = J6.topRows<3>();
+  } else {  // sphere foot: the material point at the contact point, J_lin + r [n]× J_ang
+    J = J6.topRows<3>() + rNx() * J6.bottomRows<3>();
+  }
+}
+
+double Contact::activation(double t) const {
+  // NaN from ±inf · 0 (a zero-duration ramp at its start time) gives 0
+  return std::min(1.0, std::max(0.0, a0 + slope * (t - t0)));
+}
+
+Matrix3d Contact::rNx() const { return radius * skew(normal()); }
+
+VectorXd Contact::point_drift(Kinematics& kin) const {
+  const Vector6d d6 = kin.drift(fid);
+  if (dim == 6) return d6;
+  if (radius == 0.0) return d6.head<3>();
+  return d6.head<3>() + rNx() * d6.tail<3>();
+}
+
+Vector3d Contact::point(Kinematics& kin) const {
+  Matrix3d R;
+  Vector3d p;
+  kin.placement(fid, R, p);
+  return p - radius * normal();
+}
+
+MatrixXd Contact::cone_rows() const {
+  const Vector3d n = normal();
+  const MatrixXd pyramid = friction_pyramid(n, mu, facets);
+  const int r = facets + 2;
+  MatrixXd G = MatrixXd::Zero(dim == 6 ? r + 6 : r, dim);
+  G.topLeftCorner(facets, 3) = pyramid;
+  G.block(facets, 0, 1, 3) = -n.transpose();     // −f_n ≤ −f_min α
+  G.block(facets + 1, 0, 1, 3) = n.transpose();  //  f_n ≤ f_max α
+  if (dim == 6) {
+    // ±τ·y_s ≤ half_length f_n (CoP along x_s); ±τ·x_s ≤ half_width f_n; ±τ·n ≤ μ min(l) f_n (yaw)
+    const Vector3d xs = basis.col(0), ys = basis.col(1);
+    const double yaw = mu * std::min(half_length, half_width);
+    const Vector3d axes[3] = {ys, xs, n};
+    const double arms[3] = {half_length, half_width, yaw};
+    for (int k = 0; k < 3; ++k) {
+      G.block(r + 2 * k, 3, 1, 3) = axes[k].transpose();
+      G.block(r + 2 * k + 1, 3, 1, 3) = -axes[k].transpose();
+      G.block(r + 2 * k, 0, 1, 3) = -arms[k] * n.transpose();
+      G.block(r + 2 * k + 1, 0, 1, 3) = -arms[k] * n.transpose();
+    }
+  }
+  return G;
+}
+
+void Contact::activate(double t, double duration, double force) {
+  const double a = activation(t);
+  ramp_force = std::min(f_max, std::max(0.0, force));
+  if (a == 0.0) has_ref = false;  // the motion rows hold the placement at the next first contact
+  t0 = t;
+  a0 = a;
+  slope = duration == 0.0 ? std::numeric_limits<double>::infinity() : 1.0 / duration;
+}
+
+void Contact::deactivate(double t, double duration) {
+  // ramp the bound down from the force of the last solved tick, so the force has no jump
+  const double a = activation(t);
+  ramp_force = std::min(f_max, std::max(normal_force(last_lambda), 0.0)) / std::max(a, 1e-12);
+  t0 = t;
+  a0 = a;
+  slope = duration == 0.0 ? -std::numeric_limits<double>::infinity() : -1.0 / duration;
+}
+
+// ------------------------------------------------------------------------------------------ cone
+ContactCone::ContactCone(std::shared_ptr<Contact> c) : contact(std::move(c)) {
+  name = contact->name + ":cone";
+  relaxable = false;  // physics: a contact never pulls, not even in the relaxed QP
+}
+
+void ContactCone::bind(const ModelSizes&) {
+  const MatrixXd G = contact->cone_rows();
+  dim = static_cast<int>(G.rows());
+  lam = {LambdaBlock{contact, G}};
+  lower.setConstant(dim, -std::numeric_limits<double>::infinity());
+  upper.setZero(dim);
+  error.resize(0);
+}
+
+void ContactCone::update(TickData& d) {
+  const Contact& c = *contact;
+  lam[0].B = c.cone_rows();  // μ may change between ticks
+  const double alpha = c.activation(d.t);
+  const int i = c.normal_row();
+  upper(i) = -c.f_min * alpha;
+  upper(i + 1) = (alpha >= 1.0 ? c.f_max : c.ramp_force) * alpha;
+}
+
+// ------------------------------------------------------------------------------------------ motion
+ContactMotion::ContactMotion(std::shared_ptr<Contact> c) : contact(std::move(c)) {
+  name = contact->name + ":motion";
+  hard = true;
+}
+
+void ContactMotion::bind(const ModelSizes& m) {
+  dim = contact->dim;
+  size_rows(m.nv);
+}
+
+void ContactMotion::update(TickData& d) {
+  Contact& c = *contact;
+  Kinematics& k = *d.kin;
+  Matrix3d R;
+  Vector3d p;
+  k.placement(c.fid, R, p);
+  if (!c.has_ref) {  // hold the placement of the first tick the contact is used
+    c.R_ref = R;
+    c.p_ref = p;
+    c.has_ref = true;
+  }
+  if (dim == 3) {
+    Vector3d e = c.p_ref - p;
+    if (c.radius != 0.0) e = c.normal().dot(e) * c.normal();  // rolling: only the normal position is held
+    error = e;
+  } else {
+    error.head<3>() = c.p_ref - p;
+    error.tail<3>() = Kinematics::log3(c.R_ref * R.transpose());
+  }
+  if (c.activation(d.t) > 0.0) {
+    A = c.J;
+    b = kp.cwiseProduct(error) - kd.cwiseProduct(c.J * d.v) - c.point_drift(k);
+  } else {  // released: the rows become 0 = 0 (the QP keeps its size)
+    A.setZero();
+    b.setZero();
+  }
+}
+
+}  // namespace qposc

@@ -1,0 +1,241 @@
+#include "controller.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+
+namespace qposc {
+
+double steady_seconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+static bool finite(const Eigen::Ref<const VectorXd>& x) { return std::isfinite(x.squaredNorm()); }
+
+static std::string fmt(const char* f, double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, x);
+  return buf;
+}
+
+// as Python prints a float: nan, inf, -inf
+static std::string py_float(double x) {
+  if (std::isnan(x)) return "nan";
+  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+  return fmt("%.17g", x);
+}
+
+// every task sized for the robot and the stack's λ, before the QP's layout is made from the sizes
+static const ModelSizes& bind_tasks(std::vector<std::shared_ptr<Task>>& tasks,
+                                    const std::vector<std::shared_ptr<Contact>>& contacts, ModelSizes& sizes) {
+  sizes.nlam = 0;
+  for (auto& c : contacts) sizes.nlam += c->dim;
+  for (auto& t : tasks) t->bind(sizes);
+  return sizes;
+}
+
+Controller::Controller(std::shared_ptr<Kinematics> kin_, std::shared_ptr<TickData> data_,
+                       std::vector<std::shared_ptr<Task>> tasks_, std::vector<std::shared_ptr<Contact>> contacts_,
+                       const VectorXd& tau_max_, const ControllerConfig& cfg_, const WristSensor* wrist_)
+    : data(std::move(data_)),
+      kin(std::move(kin_)),
+      tasks(std::move(tasks_)),
+      contacts(std::move(contacts_)),
+      form(bind_tasks(tasks, contacts, data->sizes), tasks, contacts, cfg_.reduced, cfg_.regularization),
+      solver(cfg_.solver),
+      cfg(cfg_),
+      tau_max(tau_max_) {
+  const ModelSizes& sizes = data->sizes;
+  if (data->kin != kin.get() || kin->nv() != sizes.nv || kin->nq() != sizes.nq)
+    throw std::invalid_argument("the tick data must belong to the model");
+  if (tau_max.size() != sizes.na) throw std::invalid_argument("tau_max needs one entry per actuated joint");
+  data->dt = cfg.dt;
+  if (wrist_ != nullptr) {
+    has_wrist = true;
+    wrist = *wrist_;
+  }
+  for (auto& t : tasks) {
+    needs_wrench = needs_wrench || (t->needs() & NEEDS_WRENCH);
+    needs_com = needs_com || (t->needs() & NEEDS_COM);
+  }
+  rows_buf_.resize(std::max(form.m_eq, form.m_in));
+  prev_v_.setZero(sizes.nv);
+}
+
+bool Controller::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v, double t,
+                      const SensorReading* sensors, StepOutput& out) {
+  t_start_ = steady_seconds();
+  TickData& d = *data;
+  d.q = q;
+  d.v = v;
+  d.t = t;
+  next_t = t + cfg.dt;
+  ++ticks;
+  kin->compute(q, v, needs_com);
+  // NaN/inf anywhere in q or v reaches h = C(q, v) v + g(q) (IEEE: NaN·0 = NaN): one test of h, and the
+  // entries named only on failure
+  if (!finite(kin->h())) {
+    std::string bad;
+    for (int i = 0; i < q.size(); ++i)
+      if (!std::isfinite(q[i])) bad += (bad.empty() ? "" : ", ") + std::string("q[") + std::to_string(i) + "]=" + py_float(q[i]);
+    for (int i = 0; i < v.size(); ++i)
+      if (!std::isfinite(v[i])) bad += (bad.empty() ? "" : ", ") + std::string("v[") + std::to_string(i) + "]=" + py_float(v[i]);
+    throw std::invalid_argument("state is not finite: " + (bad.empty() ? std::string("h(q, v) is not finite") : bad));
+  }
+  if (sensors != nullptr) read_sensors(*sensors);
+  const double t1 = steady_seconds();
+  out.t_model = t1 - t_start_;
+  out.t_assembly = out.t_solve = 0.0;
+  out.iterations = 0;
+  out.solver_status.clear();
+  const MeasuredWrench& w = d.wrench;
+  if (needs_wrench && w.stale && (!w.valid || w.stale > cfg.stale_ticks)) {
+    // no usable F/T reading: the force tasks cannot be computed on fresh data
+    hold(!w.valid ? "hold: no valid F/T reading yet"
+                  : "hold: F/T reading stale for " + std::to_string(w.stale) + " ticks (wrench_timeout " +
+                        fmt("%g", cfg.wrench_timeout) + " s)",
+         out);
+    out.solver_status = "sensor";
+    return true;
+  }
+  form.update_contacts(*kin);
+  try {
+    for (auto& task : tasks) task->update(d);
+  } catch (const NonFiniteRows& e) {  // a user's task wrote NaN / inf: no QP with it, the safe hold
+    out.t_assembly = steady_seconds() - t1;
+    hold(std::string("hold: ") + e.what(), out);
+    return true;
+  }
+  form.assemble(*kin);
+  const double t2 = steady_seconds();
+  out.t_assembly = t2 - t1;
+  if (cfg.external_solver) {
+    out.status = Status::UNSOLVED;
+    return false;
+  }
+  const bool ok = solver.solve(form.H, form.g, form.A, form.b, form.C, form.l, form.u);
+  out.t_solve = steady_seconds() - t2;
+  out.solver_status = solver.status();
+  out.iterations = solver.iterations();
+  if (!ok) return refuse("QP not solved (status " + solver.status() + ")", out);
+  return accept(solver.x(), out);
+}
+
+bool Controller::refuse(const std::string& reason, StepOutput& out) {
+  out.status = Status::FAILED;
+  out.fallback = reason;
+  out.residual = std::numeric_limits<double>::quiet_NaN();
+  finish(out);
+  return false;
+}
+
+bool Controller::accept(const VectorXd& x, StepOutput& out) {
+  if (x.size() != form.n) throw std::invalid_argument("a solution needs " + std::to_string(form.n) + " entries");
+  if (!finite(x)) return refuse("QP solution is not finite", out);
+  // constraint residual max(‖A x − b‖∞, max(l − C x, C x − u, 0))
+  double r = 0.0;
+  if (form.m_eq) {
+    auto Ax = rows_buf_.head(form.m_eq);
+    Ax.noalias() = form.A * x;
+    r = (Ax - form.b).cwiseAbs().maxCoeff();
+  }
+  if (form.m_in) {
+    auto c = rows_buf_.head(form.m_in);
+    c.noalias() = form.C * x;
+    const double ri = (c - form.u).cwiseMax(form.l - c).maxCoeff();
+    if (!(ri <= r)) r = ri;
+  }
+  out.residual = r;
+  if (!(r <= cfg.residual_tol))
+    return refuse(fmt("constraint residual %.3g", r) + fmt(" > residual_tol %g", cfg.residual_tol), out);
+  out.fallback.clear();
+  out.status = Status::SOLVED;
+  use(x, out);
+  return true;
+}
+
+void Controller::accept_relaxed(const VectorXd& x, double residual, const std::string& fallback, StepOutput& out) {
+  if (x.size() != form.n) throw std::invalid_argument("a solution needs " + std::to_string(form.n) + " entries");
+  out.residual = residual;
+  out.fallback = fallback;
+  out.status = Status::RELAXED;
+  use(x, out);
+}
+
+// τ, q̈, λ of an accepted solution, the clamp, the tasks' errors and the contacts' λ
+void Controller::use(const VectorXd& x, StepOutput& out) {
+  const ModelSizes& s = data->sizes;
+  out.tau.resize(s.na);
+  out.qdd.resize(s.nv);
+  out.lam.resize(form.nlam);
+  form.extract(x, *kin, out.qdd, out.tau, out.lam);
+  if (!finite(out.tau)) {
+    hold("hold: torque is not finite", out);
+    return;
+  }
+  double clip = 0.0;  // clamp to ±τ_max
+  for (int k = 0; k < s.na; ++k) {
+    const double c = std::min(tau_max[k], std::max(-tau_max[k], out.tau[k]));
+    clip = std::max(clip, std::abs(c - out.tau[k]));
+    out.tau[k] = c;
+  }
+  out.clipped = clip > cfg.residual_tol;
+  for (auto& c : contacts) c->last_lambda = out.lam.segment(c->lam0, c->dim);
+  finish(out);
+}
+
+void Controller::hold(const std::string& reason, StepOutput& out) {
+  // τ = clip((h − M K_hold v)_a, −τ_max, τ_max): gravity, Coriolis and damping compensation, joint damping
+  const ModelSizes& s = data->sizes;
+  const VectorXd Kv = cfg.hold_damping * data->v;
+  out.tau = kin->h().tail(s.na);
+  out.tau.noalias() -= kin->M().bottomRows(s.na) * Kv;
+  out.tau = out.tau.cwiseMin(tau_max).cwiseMax(-tau_max);
+  out.qdd.setZero(s.nv);
+  out.lam.setZero(form.nlam);
+  out.status = Status::HOLD;
+  out.fallback = reason;
+  out.clipped = false;
+  out.residual = std::numeric_limits<double>::quiet_NaN();
+  finish(out);
+}
+
+void Controller::finish(StepOutput& out) {
+  out.errors.clear();
+  for (auto& t : tasks)
+    if (!t->is_constraint()) out.errors.push_back(t->error);
+  prev_v_ = data->v;
+  has_prev_v_ = true;
+  out.t_total = steady_seconds() - t_start_;
+}
+
+void Controller::read_sensors(const SensorReading& s) {
+  MeasuredWrench& w = data->wrench;
+  if (s.kind == SensorReading::FT) {
+    if (!has_wrist)
+      throw std::invalid_argument("robot '" + cfg.robot_name + "' has no force/torque sensor (ft_sensor_link)");
+    if (!std::isfinite(s.force.squaredNorm() + s.torque.squaredNorm())) {  // a dropout: keep the last reading
+      ++w.stale;
+      return;
+    }
+    VectorXd qdd_est;
+    if (has_prev_v_) qdd_est = (data->v - prev_v_) / cfg.dt;  // q̈ ≈ (v_k − v_{k−1}) / Δt
+    w.value = kin->payload_compensated_wrench(wrist.sensor_fid, wrist.tool_fid, wrist.payload, s.force, s.torque,
+                                              has_prev_v_ ? &qdd_est : nullptr);
+    w.valid = true;
+    w.stale = 0;
+  } else if (s.kind == SensorReading::WRENCH) {
+    if (finite(s.wrench)) {
+      w.value = s.wrench;
+      w.valid = true;
+      w.stale = 0;
+    } else {
+      ++w.stale;
+    }
+  }
+}
+
+}  // namespace qposc

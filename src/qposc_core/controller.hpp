@@ -1,0 +1,112 @@
+// One control tick of osc.Controller (osc/controller.py is its Python face):
+//
+//  1. the one pinocchio pass (Kinematics::compute), a non-finite state refused;
+//  2. the wrist F/T reading: payload compensation, dropout ride-through, staleness;
+//  3. every task's update (built-in families in C++, a user's Python task through its trampoline);
+//  4. the QP assembly (Formulation) and the ProxSuite solve (ProxQP), or a solution given from outside
+//     (another solver, the relaxed QP of a failed tick: osc/safety.py);
+//  5. the checks — solver success, finite solution, constraint residual ≤ residual_tol — then τ, the
+//     clamp to ±τ_max, each task's error and each contact's λ; or, on a failed check, the tick is left
+//     to the failure policy (relaxed QP, then the safe hold τ = clip(h − M K_hold v)_a).
+#pragma once
+
+#include "formulation.hpp"
+#include "model.hpp"
+#include "solver.hpp"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace qposc {
+
+// the outcome of a tick
+// SOLVED, RELAXED, HOLD: τ is final. FAILED: a check refused the solution (the reason in fallback), the
+// failure policy runs next. UNSOLVED: assembled, the solution comes from another solver (accept()).
+enum class Status { SOLVED = 0, RELAXED = 1, HOLD = 2, FAILED = 3, UNSOLVED = 4 };
+
+struct StepOutput {
+  Status status = Status::FAILED;  // FAILED: the checks refused the solution (reason in fallback)
+  VectorXd tau, qdd, lam;
+  std::vector<VectorXd> errors;  // the error of each task (not constraints), in stack order
+  std::string solver_status;
+  int iterations = 0;
+  std::string fallback;  // empty, or which fallback produced τ and why ("relaxed: …", "hold: …")
+  bool clipped = false;
+  double residual = 0.0;
+  double t_model = 0.0, t_assembly = 0.0, t_solve = 0.0, t_total = 0.0;
+};
+
+// what the sensors gave this tick (the Python layer parses the sensors dict)
+struct SensorReading {
+  enum Kind { NONE = 0, FT = 1, WRENCH = 2 } kind = NONE;
+  Vector3d force = Vector3d::Zero(), torque = Vector3d::Zero();  // FT: raw reading, sensor frame
+  Vector6d wrench = Vector6d::Zero();                            // WRENCH: already compensated
+};
+
+struct WristSensor {
+  int sensor_fid = -1, tool_fid = -1;
+  Payload payload;
+};
+
+struct ControllerConfig {
+  bool reduced = true;
+  double regularization = 1e-9;
+  double residual_tol = 1e-5;
+  double dt = 1e-3;
+  double hold_damping = 20.0;  // [1/s] joint damping of the safe hold
+  double wrench_timeout = 0.1;  // [s] longest F/T dropout ridden through on the last valid reading
+  int stale_ticks = 100;        // wrench_timeout / dt
+  std::string robot_name;
+  bool external_solver = false;  // the QP is solved outside (osc/solvers.py) and handed to accept()
+  SolverSettings solver;
+};
+
+class Controller {
+ public:
+  // data: the tick's inputs the tasks read (shared with the Python RobotData; data->kin is kin)
+  Controller(std::shared_ptr<Kinematics> kin, std::shared_ptr<TickData> data, std::vector<std::shared_ptr<Task>> tasks,
+             std::vector<std::shared_ptr<Contact>> contacts, const VectorXd& tau_max, const ControllerConfig& cfg,
+             const WristSensor* wrist);
+
+  // One tick at (q, v) and controller time t. Fills out and returns true when τ is final; false when the
+  // solution must come from another solver (UNSOLVED) or the failure policy (FAILED): then accept(),
+  // accept_relaxed() or hold().
+  bool step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v, double t,
+            const SensorReading* sensors, StepOutput& out);
+  // check and use a solution x of this tick's QP from another solver; false (out.status FAILED, the
+  // reason in out.fallback) if refused
+  bool accept(const VectorXd& x, StepOutput& out);
+  // use the solution x of the relaxed QP (osc/safety.py checked its kept rows: residual); fallback says why
+  void accept_relaxed(const VectorXd& x, double residual, const std::string& fallback, StepOutput& out);
+  // the safe hold torque for this tick
+  void hold(const std::string& reason, StepOutput& out);
+
+  std::shared_ptr<TickData> data;
+  std::shared_ptr<Kinematics> kin;
+  std::vector<std::shared_ptr<Task>> tasks;
+  std::vector<std::shared_ptr<Contact>> contacts;
+  Formulation form;
+  ProxQP solver;
+  ControllerConfig cfg;
+  VectorXd tau_max;
+  bool has_wrist = false;
+  WristSensor wrist;
+  bool needs_wrench = false, needs_com = false;
+  double next_t = 0.0;
+  int ticks = 0;
+
+ private:
+  void read_sensors(const SensorReading& s);
+  bool refuse(const std::string& reason, StepOutput& out);
+  void use(const VectorXd& x, StepOutput& out);
+  void finish(StepOutput& out);
+  VectorXd prev_v_;
+  bool has_prev_v_ = false;
+  VectorXd rows_buf_;
+  double t_start_ = 0.0;
+};
+
+double steady_seconds();
+
+}  // namespace qposc

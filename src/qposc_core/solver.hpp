@@ -1,0 +1,64 @@
+// ProxSuite's dense QP solver kept alive between ticks (osc/solvers.py ProxQPSolver is its Python face).
+//
+// The first solve (or a change of size) runs init; later ones run update (the Ruiz equilibration of the
+// first init is kept unless update_preconditioner) and solve warm-started from the previous solution,
+// or — for QPs of at most kActiveSetGuessAutoMaxN variables, unless told otherwise — from the exact KKT
+// solution on the previous tick's active set when that is the QP's optimum (active_set_guess.hpp). A
+// failed warm-started solve is retried once cold. solver.cpp is the only translation unit that includes
+// ProxSuite.
+#pragma once
+
+#include "types.hpp"
+
+#include <memory>
+#include <string>
+
+namespace qposc {
+
+struct SolverSettings {
+  double eps_abs = 1e-7;
+  int max_iter = 1000;
+  int max_iter_in = 200;
+  double rho = 1e-8;
+  bool warm_start = true;
+  bool update_preconditioner = false;
+  double eps_infeasible = -1.0;  // < 0: ProxSuite's default
+  int active_set_guess = -1;     // -1: auto (QPs of at most kActiveSetGuessAutoMaxN variables), 0 off, 1 on
+};
+
+// the largest QP (number of variables) that uses the active-set guess by default
+constexpr int kActiveSetGuessAutoMaxN = 20;
+
+class ProxQP {
+ public:
+  explicit ProxQP(const SolverSettings& s = SolverSettings());
+  ~ProxQP();
+  ProxQP(const ProxQP&) = delete;
+  ProxQP& operator=(const ProxQP&) = delete;
+
+  SolverSettings settings;
+  // solve; returns whether ProxSuite reports success (x, y, z, status, iterations describe the answer)
+  bool solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<const VectorXd>& g,
+             const Eigen::Ref<const RowMatrixXd>& A, const Eigen::Ref<const VectorXd>& b,
+             const Eigen::Ref<const RowMatrixXd>& C, const Eigen::Ref<const VectorXd>& l,
+             const Eigen::Ref<const VectorXd>& u);
+  void reset();  // forget the QP object: the next solve initialises
+  bool uses_active_set_guess(int n) const;
+
+  const VectorXd& x() const;
+  const VectorXd& y() const;
+  const VectorXd& z() const;
+  const std::string& status() const { return status_; }
+  int iterations() const { return iterations_; }
+  int cold_retries = 0;  // solves that failed warm-started and were retried from scratch
+  int guess_tries = 0;   // solves warm-started from the active-set guess
+  int guess_hits = 0;    // … that ProxSuite accepted at iteration 0
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  std::string status_;
+  int iterations_ = 0;
+};
+
+}  // namespace qposc

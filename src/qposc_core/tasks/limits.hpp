@@ -1,0 +1,39 @@
+// Joint position, joint velocity and torque limits as inequality rows (tasks/limits.py).
+//
+//  * velocity, horizon T:  (−v_max − v)/T ≤ q̈ ≤ (v_max − v)/T
+//  * position, horizon T:  a constant q̈ held for T must not carry q past its limit,
+//    2 (q_min − q − v T)/T² ≤ q̈ ≤ 2 (q_max − q − v T)/T²
+//  * torque:               −τ_max ≤ τ ≤ τ_max (hardware: kept hard by the relaxed QP)
+#pragma once
+
+#include "../task.hpp"
+
+namespace qposc {
+
+class JointPositionLimit : public Constraint {
+ public:
+  JointPositionLimit() { constant = true; }
+  VectorXd q_min, q_max;  // na
+  double horizon = 0.05;
+  void bind(const ModelSizes& m) override;
+  void update(TickData& d) override;
+};
+
+class JointVelocityLimit : public Constraint {
+ public:
+  JointVelocityLimit() { constant = true; }
+  VectorXd v_max;  // na
+  double horizon = 0.01;
+  void bind(const ModelSizes& m) override;
+  void update(TickData& d) override;
+};
+
+class TorqueLimit : public Constraint {
+ public:
+  TorqueLimit();
+  VectorXd tau_max;  // na
+  void bind(const ModelSizes& m) override;
+  void update(TickData& d) override;
+};
+
+}  // namespace qposc
