@@ -3,13 +3,13 @@
 
     python benchmarks/bench_reach.py [--ticks 2000] [--formulation reduced|full] [--json out.json]
 
-The states come from panda-reach's own MuJoCo closed loop; see osc/bench.py.
+The states come from panda-reach's own MuJoCo closed loop; see osc/bench/tick.py.
 Compare with the peers (../shared/peers/README.md, scenario S1: TSID ~30 µs median).
 """
 import argparse
 import json
 
-from osc.bench import bench_scenario, format_report
+from osc.bench.tick import bench_scenario, format_report
 
 
 def main() -> None:

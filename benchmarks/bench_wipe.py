@@ -8,7 +8,7 @@ Target (issue 3): panda-wipe median ≤ 1.2 × panda-reach median.
 """
 import argparse
 
-from osc.bench import bench_scenario, format_report
+from osc.bench.tick import bench_scenario, format_report
 
 
 def main() -> None:

@@ -4,7 +4,7 @@
 
     python benchmarks/scaling.py [--ticks 1000] [--plot scaling.png] [--json scaling.json]
 
-(the same as ``osc bench --scaling``). See osc/bench_scaling.py.
+(the same as ``osc bench --scaling``). See osc/bench/scaling.py.
 """
 import argparse
 import os
@@ -12,8 +12,8 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from osc.bench import dump_json
-from osc.bench_scaling import format_scaling, plot_scaling, run_scaling
+from osc.bench.tick import dump_json
+from osc.bench.scaling import format_scaling, plot_scaling, run_scaling
 
 
 def main() -> None:

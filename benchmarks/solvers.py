@@ -5,7 +5,7 @@ dense/sparse), agreement with the controller's ProxSuite answer.
 
     python benchmarks/solvers.py [s1 s2 …] [--ticks 500] [--eps 1e-7] [--json out.json]
 
-(the same as ``osc bench NAME --solvers``). See osc/bench_solvers.py.
+(the same as ``osc bench NAME --solvers``). See osc/bench/solvers.py.
 """
 import argparse
 import os
@@ -13,8 +13,8 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from osc.bench import dump_json, pin_one_core
-from osc.bench_solvers import compare_solvers, format_solvers
+from osc.bench.tick import dump_json, pin_one_core
+from osc.bench.solvers import compare_solvers, format_solvers
 
 
 def main() -> None:

@@ -4,7 +4,7 @@ import numpy as np
 import osc
 import robots
 import tasks
-from osc.harness import Simulation, run_closed_loop
+from osc.validation.harness import Simulation, run_closed_loop
 
 panda = robots.load("panda")
 tool = tasks.FrameTask("panda_hand_tcp", kp=100.0, kd=20.0)

@@ -13,8 +13,8 @@ import numpy as np
 import osc
 import robots
 import tasks
-from osc.harness import Simulation, run_closed_loop
-from osc.scenarios.whole_body import resting_start
+from osc.validation.harness import Simulation, run_closed_loop
+from osc.validation.scenarios.whole_body import resting_start
 
 talos = robots.load("talos")
 soles = [tasks.SurfaceContact(f.frame, f.half_length, f.half_width, mu=0.3, f_min=5.0, kp=10.0) for f in talos.feet]
@@ -32,7 +32,7 @@ def sway(t, _ctrl):
     s = min(t, 1.0) ** 2 * (3 - 2 * min(t, 1.0))     # amplitude eased in over 1 s
     y = np.array([0.0, 1.0, 0.0])
     # (the easing's own derivatives are left out of the feedforward during the first second;
-    # osc.scenarios.stand.sway has the exact ones)
+    # osc.validation.scenarios.stand.sway has the exact ones)
     com.set_reference(c0 + A * s * np.sin(w * t) * y, A * s * w * np.cos(w * t) * y,
                       -A * s * w * w * np.sin(w * t) * y)
 

@@ -5,7 +5,7 @@ import pinocchio as pin
 import osc
 import robots
 import tasks
-from osc.harness import Simulation, run_closed_loop
+from osc.validation.harness import Simulation, run_closed_loop
 from robots.ik import solve_posture
 
 panda = robots.load("panda")

@@ -15,7 +15,7 @@ __all__ = ["main"]
 
 
 def _validate(args) -> int:
-    from . import scenarios
+    from .validation import scenarios
 
     if args.list:
         for name in scenarios.names():
@@ -61,13 +61,13 @@ def _validate(args) -> int:
             json.dump(result.as_dict(), f, indent=1, default=float)
         print(f"metrics written to {args.json}")
     if args.plot:
-        from .plots import plot_log
+        from .validation.plots import plot_log
 
         plot_log(result, args.plot)
         print(f"plot written to {args.plot}")
     if args.log:
         result.log.save(args.log)
-        print(f"log written to {args.log} (numpy.load, or osc.harness.Log.load)")
+        print(f"log written to {args.log} (numpy.load, or osc.validation.harness.Log.load)")
     return 0 if result.passed else 1
 
 
@@ -104,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command == "validate":
         return _validate(args)
-    from .bench import run_bench
+    from .bench.tick import run_bench
 
     try:
         return run_bench(args)

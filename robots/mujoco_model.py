@@ -43,7 +43,7 @@ class MujocoRobot:
 
     def read_ft(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         """Raw wrist F/T reading: (force [N], torque [N·m]) the sensor link's parent exerts on the
-        payload beyond it, in the sensor frame. Use :class:`osc.sensing.WrenchEstimator` to get
+        payload beyond it, in the sensor frame. The controller (``sensors={"ft_force": …, "ft_torque": …}``) compensates the payload to get
         the contact wrench."""
         if self.ft_adr is None:
             raise RuntimeError(f"robot {self.robot.name!r} has no force/torque sensor")

@@ -6,8 +6,8 @@ import json
 import numpy as np
 import pytest
 
-from osc import bench
-from osc.bench_solvers import (
+from osc.bench import tick as bench
+from osc.bench.solvers import (
     RecordedQP,
     compare_solvers,
     record_qps,
@@ -151,21 +151,21 @@ def test_solver_comparison_agrees_on_recorded_s2():
     assert rows["proxsuite dense warm eps=1e-7"]["max_abs_diff_vs_proxsuite"] < 1e-5
     assert rows["quadprog"]["max_abs_diff_vs_tight"] < 1e-6
     assert rows["proxsuite sparse warm eps=1e-7"]["max_abs_diff_vs_proxsuite"] < 1e-5
-    from osc.bench_solvers import format_solvers
+    from osc.bench.solvers import format_solvers
 
     assert "quadprog" in format_solvers(res)
 
 
 # ----------------------------------------------------------------------------- scaling / peers
 def test_scaling_plan_is_data_driven(monkeypatch):
-    from osc import bench_scaling
+    from osc.bench import scaling as bench_scaling
 
     assert bench_scaling._scenario_for("talos", ["hold", "s3"]) == "s3"
     assert bench_scaling._scenario_for("g1", ["g1-stand", "hold"]) == "g1-stand"
     assert bench_scaling._scenario_for("go2", ["hold"]) is None
     plan, skipped = bench_scaling.scaling_plan()
     import robots
-    from osc.scenarios import names
+    from osc.validation.scenarios import names
 
     dof = {p["overrides"].get("robot") for p in plan if p["sweep"] == "dof" and p["scenario"] is None}
     assert {"panda", "ur5"} <= dof
@@ -176,7 +176,7 @@ def test_scaling_plan_is_data_driven(monkeypatch):
 
 
 def test_scaling_point_runs():
-    from osc.bench_scaling import format_scaling, run_scaling
+    from osc.bench.scaling import format_scaling, run_scaling
 
     res = run_scaling(ticks=10, warmup=2, pin_core=False,
                       plan=[{"sweep": "contacts", "label": "panda 2 contact(s)", "scenario": None,
@@ -188,7 +188,7 @@ def test_scaling_point_runs():
 
 
 def test_peers_without_environments(tmp_path):
-    from osc.bench_peers import find_peers, format_peers, peer_ratios, run_peers
+    from osc.bench.peers import find_peers, format_peers, peer_ratios, run_peers
 
     found, missing = find_peers(peers_dir=str(tmp_path), work=str(tmp_path))
     assert found == [] and any("setup_envs.sh" in m for m in missing)

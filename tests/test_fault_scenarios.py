@@ -1,8 +1,8 @@
-"""Fault scenarios in MuJoCo (osc/scenarios/faults.py) meet their pass criteria."""
+"""Fault scenarios in MuJoCo (osc/validation/scenarios/faults.py) meet their pass criteria."""
 
 import pytest
 
-from osc import scenarios
+from osc.validation import scenarios
 
 pytestmark = pytest.mark.slow
 

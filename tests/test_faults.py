@@ -1,4 +1,4 @@
-"""Fault injection (osc/faults.py, harness delay, surface removal) does what it says."""
+"""Fault injection (osc/validation/faults.py, harness delay, surface removal) does what it says."""
 
 import numpy as np
 import pinocchio as pin
@@ -7,8 +7,8 @@ import pytest
 import osc
 import robots
 import tasks
-from osc.faults import Push, SensorFaults, with_mass_error
-from osc.harness import Log, Simulation, run_closed_loop
+from osc.validation.faults import Push, SensorFaults, with_mass_error
+from osc.validation.harness import Log, Simulation, run_closed_loop
 
 
 def test_sensor_noise_and_dropout():

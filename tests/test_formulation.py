@@ -151,8 +151,8 @@ def test_cost_assembly_matches_the_numpy_oracle(order, formulation):
 def test_floating_base_assembly_matches_the_numpy_oracle(formulation):
     """Talos' balance stack: H, g, the equality rows (base dynamics, rigid contacts) and the inequality
     rows (friction cones, CoP bounds, torque limits) equal the numpy stacking of every item."""
-    from osc.scenarios import get
-    from osc.scenarios.whole_body import balance_stack
+    from osc.validation.scenarios import get
+    from osc.validation.scenarios.whole_body import balance_stack
 
     robot = robots.load("talos")
     *_, stack = balance_stack(robot, get("talos-stand").resolve())

@@ -6,7 +6,7 @@ import pytest
 import osc
 import robots
 import tasks
-from osc.harness import Simulation, run_closed_loop
+from osc.validation.harness import Simulation, run_closed_loop
 
 
 def test_joint_impedance_static_deflection_matches_stiffness():

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from osc.scenarios import get, names
-from osc.scenarios.peer_scenarios import s2_force_reference, s2_posture_reference
+from osc.validation.scenarios import get, names
+from osc.validation.scenarios.peer_scenarios import s2_force_reference, s2_posture_reference
 
 
 def test_registered_with_peer_definitions():

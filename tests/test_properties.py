@@ -97,8 +97,8 @@ def test_floating_base_torque_never_exceeds_the_limits(name, data):
     """The balance stack on a floating base: τ finite and inside the limits over random joint
     offsets, base velocities, CoM references and gains; when solved (not clipped, not held), τ
     and λ satisfy the whole dynamics, base rows included."""
-    from osc.scenarios import get
-    from osc.scenarios.whole_body import balance_stack
+    from osc.validation.scenarios import get
+    from osc.validation.scenarios.whole_body import balance_stack
 
     robot = _robot(name)
     p = get("talos-stand").resolve()

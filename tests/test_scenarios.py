@@ -2,7 +2,7 @@
 
 import pytest
 
-from osc import scenarios
+from osc.validation import scenarios
 
 pytestmark = pytest.mark.slow
 

@@ -80,7 +80,7 @@ def test_coulomb_friction_model_opposes_sliding_and_keeps_the_contact():
     """The scene's friction: |F_t| = μ N against the sliding direction, steady normal force."""
     import osc
     import tasks
-    from osc.harness import Simulation, run_closed_loop
+    from osc.validation.harness import Simulation, run_closed_loop
 
     r = robots.load("cartesian2d")
     mu = 0.3

@@ -7,8 +7,7 @@ import pytest
 import osc
 import robots
 import tasks
-from osc.harness import Simulation, run_closed_loop
-from osc.sensing import wrench_in_frame
+from osc.validation.harness import Simulation, run_closed_loop
 
 
 def test_payload_of_the_panda_hand():
@@ -53,14 +52,6 @@ def test_estimated_wrench_matches_applied_force(moving):
     err = np.abs(est - expected).max(axis=0)
     assert np.all(err[:3] < (0.15 if moving else 0.01)), err
     assert np.all(err[3:] < (0.02 if moving else 1e-3)), err
-
-
-def test_wrench_in_frame_rotates_force_and_moment():
-    R = pin.exp3(np.array([0.3, -0.2, 0.5]))
-    w = np.arange(6.0)
-    local = wrench_in_frame(w, R)
-    np.testing.assert_allclose(R @ local[:3], w[:3], atol=1e-12)
-    np.testing.assert_allclose(R @ local[3:], w[3:], atol=1e-12)
 
 
 def test_non_finite_reading_keeps_the_last_wrench():

@@ -8,7 +8,7 @@ import pytest
 import osc
 import robots
 import tasks
-from osc import scenarios
+from osc.validation import scenarios
 from osc.robot_data import RobotData
 
 EPS = 1e-6
@@ -80,7 +80,7 @@ def test_momentum_task_rows_are_the_momentum_rate(talos):
 
 def _balance(robot):
     p = scenarios.get("talos-stand").resolve()
-    from osc.scenarios.whole_body import balance_stack
+    from osc.validation.scenarios.whole_body import balance_stack
 
     *_, stack = balance_stack(robot, p)
     return stack

@@ -5,8 +5,8 @@ import itertools
 import numpy as np
 import pytest
 
-from osc import scenarios
-from osc.scenarios.go2_lift_leg import (
+from osc.validation import scenarios
+from osc.validation.scenarios.go2_lift_leg import (
     _edge_distances,
     com_target,
     lift_profile,

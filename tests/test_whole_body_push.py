@@ -4,8 +4,8 @@ the pieces they are computed from (fast)."""
 import numpy as np
 import pytest
 
-from osc import scenarios
-from osc.scenarios.whole_body_push import recover_time
+from osc.validation import scenarios
+from osc.validation.scenarios.whole_body_push import recover_time
 
 
 def _check(result):

@@ -8,7 +8,7 @@ __all__ = ["plot_log"]
 
 
 def plot_log(result, path: str) -> str:
-    """Key signals of a :class:`~osc.scenarios.ScenarioResult`: task errors, torques, forces, times."""
+    """Key signals of a :class:`~osc.validation.scenarios.ScenarioResult`: task errors, torques, forces, times."""
     import matplotlib
 
     matplotlib.use("Agg")

@@ -27,7 +27,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from .scenarios.base import Metric, Param, Scenario, Setup
+from ..validation.scenarios.base import Metric, Param, Scenario, Setup
 
 __all__ = ["GenericStack", "format_scaling", "plot_scaling", "run_scaling", "scaling_plan"]
 
@@ -69,7 +69,7 @@ class GenericStack(Scenario):
         import robots
         import tasks
         from osc.controller import Controller
-        from osc.harness import Simulation
+        from osc.validation.harness import Simulation
 
         robot = robots.load(p["robot"])
         if robot.nv != robot.na:
@@ -129,7 +129,7 @@ def scaling_plan() -> tuple[list[dict], list[str]]:
     """The points to time and the messages for what is skipped (from the registries in force)."""
     import robots
 
-    from .scenarios import names
+    from ..validation.scenarios import names
 
     registered = names()
     plan, skipped = [], []
@@ -166,8 +166,8 @@ def scaling_plan() -> tuple[list[dict], list[str]]:
 
 def run_scaling(ticks: int = 1000, warmup: int = 100, pin_core: bool | int = True, repeat: int = 1,
                 plan: list[dict] | None = None) -> dict:
-    from . import scenarios
-    from .bench import SCHEMA, bench_scenario, machine_info
+    from ..validation import scenarios
+    from .tick import SCHEMA, bench_scenario, machine_info
 
     skipped: list[str] = []
     if plan is None:

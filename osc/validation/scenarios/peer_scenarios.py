@@ -45,7 +45,7 @@ import pinocchio as pin
 import robots
 import tasks
 from osc.controller import Controller
-from osc.harness import Simulation
+from osc.validation.harness import Simulation
 
 from .base import Metric, Param, Scenario, Setup, register, rms
 from .common import reference_hook, tool_recorder

@@ -2,7 +2,7 @@
 
 The Panda's tool (a 1 cm sphere at ``panda_hand_tcp``, pointing down) works on a horizontal
 compliant surface (a table of stiffness ``k_e`` at height ``table_z``), sensing the contact
-through the flange F/T sensor (hand weight and inertia compensated, :mod:`osc.sensing`).
+through the flange F/T sensor (hand weight and inertia compensated by the controller, ``rd.wrench``).
 
 * ``panda-wipe``: :class:`~tasks.HybridTask` — explicit PI force control of 10 N along the
   table normal, position control of a circle on the table, orientation held; Coulomb friction
@@ -27,7 +27,7 @@ import pinocchio as pin
 import robots
 import tasks
 from osc.controller import Controller
-from osc.harness import Simulation
+from osc.validation.harness import Simulation
 from robots.ik import solve_posture
 
 from .base import Metric, Param, Scenario, Setup, register, rms

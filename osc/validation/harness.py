@@ -15,7 +15,7 @@ per-phase times, the fallback level of the tick (0 none, 1 relaxed QP, 2 safe ho
 whether τ was clamped. :class:`Log` saves to a ``.npz`` that ``numpy.load`` reads.
 
 Faults are injected from outside the controller: sensor noise and dropouts through the
-``sensors`` callback (:mod:`osc.faults`), actuation delay with ``delay``, pushes and
+``sensors`` callback (:mod:`osc.validation.faults`), actuation delay with ``delay``, pushes and
 surface removal from the ``hook`` (it may touch ``sim.data`` / ``sim.model``).
 """
 

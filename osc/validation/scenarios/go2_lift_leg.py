@@ -47,7 +47,7 @@ import pinocchio as pin
 import robots
 import tasks
 from osc.controller import Controller
-from osc.harness import Simulation
+from osc.validation.harness import Simulation
 
 from .base import Metric, Param, Scenario, Setup, register
 from .stand import balance_params, floor

@@ -38,7 +38,7 @@ P99_OVER_MEDIAN = 2.0
 
 
 def default_peers_dir() -> str | None:
-    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # the repository
     for cand in (os.environ.get("QPOSC_PEERS_DIR"), os.path.join(here, "..", "shared", "peers"),
                  os.path.join(os.getcwd(), "..", "shared", "peers")):
         if cand and os.path.isfile(os.path.join(cand, "bench_tsid.py")):
@@ -106,8 +106,8 @@ def peer_ratios(ours: dict, peer: dict) -> dict:
 def run_peers(ticks: int = 2000, warmup: int = 100, rounds: int = 1, repeat: int = 1, core: int | None = None,
               peers_dir: str | None = None, work: str | None = None, timeout: float = 900.0,
               log=print) -> dict:
-    from .bench import SCHEMA, bench_scenario, machine_info, pin_one_core
-    from .scenarios import names
+    from .tick import SCHEMA, bench_scenario, machine_info, pin_one_core
+    from ..validation.scenarios import names
 
     pinned = pin_one_core(core)
     registered = names()
@@ -217,7 +217,7 @@ def format_peers(res: dict) -> str:
 def main(argv=None) -> int:
     import argparse
 
-    from .bench import dump_json
+    from .tick import dump_json
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--ticks", type=int, default=2000)

@@ -16,8 +16,8 @@ import pinocchio as pin
 import robots
 import tasks
 from osc.controller import Controller
-from osc.faults import Push
-from osc.harness import Simulation
+from osc.validation.faults import Push
+from osc.validation.harness import Simulation
 
 from .base import Metric, Param, Scenario, Setup, register, rms
 from .stand import balance_params, floor
@@ -91,7 +91,7 @@ def _torque_ratio(log, robot) -> Metric:
 class G1Push(Scenario):
     """``g1-push``: a push of ``force`` [N] for ``push_duration`` [s] on the pelvis from
     ``t_push``: MuJoCo ``xfrc_applied`` at the pelvis COM along ``direction``
-    (:class:`osc.faults.Push`, which adds and removes only its own contribution, so the
+    (:class:`osc.validation.faults.Push`, which adds and removes only its own contribution, so the
     harness's scene friction — which does the same — stays compatible); the controller is not
     told. Forward (``x``, the default) and sideways (``y``) pass; backwards (``-x``: the CoM is
     only 7 cm in front of the heels, the capture point of a 10 N·s push ~8 cm) does not.
@@ -234,7 +234,7 @@ class G1WallPush(Scenario):
     Controller: the balance stack of :mod:`.whole_body` (``g1-stand`` numbers; posture towards
     the start posture) plus a :class:`~tasks.HybridTask` at ``left_hand_contact``: explicit PI
     force control along world +x (into the wall) on the wrench measured by the wrist F/T
-    sensor (``left_wrist_yaw_link``, hand payload compensated, :mod:`osc.sensing`), position
+    sensor (``left_wrist_yaw_link``, hand payload compensated by the controller), position
     control in y and z, the hand orientation held. The force reference is ``f_touch`` until
     ``t_ramp`` (the hand approaches under the task's speed limit and touches), then rises
     smoothly (``σ = 3s² − 2s³``) to ``f_d`` over ``ramp`` seconds.

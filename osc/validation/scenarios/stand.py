@@ -33,7 +33,7 @@ import numpy as np
 
 import robots
 from osc.controller import Controller
-from osc.harness import Simulation
+from osc.validation.harness import Simulation
 
 from .base import Metric, Param, Scenario, Setup, register, rms
 from .common import reference_hook

@@ -22,7 +22,7 @@ import pinocchio as pin
 import robots
 import tasks
 from osc.controller import Controller
-from osc.harness import Simulation
+from osc.validation.harness import Simulation
 from robots.ik import solve_posture
 
 from .base import Metric, Param, Scenario, Setup, register, rms

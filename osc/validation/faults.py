@@ -4,7 +4,7 @@ Nothing here touches the controller: faults act on what it is given (sensor read
 model it is built from) or on the simulated world (forces, surfaces), so that a fault
 scenario tests the controller exactly as it runs without faults.
 
-* :class:`SensorFaults` — a ``sensors`` callback for :func:`osc.harness.run_closed_loop`:
+* :class:`SensorFaults` — a ``sensors`` callback for :func:`osc.validation.harness.run_closed_loop`:
   white Gaussian noise on the wrist F/T reading (σ per axis) and windows in which every
   reading is NaN (a dropout).
 * :func:`with_mass_error` — a copy of a robot whose *pinocchio* model (what the controller

@@ -90,8 +90,8 @@ class RecordedQP(NamedTuple):
 def record_qps(name: str, ticks: int = 500, warmup: int = 100, overrides: dict | None = None):
     """The QPs (and the controller's own answers) of ``warmup + ticks`` closed-loop ticks of scenario
     ``name`` (MuJoCo)."""
-    from .harness import run_closed_loop
-    from .scenarios import get
+    from ..validation.harness import run_closed_loop
+    from ..validation.scenarios import get
 
     sc = get(name)
     params = sc.resolve(overrides)
@@ -199,8 +199,8 @@ def solve_proxsuite(qps, backend: str = "dense", warm: bool = True, eps: float =
     QPs: the compiled ``osc._core.ActiveSetGuess``; its time is included)."""
     import proxsuite
 
-    from . import _core
-    from .solvers import ProxQPSolver
+    from .. import _core
+    from ..solvers import ProxQPSolver
 
     if rho is None:
         rho = ProxQPSolver().rho
@@ -300,7 +300,7 @@ def _agreement(xs, ref) -> tuple[float, float, int]:
 
 
 def _row(label, kind, times, xs, iters, ref, tight, warmup, options) -> dict:
-    from .bench import stats_us
+    from .tick import stats_us
 
     sl = slice(warmup, None)
     dmax, dmed, failed = _agreement(xs[sl], ref[sl])
@@ -326,8 +326,8 @@ def compare_solvers(name: str, ticks: int = 500, warmup: int = 100, overrides: d
     """The comparison of the module docstring for scenario ``name``; ``qps`` skips the recording."""
     import qpsolvers
 
-    from .bench import SCHEMA, machine_info, pin_one_core
-    from .solvers import ProxQPSolver
+    from .tick import SCHEMA, machine_info, pin_one_core
+    from ..solvers import ProxQPSolver
 
     core = None
     if pin_core is not False:

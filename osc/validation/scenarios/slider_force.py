@@ -27,7 +27,7 @@ import numpy as np
 import robots
 import tasks
 from osc.controller import Controller
-from osc.harness import Simulation
+from osc.validation.harness import Simulation
 
 from .base import Metric, Param, Scenario, Setup, register
 

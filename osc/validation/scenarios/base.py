@@ -105,7 +105,7 @@ class Setup:
     record: Callable | None = None
     sensors: Callable | None = None
     context: dict = field(default_factory=dict)
-    #: actuation delay [ticks] (see :func:`osc.harness.run_closed_loop`)
+    #: actuation delay [ticks] (see :func:`osc.validation.harness.run_closed_loop`)
     delay: int = 0
 
 
@@ -170,7 +170,7 @@ class Scenario:
         raise NotImplementedError
 
     def run(self, params: dict, duration: float, progress: bool = False) -> ScenarioResult:
-        from osc.harness import run_closed_loop
+        from osc.validation.harness import run_closed_loop
 
         from .common import timing_info
 

@@ -163,7 +163,7 @@ def _steal_fraction(before, after) -> float | None:
 def record_closed_loop(sc, params: dict, duration: float):
     """Run scenario ``sc`` in MuJoCo; return ``(setup, log, readings)`` (readings: the sensor
     values handed to every tick, or ``[]`` if the controller reads none)."""
-    from .harness import run_closed_loop
+    from ..validation.harness import run_closed_loop
 
     st = sc.setup(params, duration)
     readings: list = []
@@ -221,7 +221,7 @@ def bench_scenario(name: str, ticks: int = 2000, warmup: int = 100, overrides: d
     ``pin_core``: ``True`` (last allowed core), a core number, or ``False``.
     ``keep_samples``: also return the per-tick times [µs] under ``"samples_us"`` (for plots).
     """
-    from .scenarios import get
+    from ..validation.scenarios import get
 
     if ticks < 1 or warmup < 0 or repeat < 1:
         raise ValueError(f"need ticks >= 1, warmup >= 0, repeat >= 1; got {ticks}, {warmup}, {repeat}")
@@ -406,12 +406,12 @@ def plot_histogram(results: list[dict], path: str) -> str:
 # ----------------------------------------------------------------------------- command
 def run_bench(args) -> int:
     """``osc bench``: see ``osc bench --help``."""
-    from .scenarios import parse_overrides
+    from ..validation.scenarios import parse_overrides
 
     overrides = parse_overrides(getattr(args, "set", None) or [])
     pin = False if getattr(args, "no_pin", False) else (True if args.core is None else args.core)
     if getattr(args, "scaling", False):
-        from .bench_scaling import format_scaling, plot_scaling, run_scaling
+        from .scaling import format_scaling, plot_scaling, run_scaling
 
         res = run_scaling(ticks=args.ticks, warmup=args.warmup, pin_core=pin, repeat=args.repeat)
         print(format_scaling(res))
@@ -426,7 +426,7 @@ def run_bench(args) -> int:
         print("osc bench: give a scenario NAME (see osc validate --list), or --scaling", file=sys.stderr)
         return 2
     if getattr(args, "solvers", False):
-        from .bench_solvers import compare_solvers, format_solvers
+        from .solvers import compare_solvers, format_solvers
 
         res = compare_solvers(args.name, ticks=args.ticks, warmup=args.warmup, overrides=overrides,
                               eps=args.eps, pin_core=pin)

@@ -5,7 +5,7 @@ above a compliant table of stiffness ``k_e``; a :class:`~tasks.HybridTask` appli
 along −z with the explicit PI force law (runaway protection on) and holds its x–y position
 and orientation; posture and torque limits complete the stack (as ``panda-force-pi``).
 The force ``f`` in the metrics is MuJoCo's normal contact force on the table. Each
-scenario's faults come from :mod:`osc.faults` or the harness (``delay``); the controller is
+scenario's faults come from :mod:`osc.validation.faults` or the harness (``delay``); the controller is
 the one of the fault-free runs.
 
 * ``fault-contact-loss`` — the table vanishes at ``t_loss`` = 1 s (its face stops colliding); 3 s run.
@@ -48,8 +48,8 @@ from typing import ClassVar
 import numpy as np
 
 import robots
-from osc.faults import Push, SensorFaults, with_mass_error
-from osc.harness import Simulation
+from osc.validation.faults import Push, SensorFaults, with_mass_error
+from osc.validation.harness import Simulation
 
 from .base import Metric, Param, Scenario, Setup, register
 from .panda_force import _COMMON, _body_velocity, _pressing_controller, _start
