@@ -74,11 +74,12 @@ target_link_libraries(qposc_core_lib PUBLIC Eigen3::Eigen Boost::boost proxsuite
 target_compile_options(qposc_core_lib PRIVATE -Wall -Wno-deprecated-declarations)
 target_compile_definitions(qposc_core_lib PUBLIC NDEBUG)
 
-nanobind_add_module(_core NB_STATIC
+nanobind_add_module(_core NB_STATIC NOSTRIP
   ${CORE}/bindings/module.cpp
   ${CORE}/bindings/tasks.cpp
   ${CORE}/bindings/py_task.cpp
-  ${CORE}/bindings/arrays.cpp)
+  ${CORE}/bindings/arrays.cpp
+  ${CORE}/bindings/numpy_api.cpp)
 target_link_libraries(_core PRIVATE qposc_core_lib)
 if(NOT APPLE)
   target_link_options(_core PRIVATE -Wl,--as-needed)

@@ -209,6 +209,11 @@ class Controller:
                                 [c._impl for c in self.contacts], tau_max, cfg, wrist)
         if old is not None:
             self._tick.next_t = old.next_t
+        # a tick the compiled step cannot finish (another solver's answer, the failure policy) comes back here;
+        # a weak method: the tick must not keep its controller alive
+        self._tick.set_completion(weakref.WeakMethod(self._complete))
+        #: one tick, as :meth:`step` documents: the compiled tick's own entry point (no Python frame per tick)
+        self.step = self._tick.step
         self._tau_max = tau_max
         self._solver.reset()
         eq, ineq = self._tick.relaxable_rows()
@@ -291,10 +296,7 @@ class Controller:
             t: controller time [s] (contact ramps, integrators); default: the previous tick's time
                 plus ``dt`` (0 at the first tick).
         """
-        res = self._tick.step(q, v, sensors, t)
-        if res.status in _FINAL:
-            return res.tau, res
-        return self._complete(res)
+        return self._tick.step(q, v, sensors, t)  # (replaced per instance by the tick's entry point itself)
 
     def _complete(self, res):
         """A tick the compiled step left open: another solver's answer, or the failure policy."""
@@ -341,5 +343,3 @@ class Controller:
     def dump_status(self) -> None:
         print(self.status())
 
-
-_FINAL = (Status.SOLVED, Status.RELAXED, Status.HOLD)

@@ -1,10 +1,12 @@
 """QP back ends for ``min ½ xᵀ H x + gᵀ x  s.t.  A x = b,  l ≤ C x ≤ u``.
 
-:class:`ProxQPSolver` (default) holds ProxSuite's settings. The controller's compiled tick solves
-its QP with them in C++ (``osc._core.ProxQP``: one dense ProxSuite ``QP`` kept alive, ``init`` once,
-then ``update`` and a warm-started ``solve`` per tick, the active-set guess on small QPs, one cold
-retry after a failed warm start); :meth:`ProxQPSolver.solve` runs the same C++ solver on a QP given
-from Python (the relaxed QP of a failed tick, the benchmarks). :class:`QpsolversSolver` calls any
+:class:`ProxQPSolver` (default) holds the solver's settings. The controller's compiled tick solves
+its QP with them in C++ (``osc._core.ProxQP``, ``src/qposc_core/solver.hpp``): on small QPs it first
+solves the previous tick's active set exactly and keeps that answer when it is the QP's optimum
+(the *active-set guess*); otherwise — whenever the active set changes — one dense ProxSuite ``QP``
+kept alive solves it (``init`` once, then ``update`` and a warm-started ``solve``, one cold retry
+after a failed warm start). :meth:`ProxQPSolver.solve` runs the same C++ solver on a QP given from
+Python (the relaxed QP of a failed tick, the benchmarks). :class:`QpsolversSolver` calls any
 ``qpsolvers`` backend by name, for comparison: the controller then hands it the QP its tick
 assembled and checks its answer the same way.
 """
@@ -45,10 +47,15 @@ class ProxQPSolver:
         max_iter_in: ProxSuite's inner-iteration cap (bounds the time of a failing solve).
         rho: ProxSuite's proximal parameter (its default is 1e-6). The stacks are positive definite by
             construction (``ε I`` in the cost), so a small ρ speeds up and sharpens the solve.
-        active_set_guess: warm-start from the exact KKT solution on the previous solve's active set when
-            that solution is the QP's optimum (ProxSuite then accepts it at iteration 0). ``None``
-            (default): for QPs of at most :attr:`GUESS_AUTO_MAX_N` variables, where the extra Cholesky
-            factorisation costs less than the iterations it saves. Needs ``warm_start``.
+        active_set_guess: try the previous solve's active set first: its exact KKT solution (Cholesky of
+            ``H`` and of the Schur complement of the active rows) is the answer when it is the QP's
+            optimum within ``eps_abs`` — primal and dual residuals, multiplier signs, every other row
+            feasible — which is what ProxSuite would return at iteration 0 from it (solver status
+            ``"ACTIVE_SET_SOLVED"``). ProxSuite solves whenever the active set changes (a contact starts
+            to slide, a torque saturates). ``None`` (default): for QPs of at most :attr:`GUESS_AUTO_MAX_N`
+            variables, where it costs less than ProxSuite's own update and solve. Needs ``warm_start``.
+        confirm_with_proxsuite: hand an accepted guess to ProxSuite as its warm start, which then returns
+            it at iteration 0 (the same answer, slower: ProxSuite's update and solve run every tick).
     """
 
     #: the largest QP (number of variables) that uses the active-set guess by default
@@ -58,7 +65,8 @@ class ProxQPSolver:
 
     def __init__(self, eps_abs: float = 1e-7, max_iter: int = 1000, warm_start: bool = True,
                  eps_infeasible: float | None = None, update_preconditioner: bool = False,
-                 max_iter_in: int = 200, rho: float = 1e-8, active_set_guess: bool | None = None) -> None:
+                 max_iter_in: int = 200, rho: float = 1e-8, active_set_guess: bool | None = None,
+                 confirm_with_proxsuite: bool = False) -> None:
         if not (math.isfinite(eps_abs) and eps_abs > 0):
             raise ValueError(f"eps_abs must be finite and > 0, got {eps_abs!r}")
         if not (math.isfinite(rho) and rho > 0):
@@ -77,6 +85,7 @@ class ProxQPSolver:
         self.max_iter_in = int(max_iter_in)
         self.rho = float(rho)
         self.active_set_guess = active_set_guess
+        self.confirm_with_proxsuite = bool(confirm_with_proxsuite)
         self._qp = None
 
     def settings(self) -> "_core.SolverSettings":
@@ -86,6 +95,7 @@ class ProxQPSolver:
         s.warm_start, s.update_preconditioner = self.warm_start, self.update_preconditioner
         s.eps_infeasible = -1.0 if self.eps_infeasible is None else float(self.eps_infeasible)
         s.active_set_guess = -1 if self.active_set_guess is None else int(bool(self.active_set_guess))
+        s.confirm_with_proxsuite = self.confirm_with_proxsuite
         return s
 
     def uses_active_set_guess(self, n: int) -> bool:

@@ -94,7 +94,7 @@ class PostureTask(Compiled, Task):
             return
         impl = self._impl
         # finite float64 arrays inside the joint limits: one call
-        if impl.set_reference(q, v, a, robot.nq, robot.nv):
+        if impl.set_reference(q, v, a):
             self._has_reference = True
             return
         na = robot.na

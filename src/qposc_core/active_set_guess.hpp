@@ -1,4 +1,5 @@
-// Active-set guess for ProxSuite's warm start (the Python twin is osc/active_set_guess.py).
+// The active-set guess: the previous tick's active set, solved exactly (tests/oracles/active_set_guess.py is
+// its readable numpy oracle).
 //
 // For   min ½ xᵀH x + gᵀx   s.t.   A x = b,   l ≤ C x ≤ u   (H positive definite)
 // and a working set W of inequality rows, each held at one bound (the rows whose multiplier
@@ -9,11 +10,12 @@
 //     [ A_W  0    ] [ y ] = [ b_W ]        A_W = [A; C_W],  b_W = [b; bound_W]
 //
 // through the Schur complement S = A_W H⁻¹ A_Wᵀ (Cholesky of H, then of S), with one step of
-// iterative refinement when A_W x = b_W is off by more than 1e-3 tol. The guess is kept only if it is a KKT point of the whole QP: every row
-// outside W within [l − tol, u + tol], and every multiplier of W of its bound's sign
-// (ProxSuite's sign convention: H x + g + Aᵀy + Cᵀz = 0, z ≥ 0 at u, z ≤ 0 at l). A kept guess
-// is the QP's optimum to rounding; ProxSuite then starts from it, and its own residual test
-// accepts it at iteration 0. Nothing is allocated per call once resize() has run.
+// iterative refinement when A_W x = b_W is off by more than 1e-3 tol. The guess is kept only if it is a
+// KKT point of the whole QP within tol, as a solver's convergence test reads it: A_W x = b_W and
+// H x + g + A_Wᵀ y = 0 (the multipliers outside W are zero) to tol, every row outside W within
+// [l − tol, u + tol], and every multiplier of W of its bound's sign (ProxSuite's sign convention:
+// H x + g + Aᵀy + Cᵀz = 0, z ≥ 0 at u, z ≤ 0 at l). A kept guess is the QP's optimum: ProxSuite at
+// iteration 0 from it would return it as it stands. Nothing is allocated per call once resize() has run.
 #pragma once
 
 #include <Eigen/Dense>
@@ -133,6 +135,16 @@ class ActiveSetGuess {
       Lh.transpose().solveInPlace(x);
     }
     if (!x.allFinite() || !yw.allFinite()) return false;
+    // the primal and dual residuals of the answer within tol
+    r1_ = g;
+    r1_.noalias() += H * x;
+    if (m > 0) {
+      r2_.head(m) = bW_.head(m);
+      r2_.head(m).noalias() -= Aw * x;
+      if (!(r2_.head(m).cwiseAbs().maxCoeff() <= tol)) return false;
+      r1_.noalias() += Aw.transpose() * yw;
+    }
+    if (!(r1_.cwiseAbs().maxCoeff() <= tol)) return false;
     z.setZero(m_in_);
     for (int k = 0; k < nw; ++k) {
       const int i = rows_[k];

@@ -98,6 +98,7 @@ ContactCone::ContactCone(std::shared_ptr<Contact> c) : contact(std::move(c)) {
 
 void ContactCone::bind(const ModelSizes&) {
   const MatrixXd G = contact->cone_rows();
+  mu_ = contact->mu;
   dim = static_cast<int>(G.rows());
   lam = {LambdaBlock{contact, G}};
   lower.setConstant(dim, -std::numeric_limits<double>::infinity());
@@ -107,7 +108,10 @@ void ContactCone::bind(const ModelSizes&) {
 
 void ContactCone::update(TickData& d) {
   const Contact& c = *contact;
-  lam[0].B = c.cone_rows();  // μ may change between ticks
+  if (c.mu != mu_) {  // μ changed since the rows were made
+    lam[0].B = c.cone_rows();
+    mu_ = c.mu;
+  }
   const double alpha = c.activation(d.t);
   const int i = c.normal_row();
   upper(i) = -c.f_min * alpha;

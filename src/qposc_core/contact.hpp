@@ -62,6 +62,9 @@ class ContactCone : public Constraint {
   std::shared_ptr<Contact> contact;
   void bind(const ModelSizes& m) override;
   void update(TickData& d) override;
+
+ private:
+  double mu_ = -1.0;  // the friction coefficient the rows were made for (μ may change between ticks)
 };
 
 // Rigid contact rows J q̈ + J̇ v = K_P e − K_D J v towards the placement held since activation (hard);

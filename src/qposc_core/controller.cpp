@@ -69,8 +69,8 @@ bool Controller::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<cons
                       const SensorReading* sensors, StepOutput& out) {
   t_start_ = steady_seconds();
   TickData& d = *data;
-  d.q = q;
-  d.v = v;
+  if (q.data() != d.q.data()) d.q = q;
+  if (v.data() != d.v.data()) d.v = v;
   d.t = t;
   next_t = t + cfg.dt;
   ++ticks;

@@ -4,6 +4,8 @@
 
 #include "active_set_guess.hpp"
 
+#include <chrono>
+
 namespace qposc {
 
 namespace pq = proxsuite::proxqp;
@@ -45,17 +47,48 @@ static std::string status_name(pq::QPSolverOutput s) {
   }
 }
 
+static double seconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
 bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<const VectorXd>& g,
                    const Eigen::Ref<const RowMatrixXd>& A, const Eigen::Ref<const VectorXd>& b,
                    const Eigen::Ref<const RowMatrixXd>& C, const Eigen::Ref<const VectorXd>& l,
                    const Eigen::Ref<const VectorXd>& u) {
   Impl& k = *impl_;
+  const double t0 = seconds();
   const int n = static_cast<int>(H.rows()), m_eq = static_cast<int>(A.rows()), m_in = static_cast<int>(C.rows());
   const bool has_eq = m_eq > 0, has_in = m_in > 0;
   using Guess = pq::InitialGuessStatus;
   const Guess warm = settings.warm_start ? Guess::WARM_START_WITH_PREVIOUS_RESULT : Guess::NO_INITIAL_GUESS;
   auto& qp = k.qp;
-  if (!qp || n != k.n || m_eq != k.m_eq || m_in != k.m_in) {
+  const bool same_qp = qp && n == k.n && m_eq == k.m_eq && m_in == k.m_in;
+  // the previous solve's active set, solved exactly: the answer when it is this QP's optimum
+  bool guessed = false;
+  t_update = 0.0;
+  if (same_qp && k.has_prev && k.use_guess) {
+    ++guess_tries;
+    guessed = k.guess.solve(H, g, A, b, C, l, u, k.z_prev, settings.eps_abs, k.gx, k.gy, k.gz);
+    if (guessed && !settings.confirm_with_proxsuite) {
+      ++guess_hits;
+      k.x = k.gx;
+      k.y = k.gy;
+      k.z = k.gz;
+      k.z_prev = k.gz;
+      // ProxSuite's next warm start (when the active set changes) begins here
+      qp->results.x = k.gx;
+      if (has_eq) qp->results.y = k.gy;
+      if (has_in) qp->results.z.head(m_in) = k.gz;
+      status_ = "ACTIVE_SET_SOLVED";
+      iterations_ = 0;
+      t_guess = seconds() - t0;
+      t_proxsuite = 0.0;
+      return true;
+    }
+  }
+  const double t1 = seconds();
+  t_guess = t1 - t0;
+  if (!same_qp) {
     k.n = n, k.m_eq = m_eq, k.m_in = m_in;
     qp.reset(new pq::dense::QP<double>(n, m_eq, m_in));
     auto& s = qp->settings;
@@ -92,16 +125,13 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
       qp->update(H, g, proxsuite::nullopt, proxsuite::nullopt, proxsuite::nullopt, proxsuite::nullopt,
                  proxsuite::nullopt, pre);
   }
-  bool guessed = false;
-  if (k.has_prev && k.use_guess) {
-    ++guess_tries;
-    if (k.guess.solve(H, g, A, b, C, l, u, k.z_prev, settings.eps_abs, k.gx, k.gy, k.gz)) {
-      qp->results.x = k.gx;
-      if (has_eq) qp->results.y = k.gy;
-      if (has_in) qp->results.z.head(m_in) = k.gz;
-      guessed = true;
-    }
+  if (guessed) {  // confirm_with_proxsuite: ProxSuite starts from the guess (and accepts it at iteration 0)
+    qp->results.x = k.gx;
+    if (has_eq) qp->results.y = k.gy;
+    if (has_in) qp->results.z.head(m_in) = k.gz;
   }
+  const double t2 = seconds();
+  t_update = t2 - t1;
   qp->solve();
   bool ok = qp->results.info.status == pq::QPSolverOutput::PROXQP_SOLVED;
   if (guessed && ok && qp->results.info.iter == 0) ++guess_hits;
@@ -122,6 +152,7 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
   k.y = qp->results.y;
   k.z = qp->results.z.head(m_in);
   if (ok && has_in) k.z_prev = k.z;
+  t_proxsuite = seconds() - t2;
   return ok;
 }
 

@@ -1,11 +1,14 @@
 // ProxSuite's dense QP solver kept alive between ticks (osc/solvers.py ProxQPSolver is its Python face).
 //
-// The first solve (or a change of size) runs init; later ones run update (the Ruiz equilibration of the
-// first init is kept unless update_preconditioner) and solve warm-started from the previous solution,
-// or — for QPs of at most kActiveSetGuessAutoMaxN variables, unless told otherwise — from the exact KKT
-// solution on the previous tick's active set when that is the QP's optimum (active_set_guess.hpp). A
-// failed warm-started solve is retried once cold. solver.cpp is the only translation unit that includes
-// ProxSuite.
+// For QPs of at most kActiveSetGuessAutoMaxN variables (unless told otherwise), each solve first tries the
+// previous solve's active set: its exact KKT solution (active_set_guess.hpp), kept only if it is the QP's
+// optimum within eps_abs (primal and dual residuals, multiplier signs, every other row feasible). While
+// the active set holds — most ticks of a smooth motion — that is the answer, as ProxSuite would return it
+// at iteration 0 from it (status "ACTIVE_SET_SOLVED"; confirm_with_proxsuite makes ProxSuite run anyway).
+// Otherwise ProxSuite solves: the first solve (or a change of size) runs init, later ones update (the Ruiz
+// equilibration of the first init is kept unless update_preconditioner) and solve warm-started from the
+// previous solution; a failed warm-started solve is retried once cold. solver.cpp is the only translation
+// unit that includes ProxSuite.
 #pragma once
 
 #include "types.hpp"
@@ -24,6 +27,7 @@ struct SolverSettings {
   bool update_preconditioner = false;
   double eps_infeasible = -1.0;  // < 0: ProxSuite's default
   int active_set_guess = -1;     // -1: auto (QPs of at most kActiveSetGuessAutoMaxN variables), 0 off, 1 on
+  bool confirm_with_proxsuite = false;  // hand an accepted guess to ProxSuite as its warm start (slower)
 };
 
 // the largest QP (number of variables) that uses the active-set guess by default
@@ -51,8 +55,10 @@ class ProxQP {
   const std::string& status() const { return status_; }
   int iterations() const { return iterations_; }
   int cold_retries = 0;  // solves that failed warm-started and were retried from scratch
-  int guess_tries = 0;   // solves warm-started from the active-set guess
-  int guess_hits = 0;    // … that ProxSuite accepted at iteration 0
+  int guess_tries = 0;   // solves that tried the previous active set
+  int guess_hits = 0;    // … where it was the optimum (ProxSuite not needed, or accepting it at iteration 0)
+  // the last solve's split [s]: ProxSuite's init / update (the matrices in), the active-set guess, its solve
+  double t_update = 0.0, t_guess = 0.0, t_proxsuite = 0.0;
 
  private:
   struct Impl;

@@ -17,12 +17,14 @@ with one step of iterative refinement when ``A_W x = b_W`` is off by more than `
 ProxSuite's sign convention, ``H x + g + Aᵀ y + Cᵀ z = 0``). ProxSuite leaves multipliers of
 1e-17 and less, of either sign, on rows that are not active; a threshold of zero would hold them.
 
-The candidate is kept only if it satisfies the KKT conditions of the whole QP:
+The candidate is kept only if it satisfies the KKT conditions of the whole QP within ``tol``:
 
+* ``A_W x = b_W`` and ``H x + g + A_Wᵀ y = 0`` (primal and dual residuals, as a solver's convergence
+  test reads them),
 * every row outside ``W`` within ``[l − tol, u + tol]`` (no row would enter the set), and
 * every multiplier of ``W`` of its bound's sign (no row would leave it);
 
-complementarity and stationarity hold by construction. Then it *is* the QP's optimum, up to
+complementarity holds by construction. Then it *is* the QP's optimum, up to
 rounding. :class:`osc.solvers.ProxQPSolver` hands it to ProxSuite as the warm start; ProxSuite's
 own residual test accepts it at iteration 0, which on the small stacks of a fixed-base arm costs a
 third of the usual one or two iterations (``benchmarks/peers.py``, S2). When the active set
@@ -98,6 +100,12 @@ def active_set_guess(H, g, A, b, C, l, u, z_prev, tol: float):
         y = np.zeros(0)
         x = np.linalg.solve(L.T, -h)
     if not (np.isfinite(x).all() and np.isfinite(y).all()):
+        return None
+    # the KKT residuals within tol, as a solver's convergence test reads them: A_W x = b_W, H x + g + A_Wᵀ y = 0
+    if m and not np.abs(bW - AW @ x).max() <= tol:
+        return None
+    dual = H @ x + g + (AW.T @ y if m else 0.0)
+    if not np.abs(dual).max() <= tol:
         return None
     zw = y[m_eq:]
     if not np.all(np.where(upper, zw > 0.0, zw < 0.0)):

@@ -1,5 +1,7 @@
 #include "arrays.hpp"
 
+#include "numpy_api.hpp"
+
 #include <cstring>
 
 namespace qposc::py {
@@ -47,19 +49,36 @@ std::string shape_text(nb::handle array) {
 }
 
 bool read_vector(PyObject* o, Eigen::Index n, Eigen::Ref<Eigen::VectorXd> out) {
+  const char* data;
+  Py_ssize_t stride;
+  if (numpy::vector_view(o, n, &data, &stride)) {  // the common case: a float64 numpy array
+    if (stride == sizeof(double))
+      std::memcpy(out.data(), data, n * sizeof(double));
+    else
+      for (Eigen::Index k = 0; k < n; ++k) out[k] = *reinterpret_cast<const double*>(data + k * stride);
+    return true;
+  }
   Buffer b(o);
   if (!b.ok || b.ndim() != 1 || b.shape(0) != n) return false;
-  if (b.view.strides[0] == sizeof(double))
-    std::memcpy(out.data(), b.view.buf, n * sizeof(double));
-  else
-    for (Eigen::Index k = 0; k < n; ++k) out[k] = b.at(k);
+  for (Eigen::Index k = 0; k < n; ++k) out[k] = b.at(k);
   return true;
 }
 
 bool read_tail(PyObject* o, Eigen::Index n, Eigen::Index n2, Eigen::Ref<Eigen::VectorXd> out) {
+  const Eigen::Index m = out.size();
+  const char* data;
+  Py_ssize_t stride;
+  Eigen::Index len = n;
+  bool ok = numpy::vector_view(o, n, &data, &stride);
+  if (!ok && n2 >= 0 && (ok = numpy::vector_view(o, n2, &data, &stride))) len = n2;
+  if (ok) {  // the common case: a float64 numpy array
+    const char* p = data + (len - m) * stride;
+    for (Eigen::Index k = 0; k < m; ++k) out[k] = *reinterpret_cast<const double*>(p + k * stride);
+    return true;
+  }
   Buffer b(o);
   if (!b.ok || b.ndim() != 1 || (b.shape(0) != n && b.shape(0) != n2)) return false;
-  const Eigen::Index m = out.size(), off = b.shape(0) - m;
+  const Eigen::Index off = b.shape(0) - m;
   for (Eigen::Index k = 0; k < m; ++k) out[k] = b.at(off + k);
   return true;
 }
@@ -123,23 +142,19 @@ nb::object view(const double* data, std::initializer_list<size_t> shape, nb::han
 }
 
 nb::object copy_vec(const Eigen::Ref<const Eigen::VectorXd>& x) {
-  const size_t n = static_cast<size_t>(x.size());
-  double* p = new double[n > 0 ? n : 1];
-  if (n) std::memcpy(p, x.data(), n * sizeof(double));
-  nb::capsule owner(p, [](void* q) noexcept { delete[] static_cast<double*>(q); });
-  const size_t shape[1] = {n};
-  return nb::ndarray<nb::numpy, double>(p, 1, shape, owner).cast();
+  double* p = nullptr;
+  PyObject* a = numpy::new_array(x.size(), &p);
+  if (a == nullptr) throw nb::python_error();
+  if (x.size()) std::memcpy(p, x.data(), x.size() * sizeof(double));
+  return nb::steal(a);
 }
 
 nb::object copy_mat(const Eigen::Ref<const Eigen::MatrixXd>& x) {
-  const size_t r = static_cast<size_t>(x.rows()), c = static_cast<size_t>(x.cols());
-  double* p = new double[r * c > 0 ? r * c : 1];
-  // C order
-  for (size_t i = 0; i < r; ++i)
-    for (size_t j = 0; j < c; ++j) p[i * c + j] = x(i, j);
-  nb::capsule owner(p, [](void* q) noexcept { delete[] static_cast<double*>(q); });
-  const size_t shape[2] = {r, c};
-  return nb::ndarray<nb::numpy, double>(p, 2, shape, owner).cast();
+  double* p = nullptr;
+  PyObject* a = numpy::new_array(x.rows(), x.cols(), &p);
+  if (a == nullptr) throw nb::python_error();
+  Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(p, x.rows(), x.cols()) = x;
+  return nb::steal(a);
 }
 
 }  // namespace qposc::py

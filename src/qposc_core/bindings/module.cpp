@@ -2,6 +2,7 @@
 // tasks/*.py are its public face; nothing here writes attributes of Python objects.
 #include "../active_set_guess.hpp"
 #include "common.hpp"
+#include "numpy_api.hpp"
 #include "py_task.hpp"
 
 #include <nanobind/stl/optional.h>
@@ -38,11 +39,12 @@ struct Tick {
   nb::object rd_obj;
   RobotData* rd = nullptr;
   nb::list names;
+  nb::object completion;  // a weak method of the Python controller: completes FAILED / UNSOLVED ticks
   std::string robot_name;
   int nq = 0, nv = 0;
 };
 
-// q or v as given, or converted: (the float64 array, whether its shape is (n,))
+// q or v as given (a float64 array of shape (n,)), or converted: read into out; the array rd keeps
 static nb::object state_array(nb::handle x, Eigen::Index n, VectorXd& out, const char* label, const std::string& robot) {
   if (read_vector(x.ptr(), n, out)) return nb::borrow(x);
   nb::object arr = as_float_array(x);
@@ -102,30 +104,36 @@ static SensorReading parse_sensors(const Tick& tk, nb::handle sensors) {
   return s;
 }
 
+// One tick of Controller.step: (tau, StepResult); a tick the checks refused (or another solver must solve)
+// is completed by the Python controller's failure policy (its completion callback).
 static nb::object step(Tick& tk, nb::handle q, nb::handle v, nb::handle sensors, nb::handle t) {
   TickData& d = *tk.core->data;
-  VectorXd qv(tk.nq), vv(tk.nv);
-  nb::object q_obj = state_array(q, tk.nq, qv, "q", tk.robot_name);
-  nb::object v_obj = state_array(v, tk.nv, vv, "v", tk.robot_name);
+  // the state straight into the tick's buffers (checked before anything else changes)
+  nb::object q_obj = state_array(q, tk.nq, d.q, "q", tk.robot_name);
+  nb::object v_obj = state_array(v, tk.nv, d.v, "v", tk.robot_name);
   const double tt = t.is_none() ? tk.core->next_t : nb::cast<double>(t);
   SensorReading reading;
   const bool has_sensors = !sensors.is_none();
   if (has_sensors) reading = parse_sensors(tk, sensors);
   RobotData& rd = *tk.rd;
-  rd.q = q_obj;
-  rd.v = v_obj;
+  rd.q = std::move(q_obj);
+  rd.v = std::move(v_obj);
   rd.sensors = nb::borrow(sensors);
   ++rd.tick;
-  auto res = std::make_unique<StepResult>();
+  auto* res = new StepResult();
+  nb::object res_obj = nb::cast(res, nb::rv_policy::take_ownership);
   res->names = tk.names;
-  tk.core->step(qv, vv, tt, has_sensors ? &reading : nullptr, res->out);
-  (void)d;
-  return nb::cast(res.release(), nb::rv_policy::take_ownership);
+  if (tk.core->step(d.q, d.v, tt, has_sensors ? &reading : nullptr, res->out))
+    return nb::make_tuple(cached(res->out.tau, res->tau_), res_obj);
+  nb::object complete = tk.completion.is_valid() ? tk.completion() : nb::none();
+  if (complete.is_none()) throw std::runtime_error("this tick's controller is gone");
+  return complete(res_obj);
 }
 
 // ---------------------------------------------------------------------------------------------- module
 NB_MODULE(_core, m) {
   m.doc() = "qposc's compiled core: tasks, QP formulation, ProxSuite solve, controller tick (osc/controller.py)";
+  if (!numpy::load()) throw nb::python_error();
 
   // -------------------------------------------------------------- model
   nb::class_<JointSpec>(m, "JointSpec")
@@ -263,7 +271,8 @@ NB_MODULE(_core, m) {
       .def_rw("warm_start", &SolverSettings::warm_start)
       .def_rw("update_preconditioner", &SolverSettings::update_preconditioner)
       .def_rw("eps_infeasible", &SolverSettings::eps_infeasible)
-      .def_rw("active_set_guess", &SolverSettings::active_set_guess);
+      .def_rw("active_set_guess", &SolverSettings::active_set_guess)
+      .def_rw("confirm_with_proxsuite", &SolverSettings::confirm_with_proxsuite);
   m.attr("ACTIVE_SET_GUESS_AUTO_MAX_N") = kActiveSetGuessAutoMaxN;
 
   using CRef = const Eigen::Ref<const RowMatrixXd>&;
@@ -284,7 +293,10 @@ NB_MODULE(_core, m) {
       .def_prop_ro("iterations", &ProxQP::iterations)
       .def_ro("cold_retries", &ProxQP::cold_retries)
       .def_ro("guess_tries", &ProxQP::guess_tries)
-      .def_ro("guess_hits", &ProxQP::guess_hits);
+      .def_ro("guess_hits", &ProxQP::guess_hits)
+      .def_ro("t_update", &ProxQP::t_update, "the last solve's ProxSuite init / update [s] (the matrices in)")
+      .def_ro("t_guess", &ProxQP::t_guess, "the last solve's active-set guess [s]")
+      .def_ro("t_proxsuite", &ProxQP::t_proxsuite, "the last solve's ProxSuite solve [s]");
 
   nb::class_<ActiveSetGuess>(m, "ActiveSetGuess", "The exact KKT solution on a working set (active_set_guess.hpp).")
       .def(
@@ -417,8 +429,12 @@ Attributes:
           },
           nb::arg("rd"), nb::arg("tasks"), nb::arg("error_names"), nb::arg("contacts"), nb::arg("tau_max"),
           nb::arg("config"), nb::arg("wrist").none())
-      .def("step", &step, nb::arg("q"), nb::arg("v"), nb::arg("sensors").none(), nb::arg("t").none(),
-           "One tick: a StepResult (status FAILED / UNSOLVED: accept(), accept_relaxed() or hold() completes it).")
+      .def("step", &step, nb::arg("q"), nb::arg("v"), nb::arg("sensors").none() = nb::none(),
+           nb::arg("t").none() = nb::none(),
+           "step(q, v, sensors=None, t=None) -> (tau, StepResult): one tick of osc.Controller.step (its docstring).")
+      .def(
+          "set_completion", [](Tick& tk, nb::object weak_method) { tk.completion = weak_method; },
+          "The controller's weak method completing ticks left FAILED or UNSOLVED (the failure policy).")
       .def(
           "accept",
           [](Tick& tk, StepResult& r, const VectorXd& x) {

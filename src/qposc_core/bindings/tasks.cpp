@@ -154,21 +154,27 @@ void bind_tasks(nb::module_& m) {
   posture.def(nb::init<>())
       .def(
           "set_reference",
-          [](PostureTask& t, nb::handle q, nb::handle v, nb::handle a, int nq, int nv) {
+          [](PostureTask& t, nb::handle q, nb::handle v, nb::handle a) {
             const int na = t.dim;
-            if (na == 0 || t.q_lo.size() != na) return false;
-            VectorXd Q(na), V = VectorXd::Zero(na), A = VectorXd::Zero(na);
-            if (!read_tail(q.ptr(), na, nq, Q)) return false;
-            if (!v.is_none() && !read_tail(v.ptr(), na, nv, V)) return false;
-            if (!a.is_none() && !read_tail(a.ptr(), na, nv, A)) return false;
+            if (na == 0 || t.q_lo.size() != na) return false;  // not bound yet
+            VectorXd &Q = t.q_new, &V = t.v_new, &A = t.a_new;
+            if (!read_tail(q.ptr(), na, t.nq, Q)) return false;
+            if (v.is_none())
+              V.setZero();
+            else if (!read_tail(v.ptr(), na, t.nv, V))
+              return false;
+            if (a.is_none())
+              A.setZero();
+            else if (!read_tail(a.ptr(), na, t.nv, A))
+              return false;
             if (!std::isfinite(Q.squaredNorm() + V.squaredNorm() + A.squaredNorm())) return false;
             if ((Q.array() < t.q_lo.array()).any() || (Q.array() > t.q_hi.array()).any()) return false;
-            t.q_ref = Q;
-            t.v_ref = V;
-            t.a_ref = A;
+            t.q_ref.swap(Q);
+            t.v_ref.swap(V);
+            t.a_ref.swap(A);
             return true;
           },
-          nb::arg("q"), nb::arg("v").none(), nb::arg("a").none(), nb::arg("nq"), nb::arg("nv"),
+          nb::arg("q"), nb::arg("v").none(), nb::arg("a").none(),
           "Per-tick fast path (a whole q / v of size nq / nv or the joints'): False unless finite float64 "
           "arrays with q inside the joint limits.");
   rw_copy(posture, "kp", &PostureTask::kp);
@@ -247,9 +253,10 @@ void bind_tasks(nb::module_& m) {
       .def(
           "set_reference",
           [](ContactForceTask& t, nb::handle w) {
-            VectorXd W(t.dim);
-            if (!read_vector(w.ptr(), t.dim, W) || !std::isfinite(W.squaredNorm())) return false;
-            t.reference = W;
+            Vector6d W;  // a contact wrench has at most 6 entries
+            auto head = W.head(t.dim);
+            if (!read_vector(w.ptr(), t.dim, head) || !std::isfinite(head.squaredNorm())) return false;
+            t.reference = head;
             return true;
           },
           nb::arg("w").none(), "Per-tick fast path: False unless a finite float64 (dim,) array.");

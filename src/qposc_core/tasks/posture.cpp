@@ -4,6 +4,11 @@ namespace qposc {
 
 void PostureTask::bind(const ModelSizes& m) {
   dim = m.na;
+  nq = m.nq;
+  nv = m.nv;
+  q_new.setZero(dim);
+  v_new.setZero(dim);
+  a_new.setZero(dim);
   size_rows(m.nv);
   for (int j = 0; j < m.na; ++j) A(j, m.nu + j) = 1.0;
   auto fit = [&](VectorXd& x) {

@@ -14,6 +14,8 @@ class PostureTask : public Task {
   VectorXd q_lo, q_hi;            // the joint limits the per-tick reference setter checks q_ref against
   void bind(const ModelSizes& m) override;
   void update(TickData& d) override;
+  int nq = 0, nv = 0;             // the robot's (a reference may be a whole q / v)
+  VectorXd q_new, v_new, a_new;   // scratch of the per-tick setter (checked before they replace the reference)
 };
 
 }  // namespace qposc
