@@ -128,12 +128,14 @@ class Log:
     fallback: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     #: τ was clamped to the torque limits by more than the controller's residual_tol
     clipped: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    #: max_k |τ_k| / τ_max,k of the controller's torque before its clamp (``StepResult.torque_ratio``)
+    torque_ratio: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def save(self, path: str) -> None:
         """Write a ``.npz``; task errors are stored as ``error/<task name>``, extras as ``extra/<name>``."""
         arrays = {k: getattr(self, k) for k in (
             "t", "q", "v", "tau", "qdd", "surface_force", "solved", "iterations",
-            "t_model", "t_assembly", "t_solve", "t_total", "fallback", "clipped")}
+            "t_model", "t_assembly", "t_solve", "t_total", "fallback", "clipped", "torque_ratio")}
         arrays.update({f"error/{k}": v for k, v in self.task_errors.items()})
         arrays.update({f"extra/{k}": v for k, v in self.extra.items()})
         np.savez_compressed(path, **arrays)
@@ -190,7 +192,7 @@ def run_closed_loop(
         surface_force=np.zeros((n, len(sim.surfaces))), solved=np.zeros(n, dtype=bool),
         iterations=np.zeros(n, dtype=int), t_model=np.zeros(n), t_assembly=np.zeros(n),
         t_solve=np.zeros(n), t_total=np.zeros(n),
-        fallback=np.zeros(n, dtype=int), clipped=np.zeros(n, dtype=bool),
+        fallback=np.zeros(n, dtype=int), clipped=np.zeros(n, dtype=bool), torque_ratio=np.zeros(n),
     )
     bar = None
     if progress:
@@ -225,6 +227,7 @@ def run_closed_loop(
         fb = getattr(res, "fallback", None)
         log.fallback[k] = 0 if fb is None else (1 if fb.startswith("relaxed") else 2)
         log.clipped[k] = bool(getattr(res, "clipped", False))
+        log.torque_ratio[k] = getattr(res, "torque_ratio", np.nan)
         if record is not None:  # MuJoCo's own measurements at the same instant as q, v
             for key, value in record(sim, res).items():
                 if key not in log.extra:

@@ -33,6 +33,7 @@ struct StepOutput {
   int iterations = 0;
   std::string fallback;  // empty, or which fallback produced τ and why ("relaxed: …", "hold: …")
   bool clipped = false;
+  double torque_ratio = 0.0;  // max_k |τ_k| / τ_max,k of the solution's torque, before the clamp
   double residual = 0.0;
   double t_model = 0.0, t_assembly = 0.0, t_solve = 0.0, t_total = 0.0;
 };

@@ -365,6 +365,8 @@ Attributes:
     solver_status: the solver's own status text; iterations: its iterations.
     fallback: None, or which fallback produced tau and why ("relaxed: <reason>", "hold: <reason>").
     clipped: tau was clamped to the torque limits by more than residual_tol.
+    torque_ratio: max_k |tau_k| / tau_max_k of the torque the QP (or the hold) gave, before the clamp
+        (above 1: the clamp changed it; a stack with TorqueLimit keeps it at most 1 itself).
     residual: constraint residual of the accepted solution (NaN for the hold).
     t_model, t_assembly, t_solve, t_total: the pinocchio pass (with the input checks), the task rows and
         QP assembly, the solver, and the whole tick.)")
@@ -392,6 +394,7 @@ Attributes:
                      return r.out.fallback.empty() ? nb::none() : nb::object(nb::str(r.out.fallback.c_str()));
                    })
       .def_prop_ro("clipped", [](StepResult& r) { return r.out.clipped; })
+      .def_prop_ro("torque_ratio", [](StepResult& r) { return r.out.torque_ratio; })
       .def_prop_ro("residual", [](StepResult& r) { return r.out.residual; })
       .def_prop_ro("t_model", [](StepResult& r) { return r.out.t_model; })
       .def_prop_ro("t_assembly", [](StepResult& r) { return r.out.t_assembly; })
