@@ -95,9 +95,6 @@ class Controller:
         relax: bool = True,
         wrench_timeout: float = 0.1,
     ) -> None:
-        from tasks.base import Constraint, Task
-        from tasks.contact import Contact
-
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be finite and > 0 [s], got {dt!r}")
         if not (math.isfinite(residual_tol) and residual_tol > 0):
@@ -126,51 +123,52 @@ class Controller:
         self._constraints: list = []
         self.contacts: list = []
         names: set[str] = set()
-        me = weakref.ref(self)
-
-        def claim(item):
-            # a task or contact holds per-controller state (rows, λ columns, integrators)
-            owner = getattr(item, "_controller", None)
-            if owner is not None and owner() is not None and owner() is not self:
-                raise ValueError(f"{item.name!r} already belongs to another controller; "
-                                 "give each controller its own task and contact objects")
-            item._controller = me
-
-        def bind(item):
-            try:
-                item.bind(robot, self.dt)
-            except KeyError as exc:  # unknown frame / joint: say which task asked for it
-                raise KeyError(f"{type(item).__name__} {item.name!r}: {exc.args[0]}") from None
-
-        def add(item):
-            if isinstance(item, Contact):
-                if item in self.contacts:
-                    return
-                claim(item)
-                self.contacts.append(item)
-                bind(item)
-                for sub in item.items():
-                    add(sub)
-                return
-            if isinstance(item, Task):
-                self._tasks.append(item)
-            elif isinstance(item, Constraint):
-                self._constraints.append(item)
-            else:
-                raise TypeError(f"expected tasks.Task, tasks.Constraint or tasks.Contact, got {type(item).__name__}")
-            if item.name in names:
-                raise ValueError(f"two tasks are named {item.name!r}; give each a unique name")
-            names.add(item.name)
-            claim(item)
-            item._check_compiled()
-            # contacts a task owns (force, impedance with force sensing) join the stack first
-            for contact in getattr(item, "contacts", ()):
-                add(contact)
-            bind(item)
-
         for item in tasks:
-            add(item)
+            self._add(item, names)
         self.rebuild()
+
+    def _claim(self, item) -> None:
+        """A task or contact holds per-controller state (rows, λ columns, integrators): one controller each."""
+        owner = getattr(item, "_controller", None)
+        if owner is not None and owner() is not None and owner() is not self:
+            raise ValueError(f"{item.name!r} already belongs to another controller; "
+                             "give each controller its own task and contact objects")
+        item._controller = weakref.ref(self)
+
+    def _bind(self, item) -> None:
+        try:
+            item.bind(self.robot, self.dt)
+        except KeyError as exc:  # unknown frame / joint: say which task asked for it
+            raise KeyError(f"{type(item).__name__} {item.name!r}: {exc.args[0]}") from None
+
+    def _add(self, item, names: set) -> None:
+        from tasks.base import Constraint, Task
+        from tasks.contact import Contact
+
+        if isinstance(item, Contact):
+            if item in self.contacts:
+                return
+            self._claim(item)
+            self.contacts.append(item)
+            self._bind(item)
+            for sub in item.items():
+                self._add(sub, names)
+            return
+        if isinstance(item, Task):
+            self._tasks.append(item)
+        elif isinstance(item, Constraint):
+            self._constraints.append(item)
+        else:
+            raise TypeError(f"expected tasks.Task, tasks.Constraint or tasks.Contact, got {type(item).__name__}")
+        if item.name in names:
+            raise ValueError(f"two tasks are named {item.name!r}; give each a unique name")
+        names.add(item.name)
+        self._claim(item)
+        item._check_compiled()
+        # contacts a task owns (force, impedance with force sensing) join the stack first
+        for contact in getattr(item, "contacts", ()):
+            self._add(contact, names)
+        self._bind(item)
 
     # ----------------------------------------------------------------- structure
     def rebuild(self) -> None:

@@ -127,12 +127,13 @@ def test_a_task_belongs_to_one_controller(panda):
     with pytest.raises(ValueError, match="already belongs to another controller"):
         osc.Controller(panda, [ee])
     contact = tasks.PointContact("panda_hand_tcp")
-    osc.Controller(panda, [contact, tasks.PostureTask()])
+    b = osc.Controller(panda, [contact, tasks.PostureTask()])
     with pytest.raises(ValueError, match="already belongs to another controller"):
         osc.Controller(panda, [contact, tasks.PostureTask()])
-    del a  # once the first controller is gone its tasks may be reused
+    del a, b  # once the first controller is gone its tasks may be reused
+    osc.Controller(panda, [ee])  # freed at once: a controller holds no reference cycle
+    osc.Controller(panda, [contact, tasks.PostureTask()])
     gc.collect()
-    osc.Controller(panda, [ee])
 
 
 # ----------------------------------------------------------------------------- failure policy
