@@ -53,7 +53,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from osc.robot_data import RobotData
     from robots import Robot
 
-__all__ = ["Task", "Constraint", "check_gain", "check_vector", "check_rotation", "check_joint_reference"]
+__all__ = ["Task", "Constraint", "Param", "check_gain", "check_vector", "check_rotation", "check_joint_reference"]
 
 #: a read-only zero 3-vector (default velocities and accelerations of references)
 ZERO3 = np.zeros(3)
@@ -187,6 +187,20 @@ class Param:
         if self.check is None:
             raise AttributeError(f"{obj.name!r}: {self.name} is set at construction only")
         setattr(obj._impl, self.attr, self.check(obj, value))
+
+
+def construction_only(name: str, doc: str = "") -> property:
+    """A read-only attribute ``name`` stored as ``_name``: a structural choice made at construction (assigning
+    it later would change nothing, so it raises instead)."""
+    slot = "_" + name
+
+    def get(self):
+        return getattr(self, slot)
+
+    def set_(self, value):
+        raise AttributeError(f"{self.name!r}: {name} is set at construction only (make a new task to change it)")
+
+    return property(get, set_, doc=doc)
 
 
 def nonnegative(label: str):

@@ -39,11 +39,11 @@ class CoMTask(Compiled, Task):
         if not axes or any(a not in _AXES for a in axes) or len(set(axes)) != len(axes):
             raise ValueError(f"{name}: axes must be distinct letters of 'xyz', got {axes!r}")
         super().__init__(name, weight, hard, _impl=_core.CoMTask([_AXES[a] for a in axes]))
-        self.axes = list(self._impl.axes)
         self.set_gains(kp, kd)
         self._ref_in = reference
         self._has_reference = False
 
+    axes = property(lambda self: list(self._impl.axes), doc="The kept world axes (0, 1, 2), set at construction.")
     kp = property(lambda self: self._impl.kp, doc="Stiffness ``K_P`` [1/s²] per kept axis.")
     kd = property(lambda self: self._impl.kd, doc="Damping ``K_D`` [1/s] per kept axis.")
     c_ref = property(lambda self: self._impl.c_ref, doc="Reference CoM position [m] (world).")

@@ -34,7 +34,7 @@ import pinocchio as pin
 
 from osc import _core
 
-from .base import Compiled, Constraint, Task, check_gain, check_scalar, check_vector
+from .base import Compiled, Constraint, Task, check_gain, check_scalar, check_vector, construction_only
 
 __all__ = ["Contact", "PointContact", "SurfaceContact", "friction_pyramid", "tangent_basis"]
 
@@ -92,10 +92,10 @@ class Contact:
         """λ of this contact at the last solved tick (environment on robot, world axes)."""
         return self._impl.last_lambda
 
+    frame = construction_only("frame", "The contact frame's name.")
+
     def bind(self, robot, dt: float) -> None:
         self._impl.fid = robot.frame_id(self.frame)
-        self.robot = robot
-        self.dt = float(dt)
 
     def jacobian(self, rd) -> np.ndarray:
         """``dim × nv`` Jacobian of the contact point (world axes) at the state of ``rd``."""
@@ -114,7 +114,9 @@ class _ContactRows(Compiled, Constraint):
 
     def __init__(self, contact: "PointContact") -> None:
         super().__init__(f"{contact.name}:cone", _impl=_core.ContactCone(contact._impl))
-        self.contact = contact
+        self._contact = contact
+
+    contact = construction_only("contact", "The contact these rows bound.")
 
     def bind(self, robot, dt: float) -> None:
         self._bind_sizes(robot)
@@ -125,10 +127,11 @@ class _ContactMotion(Compiled, Task):
 
     def __init__(self, contact: "PointContact", kp, kd) -> None:
         super().__init__(f"{contact.name}:motion", 1.0, True, _impl=_core.ContactMotion(contact._impl))
-        self.contact = contact
+        self._contact = contact
         self._gains_in = (kp, kd)
         check_gain(f"{self.name} kp", kp, 1) if np.ndim(kp) == 0 else None
 
+    contact = construction_only("contact", "The contact whose motion these rows hold.")
     kp = property(lambda self: self._impl.kp, doc="Stiffness ``K_P`` [1/s²] per row.")
     kd = property(lambda self: self._impl.kd, doc="Damping ``K_D`` [1/s] per row.")
 
@@ -176,7 +179,7 @@ class PointContact(Contact):
                  kd: float | None = None, transition: float = 0.1, active: bool = True,
                  pinned: bool = False, radius: float = 0.0, name: str | None = None) -> None:
         name = name or f"{type(self).__name__}:{frame}"
-        self.frame = frame
+        self._frame = frame
         if not (np.isfinite(radius) and radius >= 0):
             raise ValueError(f"{name}: radius must be finite and >= 0 [m], got {radius!r}")
         normal = check_vector(f"{name} normal", normal, 3)
@@ -191,11 +194,13 @@ class PointContact(Contact):
         # activation ramp α(t) = clip(a0 + slope (t − t0), 0, 1) scaling the normal force bound
         c.t0, c.a0, c.slope, c.ramp_force = 0.0, 1.0 if active else 0.0, 0.0, float(f_max)
         self.transition = transition
-        self.rigid = bool(rigid)
+        self._rigid = bool(rigid)
         self._rows = _ContactRows(self)
         self._motion = _ContactMotion(self, kp, kd) if rigid else None
 
     # --------------------------------------------------------------- parameters
+    rigid = construction_only("rigid", "Whether the contact holds its placement with rigid motion rows.")
+
     @property
     def normal(self) -> np.ndarray:
         """The outward surface normal ``n`` (unit, world)."""

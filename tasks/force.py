@@ -45,7 +45,7 @@ import numpy as np
 
 from osc import _core
 
-from .base import Compiled, Param, Task, check_gain, check_vector, nonnegative
+from .base import Compiled, Param, Task, check_gain, check_vector, construction_only, nonnegative
 from .contact import PointContact
 
 __all__ = ["ForceTask", "ContactForceTask", "FORCE_LAWS"]
@@ -90,9 +90,8 @@ class ForceTask(Compiled, Task):
                  kvf: float = 30.0, derivative: str = "velocity", compensate_tangential: bool = True,
                  weight: float = 1.0, hard: bool = False, name: str | None = None) -> None:
         name = name or f"ForceTask:{frame}"
-        self.frame = frame
-        self.contact = PointContact(frame, pinned=True, rigid=False, name=f"{name}:wrench")
-        self.contacts = [self.contact]
+        self._frame = frame
+        self._contact = PointContact(frame, pinned=True, rigid=False, name=f"{name}:wrench")
         super().__init__(name, weight, hard, _impl=_core.ForceTask(self.contact._impl))
         d = check_vector(f"{self.name} direction", direction, 3)
         nrm = np.linalg.norm(d)
@@ -111,6 +110,10 @@ class ForceTask(Compiled, Task):
             setattr(self, key, value)
         self.compensate_tangential = compensate_tangential
         self.set_force_reference(f_d)
+
+    frame = construction_only("frame", "The frame whose origin pushes.")
+    contact = construction_only("contact", "The pinned contact whose λ the force rows set.")
+    contacts = property(lambda self: [self._contact], doc="The contacts the task owns (join the stack with it).")
 
     # ---------------------------------------------------------------- parameters
     kp = Param("Proportional force gain K_P of the explicit law [-].", nonnegative("kp"))
@@ -207,9 +210,10 @@ class ContactForceTask(Compiled, Task):
         name = name or f"force_ref:{contact.name}"
         scale = np.ones(n) if scale is None else check_gain(f"{name} scale", scale, n, positive=True)
         super().__init__(name, weight, False, _impl=_core.ContactForceTask(contact._impl, scale))
-        self.contact = contact
+        self._contact = contact
         self.set_reference(np.zeros(n) if reference is None else reference)
 
+    contact = construction_only("contact", "The contact whose λ the task pulls.")
     scale = Param("The row scales S (set at construction).")
     reference = Param("The wrench reference λ_ref (environment on robot, world axes).")
 

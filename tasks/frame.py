@@ -24,7 +24,7 @@ import pinocchio as pin
 
 from osc import _core
 
-from .base import Compiled, Task, check_gain, check_rotation, check_vector
+from .base import Compiled, Task, check_gain, check_rotation, check_vector, construction_only
 
 __all__ = ["FrameTask", "PositionTask", "OrientationTask"]
 
@@ -44,9 +44,11 @@ class _FrameMotionTask(Compiled, Task):
         name: str | None = None,
     ) -> None:
         super().__init__(name or f"{type(self).__name__}:{frame}", weight, hard, _impl=_core.FrameTask(*self._rows))
-        self.frame = frame
+        self._frame = frame
         self._has_reference = False
         self.set_gains(kp, kd)
+
+    frame = construction_only("frame", "The controlled frame's name.")
 
     # ------------------------------------------------------------ settings
     @property

@@ -26,7 +26,7 @@ import pinocchio as pin
 
 from osc import _core
 
-from .base import Compiled, Task, check_gain, check_rotation, check_vector
+from .base import Compiled, Task, check_gain, check_rotation, check_vector, construction_only
 from .force import ForceTask
 
 __all__ = ["HybridTask", "selection_matrices"]
@@ -65,16 +65,19 @@ class HybridTask(Compiled, Task):
         name = name or f"HybridTask:{frame}"
         R = np.eye(3) if rotation is None else check_rotation(f"{name} task frame rotation", rotation)
         selection_matrices([force_axis])  # validates the axis
-        self.frame = frame
-        self.force = ForceTask(frame, direction=R[:, force_axis], f_d=f_d, name=f"{name}:force",
-                               **(force_options or {}))
-        self.contacts = self.force.contacts
+        self._frame = frame
+        self._force = ForceTask(frame, direction=R[:, force_axis], f_d=f_d, name=f"{name}:force",
+                                **(force_options or {}))
         hold = orientation_kp is not None
         super().__init__(name, weight, hard, _impl=_core.HybridTask(self.force._impl, R, int(force_axis), hold))
         self.set_gains(kp, kd)
         if hold:
             self.set_orientation_gains(orientation_kp, orientation_kd)
         self._has_position, self._has_orientation = False, False
+
+    frame = construction_only("frame", "The controlled frame's name.")
+    force = construction_only("force", "The force task along the force axis (its parameters are settable).")
+    contacts = property(lambda self: self._force.contacts, doc="The contacts the task owns.")
 
     # ---------------------------------------------------------------- parameters
     R = property(lambda self: self._impl.R, doc="The task frame's rotation (world).")

@@ -41,7 +41,7 @@ import pinocchio as pin
 
 from osc import _core
 
-from .base import Compiled, Task, check_gain, check_joint_reference, check_rotation, check_vector
+from .base import Compiled, Task, check_gain, check_joint_reference, check_rotation, check_vector, construction_only
 from .contact import PointContact
 
 __all__ = ["ImpedanceTask", "StiffnessTask", "JointImpedanceTask"]
@@ -75,12 +75,11 @@ class ImpedanceTask(Compiled, Task):
             raise ValueError(f"{name}: give damping or damping_ratio, not both")
         D = _axes_matrix(rotation if rotation is None else check_rotation(f"{name} task frame rotation", rotation),
                          axes)
-        self.frame = frame
+        self._frame = frame
         shaping = inertia is not None
-        self.contacts = [PointContact(frame, pinned=True, rigid=False, name=f"{name}:wrench")] if shaping else []
+        self._contacts = [PointContact(frame, pinned=True, rigid=False, name=f"{name}:wrench")] if shaping else []
         super().__init__(name, weight, hard,
-                         _impl=_core.ImpedanceTask(D, self.contacts[0]._impl if shaping else None))
-        self.uses_wrench = shaping
+                         _impl=_core.ImpedanceTask(D, self._contacts[0]._impl if shaping else None))
         self.stiffness = stiffness
         self.damping = damping
         self.damping_ratio = 1.0 if damping_ratio is None else damping_ratio
@@ -89,6 +88,9 @@ class ImpedanceTask(Compiled, Task):
         self._has_reference = False
 
     # ---------------------------------------------------------------- parameters (next tick)
+    frame = construction_only("frame", "The controlled frame's name.")
+    contacts = property(lambda self: list(self._contacts), doc="The pinned contact of inertia shaping, if any.")
+    uses_wrench = property(lambda self: self._impl.shaping, doc="Inertia shaping reads the measured wrench.")
     D = property(lambda self: self._impl.D, doc="The task axes (3 × k, world).")
     k = property(lambda self: self._impl.k, doc="Number of axes.")
     shaping = property(lambda self: self._impl.shaping, doc="Inertia shaping (with the measured wrench).")
@@ -153,7 +155,6 @@ class ImpedanceTask(Compiled, Task):
         return self._impl.fid
 
     def bind(self, robot, dt: float) -> None:
-        self.robot = robot
         self._impl.fid = robot.frame_id(self.frame)
         self._bind_sizes(robot)
         if not self._has_reference:
@@ -187,7 +188,7 @@ class JointImpedanceTask(Compiled, Task):
                  reference=None, name: str = "joint_impedance") -> None:
         super().__init__(name, weight, hard, _impl=_core.JointImpedanceTask())
         self._gains_in, self._ref_in = (stiffness, damping), reference
-        self.robot = None
+        self._robot = None
 
     stiffness = property(lambda self: self._impl.stiffness, doc="``K_P`` [N·m/rad] per joint.")
     damping = property(lambda self: self._impl.damping, doc="``K_D`` [N·m·s/rad] per joint.")
@@ -197,10 +198,10 @@ class JointImpedanceTask(Compiled, Task):
 
     def set_gains(self, stiffness, damping=None) -> None:
         """``K_P`` and ``K_D`` (scalar or per joint; ``K_D`` defaults to ``2 √K_P``)."""
-        if self.robot is None:
+        if self._robot is None:
             self._gains_in = (stiffness, damping)
             return
-        n = self.robot.nv
+        n = self._robot.nv
         kp = check_gain(f"{self.name} stiffness", stiffness, n)
         kd = 2.0 * np.sqrt(kp) if damping is None else check_gain(f"{self.name} damping", damping, n)
         self._impl.stiffness, self._impl.damping = kp, kd
@@ -210,7 +211,7 @@ class JointImpedanceTask(Compiled, Task):
             raise NotImplementedError(
                 f"{self.name}: JointImpedanceTask is for fixed-base robots (robot {robot.name!r} has a floating "
                 "base); use PostureTask for the joints and CoM / frame tasks for the base")
-        self.robot = robot
+        self._robot = robot
         self._bind_sizes(robot)
         if self._gains_in is not None:
             self.set_gains(*self._gains_in)
@@ -221,11 +222,11 @@ class JointImpedanceTask(Compiled, Task):
 
     def set_reference(self, q, v=None, a=None) -> None:
         """Reference joint positions (inside the joint limits), velocities and accelerations."""
-        if self.robot is None:
+        if self._robot is None:
             self._ref_in = q
             return
-        n = self.robot.nv
+        n = self._robot.nv
         impl = self._impl
-        impl.q_ref = check_joint_reference(f"{self.name} q", self.robot, q)
+        impl.q_ref = check_joint_reference(f"{self.name} q", self._robot, q)
         impl.v_ref = np.zeros(n) if v is None else check_vector(f"{self.name} v", v, n)
         impl.a_ref = np.zeros(n) if a is None else check_vector(f"{self.name} a", a, n)

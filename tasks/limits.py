@@ -20,7 +20,7 @@ import numpy as np
 
 from osc import _core
 
-from .base import Compiled, Constraint, check_gain, check_scalar
+from .base import Compiled, Constraint, check_gain, check_scalar, construction_only
 
 __all__ = ["JointPositionLimit", "JointVelocityLimit", "TorqueLimit"]
 
@@ -31,7 +31,7 @@ class JointPositionLimit(Compiled, Constraint):
     def __init__(self, horizon: float = 0.05, margin: float = 0.0, name: str = "joint_position_limit") -> None:
         super().__init__(name, _impl=_core.JointPositionLimit())
         self.horizon = horizon
-        self.margin = float(margin)
+        self._margin = float(margin)
 
     @property
     def horizon(self) -> float:
@@ -42,6 +42,7 @@ class JointPositionLimit(Compiled, Constraint):
     def horizon(self, value: float) -> None:
         self._impl.horizon = check_scalar(f"{self.name} horizon [s]", value, positive=True)
 
+    margin = construction_only("margin", "Shrinks the URDF range [rad or m].")
     q_min = property(lambda self: self._impl.q_min, doc="Lower joint bounds (``na``).")
     q_max = property(lambda self: self._impl.q_max, doc="Upper joint bounds (``na``).")
 
@@ -59,7 +60,7 @@ class JointVelocityLimit(Compiled, Constraint):
     def __init__(self, horizon: float | None = None, scale: float = 1.0, name: str = "joint_velocity_limit") -> None:
         super().__init__(name, _impl=_core.JointVelocityLimit())
         self._horizon_in = None if horizon is None else check_scalar(f"{name} horizon [s]", horizon, positive=True)
-        self.scale = check_scalar(f"{name} scale", scale, positive=True)
+        self._scale = check_scalar(f"{name} scale", scale, positive=True)
 
     @property
     def horizon(self) -> float:
@@ -70,13 +71,14 @@ class JointVelocityLimit(Compiled, Constraint):
     def horizon(self, value: float) -> None:
         self._impl.horizon = check_scalar(f"{self.name} horizon [s]", value, positive=True)
 
+    scale = construction_only("scale", "Fraction of the URDF velocity limits.")
     v_max = property(lambda self: self._impl.v_max, doc="Velocity bounds (``na``).")
     #: the old name of the horizon
     T = horizon
 
     def bind(self, robot, dt: float) -> None:
         self._bind_sizes(robot)
-        self._impl.v_max = self.scale * check_gain(f"{self.name} v_max", robot.velocity_limit, robot.na, positive=True)
+        self._impl.v_max = self._scale * check_gain(f"{self.name} v_max", robot.velocity_limit, robot.na, positive=True)
         self.horizon = self._horizon_in if self._horizon_in is not None else 10.0 * dt
 
 
@@ -89,11 +91,12 @@ class TorqueLimit(Compiled, Constraint):
     def __init__(self, limits: np.ndarray | None = None, scale: float = 1.0, name: str = "torque_limit") -> None:
         super().__init__(name, _impl=_core.TorqueLimit())
         self._limits_in = limits
-        self.scale = check_scalar(f"{name} scale", scale, positive=True)
+        self._scale = check_scalar(f"{name} scale", scale, positive=True)
 
+    scale = construction_only("scale", "Fraction of the limits.")
     tau_max = property(lambda self: self._impl.tau_max, doc="Torque limits (``na``) [N·m or N].")
 
     def bind(self, robot, dt: float) -> None:
         lim = robot.effort_limit if self._limits_in is None else self._limits_in
-        self._impl.tau_max = self.scale * check_gain(f"{self.name} limits", lim, robot.na, positive=True)
+        self._impl.tau_max = self._scale * check_gain(f"{self.name} limits", lim, robot.na, positive=True)
         self._bind_sizes(robot)

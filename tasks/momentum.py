@@ -17,7 +17,7 @@ import numpy as np
 
 from osc import _core
 
-from .base import Compiled, Task, check_gain, check_vector
+from .base import Compiled, Task, check_gain, check_vector, construction_only
 
 __all__ = ["MomentumTask"]
 
@@ -32,8 +32,10 @@ class MomentumTask(Compiled, Task):
         if components not in _ROWS:
             raise ValueError(f"{name}: components must be one of {sorted(_ROWS)}, got {components!r}")
         super().__init__(name, weight, hard, _impl=_core.MomentumTask(*_ROWS[components]))
-        self.components = components
+        self._components = components
         self.kd = kd
+
+    components = construction_only("components", "``\"linear\"``, ``\"angular\"`` or ``\"both\"``.")
 
     @property
     def kd(self) -> np.ndarray:

@@ -44,14 +44,14 @@ class PostureTask(Compiled, Task):
         self._gains_in = (kp, kd)
         self._ref_in = reference  # a reference given before bind
         self._has_reference = False
-        self.robot = None
+        self._robot = None
         if np.ndim(kp) == 0 and (kd is None or np.ndim(kd) == 0):  # check scalar gains now, per-joint ones at bind
             check_gain(f"{name} kp", kp, 1)
             if kd is not None:
                 check_gain(f"{name} kd", kd, 1)
 
     def bind(self, robot, dt: float) -> None:
-        self.robot = robot
+        self._robot = robot
         self._bind_sizes(robot)
         impl = self._impl
         # the per-tick setter's bounds (the same 1e-9 slack as check_joint_reference)
@@ -73,10 +73,10 @@ class PostureTask(Compiled, Task):
 
     def set_gains(self, kp, kd=None) -> None:
         """``kp`` [1/s²], ``kd`` [1/s] per joint or scalar; ``kd`` defaults to ``2 √kp``."""
-        if self.robot is None:  # not bound yet: remember
+        if self._robot is None:  # not bound yet: remember
             self._gains_in = (kp, kd)
             return
-        n = self.robot.na
+        n = self._robot.na
         kp = check_gain(f"{self.name} kp", kp, n)
         kd = 2.0 * np.sqrt(kp) if kd is None else check_gain(f"{self.name} kd", kd, n)
         self._impl.kp, self._impl.kd = kp, kd
@@ -88,7 +88,7 @@ class PostureTask(Compiled, Task):
         alone ``(na,)``, or a dict ``{joint name: value}`` changing only those joints (an unknown
         name raises ``KeyError`` listing the closest joint names); ``v``, ``a`` likewise
         (``nv`` or ``na``)."""
-        robot = self.robot
+        robot = self._robot
         if robot is None:  # not bound yet: remember
             self._ref_in = q
             return
