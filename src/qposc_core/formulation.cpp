@@ -141,7 +141,7 @@ void Formulation::update_contacts(Kinematics& kin) {
 void Formulation::assemble(Kinematics& kin) {
   const MatrixXd& M = kin.M();
   const VectorXd& h = kin.h();
-  const int nv = sizes.nv, na = sizes.na, nu = sizes.nu;
+  const int nv = sizes.nv, na = sizes.na;
   for (const Item& it : items)
     if (it.constant && it.role == ROLE_SOFT && it.task->weight != it.weight_seen) {
       stack_constants();
@@ -151,6 +151,9 @@ void Formulation::assemble(Kinematics& kin) {
   g.setZero();
   for (Item& it : items) {
     Task& t = *it.task;
+    if (it.role != ROLE_CONSTRAINT && t.hard != (it.role == ROLE_HARD))  // the layout would be wrong
+      throw std::logic_error(t.name + ": switched between hard and soft without a new layout (osc.Controller "
+                                      "re-layouts when task.hard is set)");
     const bool corr = it.tau_rows && reduced;  // the rhs loses A_τ h_a
     if (it.role == ROLE_SOFT) {
       if (it.constant) {
@@ -215,7 +218,6 @@ void Formulation::assemble(Kinematics& kin) {
     if (nlam) A.block(0, lam_off, m_dyn, nlam) = -Jc.leftCols(m_dyn).transpose();
     b.head(m_dyn) = -h.head(m_dyn);
   }
-  (void)nu;
 }
 
 void Formulation::torque(const VectorXd& x, Kinematics& kin, Eigen::Ref<VectorXd> tau) const {
