@@ -7,8 +7,8 @@ from .force import ContactForceTask, ForceTask
 from .frame import FrameTask, OrientationTask, PositionTask
 from .hybrid import HybridTask
 from .impedance import ImpedanceTask, JointImpedanceTask, StiffnessTask
-from .momentum import MomentumTask
 from .limits import JointPositionLimit, JointVelocityLimit, TorqueLimit
+from .momentum import MomentumTask
 from .posture import PostureTask
 
 __all__ = [

@@ -53,7 +53,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from osc.robot_data import RobotData
     from robots import Robot
 
-__all__ = ["Task", "Constraint", "Param", "check_gain", "check_vector", "check_rotation", "check_joint_reference"]
+__all__ = ["Task", "Constraint", "Param", "check_gain", "check_gains", "check_vector", "check_rotation",
+           "check_joint_reference"]
 
 #: a read-only zero 3-vector (default velocities and accelerations of references)
 ZERO3 = np.zeros(3)
@@ -90,6 +91,14 @@ def check_gain(name: str, value, size: int, *, positive: bool = False) -> np.nda
     if np.any(arr < 0):
         raise ValueError(f"{name} must be >= 0, got {arr}")
     return arr
+
+
+def check_gains(name: str, kp, kd, size: int, kp_label: str = "kp", kd_label: str = "kd"):
+    """``(K_P, K_D)`` per row: each a scalar or ``(size,)``, finite and ≥ 0; ``kd`` ``None`` gives the critical
+    damping ``2 √kp`` of a unit-mass row. Errors name ``name`` and the gain."""
+    kp = check_gain(f"{name} {kp_label}", kp, size)
+    kd = 2.0 * np.sqrt(kp) if kd is None else check_gain(f"{name} {kd_label}", kd, size)
+    return kp, kd
 
 
 def check_scalar(name: str, value, *, positive: bool = False) -> float:

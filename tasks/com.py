@@ -17,7 +17,7 @@ import numpy as np
 
 from osc import _core
 
-from .base import Compiled, Task, check_gain, check_vector
+from .base import Compiled, Task, check_gains, check_vector
 
 __all__ = ["CoMTask"]
 
@@ -52,8 +52,7 @@ class CoMTask(Compiled, Task):
 
     def set_gains(self, kp, kd=None) -> None:
         n = len(self.axes)
-        kp = check_gain(f"{self.name} kp", kp, n)
-        kd = 2.0 * np.sqrt(kp) if kd is None else check_gain(f"{self.name} kd", kd, n)
+        kp, kd = check_gains(self.name, kp, kd, n)
         self._impl.kp, self._impl.kd = kp, kd
 
     def bind(self, robot, dt: float) -> None:

@@ -34,7 +34,16 @@ import pinocchio as pin
 
 from osc import _core
 
-from .base import Compiled, Constraint, Task, check_gain, check_scalar, check_vector, construction_only
+from .base import (
+    Compiled,
+    Constraint,
+    Task,
+    check_gain,
+    check_gains,
+    check_scalar,
+    check_vector,
+    construction_only,
+)
 
 __all__ = ["Contact", "PointContact", "SurfaceContact", "friction_pyramid", "tangent_basis"]
 
@@ -137,8 +146,7 @@ class _ContactMotion(Compiled, Task):
 
     def set_gains(self, kp, kd=None) -> None:
         n = self.contact.dim
-        kp = check_gain(f"{self.name} kp", kp, n)
-        kd = 2.0 * np.sqrt(kp) if kd is None else check_gain(f"{self.name} kd", kd, n)
+        kp, kd = check_gains(self.name, kp, kd, n)
         self._impl.kp, self._impl.kd = kp, kd
 
     def bind(self, robot, dt: float) -> None:

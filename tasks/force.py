@@ -45,7 +45,15 @@ import numpy as np
 
 from osc import _core
 
-from .base import Compiled, Param, Task, check_gain, check_vector, construction_only, nonnegative
+from .base import (
+    Compiled,
+    Param,
+    Task,
+    check_gain,
+    check_vector,
+    construction_only,
+    nonnegative,
+)
 from .contact import PointContact
 
 __all__ = ["ForceTask", "ContactForceTask", "FORCE_LAWS"]

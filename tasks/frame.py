@@ -24,7 +24,14 @@ import pinocchio as pin
 
 from osc import _core
 
-from .base import Compiled, Task, check_gain, check_rotation, check_vector, construction_only
+from .base import (
+    Compiled,
+    Task,
+    check_gains,
+    check_rotation,
+    check_vector,
+    construction_only,
+)
 
 __all__ = ["FrameTask", "PositionTask", "OrientationTask"]
 
@@ -64,8 +71,7 @@ class _FrameMotionTask(Compiled, Task):
     def set_gains(self, kp, kd=None) -> None:
         """``kp`` [1/s²] and ``kd`` [1/s] (scalar or per row); ``kd`` defaults to ``2 √kp``."""
         n = self._rows[1]
-        kp = check_gain(f"{self.name} kp", kp, n)
-        kd = 2.0 * np.sqrt(kp) if kd is None else check_gain(f"{self.name} kd", kd, n)
+        kp, kd = check_gains(self.name, kp, kd, n)
         self._impl.kp, self._impl.kd = kp, kd
 
     def set_reference(self, pose: pin.SE3, velocity=None, acceleration=None) -> None:

@@ -26,7 +26,14 @@ import pinocchio as pin
 
 from osc import _core
 
-from .base import Compiled, Task, check_gain, check_rotation, check_vector, construction_only
+from .base import (
+    Compiled,
+    Task,
+    check_gains,
+    check_rotation,
+    check_vector,
+    construction_only,
+)
 from .force import ForceTask
 
 __all__ = ["HybridTask", "selection_matrices"]
@@ -95,8 +102,7 @@ class HybridTask(Compiled, Task):
 
         ``K_D`` acts on the world velocity before the projection onto the free axes, so it is exact
         only when both free axes share one value, which is therefore required."""
-        kp = check_gain(f"{self.name} kp", kp, 2)
-        kd = 2.0 * np.sqrt(kp) if kd is None else check_gain(f"{self.name} kd", kd, 2)
+        kp, kd = check_gains(self.name, kp, kd, 2)
         if not np.allclose(kd, kd[0]):
             raise ValueError(f"{self.name}: the two free axes must share one kd (got {kd})")
         self._impl.kp, self._impl.kd = kp, kd
@@ -105,8 +111,7 @@ class HybridTask(Compiled, Task):
         """Orientation gains ``kp`` [1/s²], ``kd`` [1/s] (scalar or per axis; ``kd`` default ``2 √kp``)."""
         if not self.hold_orientation:
             raise ValueError(f"{self.name}: built with orientation_kp=None, the orientation is free")
-        kp = check_gain(f"{self.name} orientation_kp", kp, 3)
-        kd = 2.0 * np.sqrt(kp) if kd is None else check_gain(f"{self.name} orientation_kd", kd, 3)
+        kp, kd = check_gains(self.name, kp, kd, 3, "orientation_kp", "orientation_kd")
         self._impl.kp_rot, self._impl.kd_rot = kp, kd
 
     @property

@@ -41,7 +41,16 @@ import pinocchio as pin
 
 from osc import _core
 
-from .base import Compiled, Task, check_gain, check_joint_reference, check_rotation, check_vector, construction_only
+from .base import (
+    Compiled,
+    Task,
+    check_gain,
+    check_gains,
+    check_joint_reference,
+    check_rotation,
+    check_vector,
+    construction_only,
+)
 from .contact import PointContact
 
 __all__ = ["ImpedanceTask", "StiffnessTask", "JointImpedanceTask"]
@@ -202,8 +211,7 @@ class JointImpedanceTask(Compiled, Task):
             self._gains_in = (stiffness, damping)
             return
         n = self._robot.nv
-        kp = check_gain(f"{self.name} stiffness", stiffness, n)
-        kd = 2.0 * np.sqrt(kp) if damping is None else check_gain(f"{self.name} damping", damping, n)
+        kp, kd = check_gains(self.name, stiffness, damping, n, "stiffness", "damping")
         self._impl.stiffness, self._impl.damping = kp, kd
 
     def bind(self, robot, dt: float) -> None:

@@ -20,7 +20,15 @@ import numpy as np
 
 from osc import _core
 
-from .base import Compiled, Constraint, check_gain, check_scalar, construction_only
+from .base import (
+    Compiled,
+    Constraint,
+    Param,
+    check_gain,
+    check_scalar,
+    construction_only,
+    positive,
+)
 
 __all__ = ["JointPositionLimit", "JointVelocityLimit", "TorqueLimit"]
 
@@ -33,14 +41,7 @@ class JointPositionLimit(Compiled, Constraint):
         self.horizon = horizon
         self._margin = float(margin)
 
-    @property
-    def horizon(self) -> float:
-        """``T_p`` [s]."""
-        return self._impl.horizon
-
-    @horizon.setter
-    def horizon(self, value: float) -> None:
-        self._impl.horizon = check_scalar(f"{self.name} horizon [s]", value, positive=True)
+    horizon = Param("``T_p`` [s]: the time a constant q̈ must not carry q past its limit.", positive("horizon [s]"))
 
     margin = construction_only("margin", "Shrinks the URDF range [rad or m].")
     q_min = property(lambda self: self._impl.q_min, doc="Lower joint bounds (``na``).")
@@ -62,14 +63,7 @@ class JointVelocityLimit(Compiled, Constraint):
         self._horizon_in = None if horizon is None else check_scalar(f"{name} horizon [s]", horizon, positive=True)
         self._scale = check_scalar(f"{name} scale", scale, positive=True)
 
-    @property
-    def horizon(self) -> float:
-        """``T_v`` [s]."""
-        return self._impl.horizon
-
-    @horizon.setter
-    def horizon(self, value: float) -> None:
-        self._impl.horizon = check_scalar(f"{self.name} horizon [s]", value, positive=True)
+    horizon = Param("``T_v`` [s]: the time to reach the velocity limit.", positive("horizon [s]"))
 
     scale = construction_only("scale", "Fraction of the URDF velocity limits.")
     v_max = property(lambda self: self._impl.v_max, doc="Velocity bounds (``na``).")

@@ -16,7 +16,14 @@ import numpy as np
 
 from osc import _core
 
-from .base import Compiled, Task, check_gain, check_joint_reference, check_vector
+from .base import (
+    Compiled,
+    Task,
+    check_gain,
+    check_gains,
+    check_joint_reference,
+    check_vector,
+)
 
 __all__ = ["PostureTask"]
 
@@ -77,8 +84,7 @@ class PostureTask(Compiled, Task):
             self._gains_in = (kp, kd)
             return
         n = self._robot.na
-        kp = check_gain(f"{self.name} kp", kp, n)
-        kd = 2.0 * np.sqrt(kp) if kd is None else check_gain(f"{self.name} kd", kd, n)
+        kp, kd = check_gains(self.name, kp, kd, n)
         self._impl.kp, self._impl.kd = kp, kd
 
     def set_reference(self, q, v=None, a=None) -> None:

@@ -18,16 +18,21 @@ def _lam_columns(ctrl) -> dict:
     return {id(c._impl): c.lam_slice for c in ctrl.contacts}
 
 
+def _layout(ctrl):
+    """(nv, na, nu, reduced, λ offset, number of variables, stacked contact Jacobians) of the last tick."""
+    rd = ctrl.rd
+    nv, na = rd.nv, rd.na
+    reduced = ctrl.formulation == "reduced"
+    lam_off = nv if reduced else nv + na
+    n = lam_off + sum(c.dim for c in ctrl.contacts)
+    Jc = np.vstack([c.jacobian(rd) for c in ctrl.contacts]) if ctrl.contacts else np.zeros((0, nv))
+    return nv, na, nv - na, reduced, lam_off, n, Jc
+
+
 def mapped_rows(ctrl, task):
     """(rows over the QP variables, right-hand-side correction) of one task's current blocks."""
     rd = ctrl.rd
-    nv, na = rd.nv, rd.na
-    nu = nv - na
-    reduced = ctrl.formulation == "reduced"
-    nlam = sum(c.dim for c in ctrl.contacts)
-    lam_off = nv if reduced else nv + na
-    n = lam_off + nlam
-    Jc = np.vstack([c.jacobian(rd) for c in ctrl.contacts]) if ctrl.contacts else np.zeros((0, nv))
+    nv, na, nu, reduced, lam_off, n, Jc = _layout(ctrl)
     cols = _lam_columns(ctrl)
     dim = task.dim
     A = np.zeros((dim, n))
@@ -53,13 +58,7 @@ def mapped_rows(ctrl, task):
 def assemble(ctrl, regularization: float = 1e-9):
     """``(H, g, A, b, C, l, u)`` of the controller's last tick, from its tasks' rows."""
     rd = ctrl.rd
-    nv, na = rd.nv, rd.na
-    nu = nv - na
-    reduced = ctrl.formulation == "reduced"
-    nlam = sum(c.dim for c in ctrl.contacts)
-    lam_off = nv if reduced else nv + na
-    n = lam_off + nlam
-    Jc = np.vstack([c.jacobian(rd) for c in ctrl.contacts]) if ctrl.contacts else np.zeros((0, nv))
+    nv, na, nu, reduced, lam_off, n, Jc = _layout(ctrl)
     H = regularization * np.eye(n)
     g = np.zeros(n)
     eq_rows, eq_rhs = [], []
