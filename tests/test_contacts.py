@@ -71,6 +71,7 @@ def test_qp_with_contact_wrench_satisfies_the_dynamics(formulation):
         v = rng.normal(scale=0.1, size=7)
         tau, res = ctrl.step(q, v)
         assert res.solved, res.solver_status
+        assert not res.clipped and res.torque_ratio <= 1.0 + 1e-6
         lam = ctrl.contact_forces(res)[contact.name]
         J = ctrl.rd.frame_jacobian(contact.frame_id)[:3]
         # M q̈ + h = τ + Jᵀ λ, with h including the URDF joint damping
@@ -91,6 +92,7 @@ def test_friction_cone_and_normal_bounds_are_enforced():
     fref.set_reference([0.0, 0.0, -20.0])         # a contact asked to pull
     _, res = ctrl.step(panda.q_home, np.zeros(7))
     assert res.lam[contact.lam_slice][2] >= -1e-6
+    assert res.solved and not res.clipped and res.torque_ratio <= 1.0 + 1e-6
 
 
 def test_contact_ramp_has_no_force_jump():
@@ -102,6 +104,7 @@ def test_contact_ramp_has_no_force_jump():
         if k == 100:
             contact.deactivate(t, duration=0.1)
         _, res = ctrl.step(panda.q_home, np.zeros(7), t=t)
+        assert res.solved and not res.clipped and res.torque_ratio <= 1.0 + 1e-6
         forces.append(res.lam[contact.lam_slice][2])
     forces = np.array(forces)
     assert forces[50] == pytest.approx(10.0, abs=1e-3)
@@ -134,3 +137,39 @@ def test_surface_contact_cop_rows():
     turned = tasks.SurfaceContact("panda_hand_tcp", half_length=0.1, half_width=0.05, mu=0.3, sole_x=(0.0, 1.0, 0.0))
     G = turned.cone_rows()
     assert bool(np.all(G @ np.array([0, 0, 100.0, 9.0, 0, 0]) <= upper + 1e-9))
+
+
+@pytest.mark.parametrize("loosen", ["activate", "raise_f_max"])
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+    "a bound loosened between two ticks at an unchanged state (a contact activated, f_max raised) is ignored: "
+    "the active-set guess is rightly rejected, then ProxSuite, warm-started from the previous result "
+    "(src/qposc_core/solver.cpp, WARM_START_WITH_PREVIOUS_RESULT), stops at iteration 0 on the old x, whose "
+    "primal residual is still zero and whose old multiplier of the loosened row still zeroes the dual residual "
+    "(its stopping test checks no complementarity / duality gap): λ keeps the old value at every tick while "
+    "the state stays put, though the assembled QP is right (daqp on ctrl.qp() gives the new λ)"))
+def test_a_bound_loosened_at_rest_takes_effect_at_the_next_tick(loosen):
+    qpsolvers = pytest.importorskip("qpsolvers")
+    panda = robots.load("panda")
+    contact = tasks.PointContact("panda_hand_tcp", normal=(0, 0, 1), mu=0.5, active=loosen != "activate",
+                                 f_max=5.0 if loosen == "raise_f_max" else 1000.0)
+    fref = tasks.ContactForceTask(contact, reference=[0.0, 0.0, 10.0], weight=1.0)
+    ctrl = osc.Controller(panda, [contact, fref, tasks.OrientationTask("panda_hand_tcp"), tasks.PostureTask(),
+                                  tasks.TorqueLimit()])
+    q, v = panda.q_home, np.zeros(7)
+    _, res = ctrl.step(q, v, t=0.0)
+    assert res.lam[2] == pytest.approx(0.0 if loosen == "activate" else 5.0, abs=1e-3)
+    if loosen == "activate":
+        contact.activate(0.0005, duration=0.0)   # fully active from the next tick on
+    else:
+        contact.f_max = 1000.0
+    for k in (1, 2, 3):
+        _, res = ctrl.step(q, v, t=k * 1e-3)
+        # the QP the tick assembled is right: an active-set solver finds the reference force on it
+        H, g, A, b, C, l, u = (np.array(a) for a in ctrl.qp())
+        finite = np.isfinite(u)
+        x = qpsolvers.solve_qp(H, g, G=np.vstack([C[finite], -C[np.isfinite(l)]]),
+                               h=np.concatenate([u[finite], -l[np.isfinite(l)]]), A=A, b=b, solver="daqp")
+        assert x[-3:] == pytest.approx([0.0, 0.0, 10.0], abs=1e-3)
+        assert res.solved
+        np.testing.assert_allclose(res.lam, [0.0, 0.0, 10.0], atol=1e-3,
+                                   err_msg=f"tick {k}: {res.solver_status}, {res.iterations} iterations")

@@ -22,6 +22,7 @@ def test_step_returns_torque_and_result(panda):
     ctrl = _ctrl(panda)
     tau, res = ctrl.step(panda.q_home, np.zeros(7))
     assert tau.shape == (7,) and res.solved and res.fallback is None
+    assert not res.clipped and res.torque_ratio <= 1.0 + 1e-6
     assert set(res.task_errors) == {"FrameTask:panda_hand_tcp", "posture"}
     assert res.t_total >= res.t_solve > 0 and res.t_model > 0 and res.t_assembly > 0
     # at rest at the reference, the torque is the gravity torque
@@ -80,7 +81,10 @@ def test_infeasible_qp_falls_back(panda, relax):
     assert res.relaxed == relax and res.fallback.startswith("relaxed" if relax else "hold")
     lim = 1e-3 * panda.effort_limit
     assert np.all(np.abs(tau) <= lim)
-    if not relax:
+    if relax:  # the relaxed QP keeps the torque limits itself: the final clamp has nothing to cut
+        assert not res.clipped and res.torque_ratio <= 1.0 + 1e-6, res.torque_ratio
+        assert res.torque_ratio == pytest.approx(1.0, abs=1e-6)   # and they are active
+    else:
         rd = ctrl.rd
         np.testing.assert_allclose(tau, np.clip(rd.h - rd.M @ (ctrl.HOLD_DAMPING * v), -lim, lim))
 

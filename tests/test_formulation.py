@@ -35,6 +35,7 @@ def test_dynamics_equality_holds(robot_name, formulation):
     for q, v in _random_states(robot, 10):
         tau, res = ctrl.step(q, v)
         assert res.solved, res.solver_status
+        assert not res.clipped and res.torque_ratio <= 1.0 + 1e-6
         tau_rnea = pin.rnea(robot.model, data, q, v, res.qdd) + robot.model.damping * v
         np.testing.assert_allclose(tau, tau_rnea, atol=1e-6)
 
@@ -75,6 +76,10 @@ def test_torque_limits_are_respected_when_active(formulation):
         tau, res = ctrl.step(q, v)
         assert res.solved
         assert np.all(np.abs(tau) <= lim.tau_max + 1e-6)
+        # the QP's own τ is inside the limits: the final clamp (which would hide a wrong limit row) changed nothing
+        assert not res.clipped, res.torque_ratio
+        assert res.torque_ratio <= 1.0 + 1e-6
+        np.testing.assert_allclose(res.torque_ratio, np.max(np.abs(tau) / lim.tau_max), atol=1e-9)
         active += np.any(np.abs(tau) > lim.tau_max - 1e-3)
     assert active > 0  # the limit really was the binding constraint
 
@@ -90,7 +95,7 @@ def test_qpsolvers_backends_agree_with_proxsuite(backend):
     for q, v in _random_states(robot, 5, seed=4):
         t1, _ = ref.step(q, v)
         t2, r2 = other.step(q, v)
-        assert r2.solved
+        assert r2.solved and not r2.clipped and r2.torque_ratio <= 1.0 + 1e-6   # another solver's τ, unclamped
         # ProxSuite runs at eps_abs = 1e-7 (one iteration per tick); the posture rows carry a
         # weight of 1e-3, so weakly determined directions differ by up to ~1e-4 N·m.
         np.testing.assert_allclose(t1, t2, atol=1e-3 if backend == "osqp" else 1e-4)
@@ -118,7 +123,7 @@ def test_small_robots(robot_name):
     pos.set_reference(pin.SE3(ref.rotation, ref.translation + [0.1, 0.0, 0.1]))
     q, v = robot.q_home.copy(), np.zeros(robot.nv)
     tau, res = ctrl.step(q, v)
-    assert res.solved
+    assert res.solved and not res.clipped and res.torque_ratio <= 1.0 + 1e-6
     data = robot.model.createData()
     np.testing.assert_allclose(tau, pin.rnea(robot.model, data, q, v, res.qdd), atol=1e-8)
     # the achievable part of the commanded acceleration is met: kp * error along the joint axes

@@ -22,6 +22,8 @@ def test_joint_impedance_static_deflection_matches_stiffness():
         sim.data.qfrc_applied[sim.mj.dof_adr] = tau_ext
 
     log = run_closed_loop(sim, ctrl, 2.0, hook=hook)
+    # a TorqueLimit in the stack: the QP's own τ stays inside the limits (nothing for the final clamp)
+    assert not log.clipped.any() and np.max(log.torque_ratio) <= 1.0 + 1e-6
     dq = log.q[-1] - panda.q_home
     np.testing.assert_allclose(dq, tau_ext / K, rtol=0.01, atol=1e-5)
 

@@ -1,6 +1,8 @@
 """Property tests (hypothesis): over random states, references, gains and stacks of every
 robot, the returned τ is finite, inside the torque limits, and — unless the safe hold was
-returned — consistent with the rigid-body dynamics of the planned q̈."""
+returned — consistent with the rigid-body dynamics of the planned q̈. With a TorqueLimit in the
+stack, a solved or relaxed tick's τ is inside the limits before the final clamp too (the QP itself
+respects them: ``not res.clipped``, ``res.torque_ratio ≤ 1``)."""
 
 import numpy as np
 import pinocchio as pin
@@ -79,6 +81,10 @@ def test_torque_never_exceeds_the_limits(name, data):
         assert res.relaxed == (res.fallback is not None and res.fallback.startswith("relaxed"))
         if res.fallback is None or res.relaxed:
             assert res.residual <= ctrl.residual_tol
+            if p["torque_scale"] is not None:  # the QP's own τ respects the limits: nothing for the clamp
+                assert not res.clipped, (res.torque_ratio, res.fallback)
+                # (within the residual tolerance the solution is accepted with, in N·m)
+                assert res.torque_ratio <= 1.0 + ctrl.residual_tol / tau_max.min(), (res.torque_ratio, res.fallback)
             if not res.clipped:  # τ is the inverse dynamics of the planned q̈
                 id_tau = pin.rnea(robot.model, data_pin, q, v, res.qdd) + robot.model.damping * v
                 np.testing.assert_allclose(tau, id_tau, atol=1e-4 * (1.0 + np.abs(tau).max()))
@@ -117,6 +123,10 @@ def test_floating_base_torque_never_exceeds_the_limits(name, data):
     tau, res = ctrl.step(q, v)
     assert tau.shape == (robot.na,) and np.all(np.isfinite(tau))
     assert np.all(np.abs(tau) <= ctrl.tau_max), (tau, res.fallback)
+    assert any(isinstance(c, tasks.TorqueLimit) for c in ctrl.constraints)
+    if res.solved or res.relaxed:  # the balance stack has a TorqueLimit: the QP's τ is inside it unclamped
+        assert not res.clipped, (res.torque_ratio, res.fallback)
+        assert res.torque_ratio <= 1.0 + ctrl.residual_tol / ctrl.tau_max.min(), (res.torque_ratio, res.fallback)
     if res.fallback is None and not res.clipped:
         rhs = robot.selection.T @ tau
         for c in ctrl.contacts:

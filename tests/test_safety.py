@@ -23,6 +23,15 @@ def _gravity(robot, q):
     return pin.computeGeneralizedGravity(robot.model, robot.model.createData(), q)
 
 
+
+def _inside_before_the_clamp(res):
+    """A solved or relaxed tick of a stack with a TorqueLimit: the QP's own τ respects the limits (the final
+    clamp to ±τ_max changed nothing and would hide a wrong torque-limit row otherwise)."""
+    assert res.solved or res.relaxed, res.fallback
+    assert not res.clipped, (res.torque_ratio, res.fallback)
+    assert res.torque_ratio <= 1.0 + 1e-6, (res.torque_ratio, res.fallback)
+
+
 # ----------------------------------------------------------------------------- inputs
 def test_unknown_names_list_close_matches(panda):
     with pytest.raises(KeyError, match=r"FrameTask 'FrameTask:panda_hand_tpc': unknown frame .*closest: panda_hand_tcp"):
@@ -160,6 +169,7 @@ def test_conflicting_hard_tasks_are_relaxed(panda, formulation):
     np.testing.assert_allclose(np.abs(r1) + np.abs(r2), np.abs(ee2.b - ee.b), rtol=1e-4)
     assert np.all(np.abs(r1) > 1.0) and np.all(np.abs(r2) > 1.0)   # neither wins outright
     assert np.all(np.abs(tau) <= 0.5 * panda.effort_limit)
+    _inside_before_the_clamp(res)
     rnea = pin.rnea(panda.model, panda.model.createData(), panda.q_home, v, res.qdd) + panda.model.damping * v
     np.testing.assert_allclose(tau, rnea, atol=1e-6)
     assert res.residual <= ctrl.residual_tol
@@ -178,6 +188,8 @@ def test_torque_limits_below_the_gravity_load(panda, formulation):
     np.testing.assert_array_equal(ctrl.tau_max, lim)
     assert np.all(np.abs(tau) <= lim)
     assert tau[3] == pytest.approx(np.sign(g[3]) * lim[3], abs=1e-6)
+    _inside_before_the_clamp(res)   # the relaxed QP itself saturates at the limit, not the clamp
+    assert res.torque_ratio == pytest.approx(1.0, abs=1e-6)
 
 
 def test_without_relaxation_the_safe_hold_applies(panda):
@@ -199,6 +211,7 @@ def test_a_contact_asked_to_pull(panda):
     ctrl = osc.Controller(panda, [contact, pull, tasks.PostureTask(), tasks.TorqueLimit()])
     _, res = ctrl.step(panda.q_home, np.zeros(7))
     assert res.solved and res.lam[contact.lam_slice][2] >= -1e-6
+    _inside_before_the_clamp(res)
     contact2 = tasks.PointContact("panda_hand_tcp", normal=(0, 0, 1), mu=0.5, rigid=True, kp=100.0)
     hard_pull = tasks.ContactForceTask(contact2, reference=[0.0, 0.0, -20.0]).configure("hard")
     ctrl2 = osc.Controller(panda, [contact2, hard_pull, tasks.PostureTask(), tasks.TorqueLimit()])
@@ -206,6 +219,7 @@ def test_a_contact_asked_to_pull(panda):
     lam = res.lam[contact2.lam_slice]
     assert res.relaxed and lam[2] >= -1e-6 and np.linalg.norm(lam[:2]) <= 0.5 * lam[2] + 1e-6
     assert np.all(np.abs(tau) <= panda.effort_limit)
+    _inside_before_the_clamp(res)
 
 
 def test_joint_limit_conflict_is_relaxed_not_the_torque_limit(panda):
@@ -221,6 +235,217 @@ def test_joint_limit_conflict_is_relaxed_not_the_torque_limit(panda):
     assert res.relaxed and np.all(np.abs(tau) <= 0.1 * panda.effort_limit)
     assert tau[0] == pytest.approx(-0.1 * panda.effort_limit[0], rel=1e-6)   # full braking
     assert ctrl.relaxation.slack.max() > 1.0
+    _inside_before_the_clamp(res)   # full braking from the QP, not from the clamp
+    assert res.torque_ratio == pytest.approx(1.0, abs=1e-6)
+
+
+# ----------------------------------------------------------------------------- the relaxed QP against an oracle
+#: the penalties of the elastic problem osc.safety documents
+RHO1, RHO2 = 1e4, 100.0
+
+
+def _elastic_oracle(qp, eq_mask, in_mask):
+    """The elastic QP of osc.safety's docstring, written here from the tick's QP and the masks, solved by
+    quadprog (a dual active-set method; not ProxSuite, not Relaxation.build): over ``z = [x; s_e; s_i]``
+
+        min ½ xᵀHx + gᵀx + ρ₁ 1ᵀs + ½ ρ₂ sᵀs
+        s.t. A_k x = b_k,  l_k ≤ C_k x ≤ u_k             (kept rows)
+             −s_e ≤ A_r x − b_r ≤ s_e                      (relaxed equalities)
+             l_r − s_i ≤ C_r x ≤ u_r + s_i,  s_i ≥ 0,  s_e ≥ 0   (relaxed inequalities)
+
+    one row of ``G z ≤ h`` per finite side. Returns ``(x, [s_e; s_i])``."""
+    qpsolvers = pytest.importorskip("qpsolvers")
+    if "quadprog" not in qpsolvers.available_solvers:
+        pytest.skip("quadprog not installed")
+    H, g, A, b, C, l, u = (np.array(a, dtype=float) for a in qp)
+    eq_mask, in_mask = np.asarray(eq_mask, dtype=bool), np.asarray(in_mask, dtype=bool)
+    n = H.shape[0]
+    relaxed_eq, relaxed_in = list(np.flatnonzero(eq_mask)), list(np.flatnonzero(in_mask))
+    k = len(relaxed_eq) + len(relaxed_in)
+    N = n + k
+
+    def slack_of(j):  # the row picking slack j
+        e = np.zeros(N)
+        e[n + j] = 1.0
+        return e
+
+    P = np.zeros((N, N))
+    P[:n, :n] = H
+    P[n:, n:] = RHO2 * np.eye(k)
+    q = np.concatenate([g, np.full(k, RHO1)])
+    G, h, E, f = [], [], [], []
+    for r in range(A.shape[0]):
+        row = np.concatenate([A[r], np.zeros(k)])
+        if eq_mask[r]:
+            s = slack_of(relaxed_eq.index(r))
+            G += [row - s, -row - s, -s]
+            h += [b[r], -b[r], 0.0]
+        else:
+            E.append(row)
+            f.append(b[r])
+    for r in range(C.shape[0]):
+        row = np.concatenate([C[r], np.zeros(k)])
+        s = slack_of(len(relaxed_eq) + relaxed_in.index(r)) if in_mask[r] else np.zeros(N)
+        if np.isfinite(u[r]):
+            G.append(row - s)
+            h.append(u[r])
+        if np.isfinite(l[r]):
+            G.append(-row - s)
+            h.append(-l[r])
+        if in_mask[r]:
+            G.append(-s)
+            h.append(0.0)
+    kw = {"A": np.array(E), "b": np.array(f)} if E else {}
+    z = qpsolvers.solve_qp(P, q, G=np.array(G), h=np.array(h), solver="quadprog", **kw)
+    assert z is not None, "the oracle found no solution"
+    return z[:n], z[n:]
+
+
+def _check_relaxed_answer(x, slack, qp, eq_mask, in_mask, oracle, tol=1e-5):
+    """``x`` and the slacks agree with the oracle's (ProxSuite at eps_abs = 1e-6 against quadprog's exact
+    active set: 1e-6 relative to the size of the answer), every slack is ≥ −1e-6, the kept rows hold and
+    the relaxed rows hold up to their own slacks."""
+    H, g, A, b, C, l, u = (np.array(a, dtype=float) for a in qp)
+    eq_mask, in_mask = np.asarray(eq_mask, dtype=bool), np.asarray(in_mask, dtype=bool)
+    x_o, s_o = oracle
+    assert x.shape == x_o.shape and slack.shape == s_o.shape
+    np.testing.assert_allclose(x, x_o, rtol=0, atol=1e-6 * (1.0 + np.abs(x_o).max()))
+    np.testing.assert_allclose(slack, s_o, rtol=0, atol=1e-6 * (1.0 + np.abs(s_o).max()))
+    assert slack.min() >= -1e-6, slack
+    ke = int(eq_mask.sum())
+    s_e, s_i = slack[:ke], slack[ke:]
+    scale = tol * (1.0 + np.abs(x).max())
+    ax, cx = A @ x - b, C @ x
+    assert np.all(np.abs(ax[~eq_mask]) <= scale), ax[~eq_mask]             # dynamics, kept equalities
+    assert np.all(cx[~in_mask] <= u[~in_mask] + scale)                     # τ limits, cones
+    assert np.all(cx[~in_mask] >= l[~in_mask] - scale)
+    assert np.all(np.abs(ax[eq_mask]) <= s_e + scale)                      # relaxed rows: within their slacks
+    assert np.all(cx[in_mask] <= u[in_mask] + s_i + scale)
+    assert np.all(cx[in_mask] >= l[in_mask] - s_i - scale)
+
+
+def _x_of(ctrl, res):
+    """The QP variable of a tick's answer: ``[q̈, λ]`` (reduced) or ``[q̈, τ, λ]`` (full)."""
+    parts = [res.qdd] + ([res.tau] if ctrl.formulation == "full" else []) + [res.lam]
+    return np.concatenate(parts)
+
+
+def _conflicting_hard_tasks(panda, formulation):
+    _, _, ctrl = _conflict(panda, formulation=formulation)
+    return ctrl, panda.q_home, np.full(7, 0.1)
+
+
+def _posture_below_gravity(panda, formulation):
+    ctrl = osc.Controller(panda, [tasks.PostureTask(hard=True), tasks.TorqueLimit(scale=0.05)], formulation=formulation)
+    return ctrl, panda.q_home, np.zeros(7)
+
+
+def _racing_to_the_limit(panda, formulation):
+    q = panda.q_home.copy()
+    q[0] = panda.q_upper[0] - 0.01
+    v = np.zeros(7)
+    v[0] = 2.0
+    ctrl = osc.Controller(panda, [tasks.PostureTask(), tasks.JointPositionLimit(horizon=0.01),
+                                  tasks.JointVelocityLimit(), tasks.TorqueLimit(scale=0.1)], formulation=formulation)
+    return ctrl, q, v
+
+
+def _hard_pull(panda, formulation):
+    contact = tasks.PointContact("panda_hand_tcp", normal=(0, 0, 1), mu=0.5, rigid=True, kp=100.0)
+    pull = tasks.ContactForceTask(contact, reference=[0.0, 0.0, -20.0]).configure("hard")
+    ctrl = osc.Controller(panda, [contact, pull, tasks.PostureTask(), tasks.TorqueLimit()], formulation=formulation)
+    return ctrl, panda.q_home, np.zeros(7)
+
+
+INFEASIBLE = [_conflicting_hard_tasks, _posture_below_gravity, _racing_to_the_limit, _hard_pull]
+
+
+@pytest.mark.parametrize("formulation", ["reduced", "full"])
+@pytest.mark.parametrize("make", INFEASIBLE, ids=[f.__name__.strip("_") for f in INFEASIBLE])
+def test_the_relaxed_qp_is_the_documented_elastic_problem(panda, make, formulation):
+    """On infeasible stacks the controller's relaxed answer (q̈, τ, λ and ``relaxation.slack``) is the
+    solution of the elastic problem written independently here from ``ctrl.qp()`` and the relaxable-row
+    masks, solved by quadprog."""
+    ctrl, q, v = make(panda, formulation)
+    tau, res = ctrl.step(q, v)
+    assert res.relaxed and res.status == osc.Status.RELAXED, res.fallback
+    assert (ctrl.relaxation.rho, ctrl.relaxation.rho2) == (RHO1, RHO2)
+    eq, ineq = ctrl.tick.relaxable_rows()
+    np.testing.assert_array_equal(ctrl.relaxation.eq_mask, eq)
+    np.testing.assert_array_equal(ctrl.relaxation.in_mask, ineq)
+    qp = [np.array(a) for a in ctrl.qp()]
+    oracle = _elastic_oracle(qp, eq, ineq)
+    assert oracle[1].max() > 1e-3   # really infeasible: some row gives way
+    _check_relaxed_answer(_x_of(ctrl, res), ctrl.relaxation.slack, qp, eq, ineq, oracle)
+    _inside_before_the_clamp(res)
+    np.testing.assert_allclose(tau, res.tau)
+
+
+def _build_without_the_sign_rows(self, H, g, A, b, C, l, u):
+    """``Relaxation.build`` with the ``s_i ≥ 0`` block removed (a planted error of the elastic problem)."""
+    n = H.shape[0]
+    er, ir = self.eq_mask, self.in_mask
+    ke, ki = int(er.sum()), int(ir.sum())
+    k = ke + ki
+    N = n + k
+    Hz = np.zeros((N, N))
+    Hz[:n, :n] = H
+    Hz[n:, n:] = self.rho2 * np.eye(k)
+    gz = np.concatenate([g, np.full(k, self.rho)])
+    Ak, bk = A[~er], b[~er]
+    Az = np.zeros((Ak.shape[0], N))
+    Az[:, :n] = Ak
+    Ck, lk, uk = C[~ir], l[~ir], u[~ir]
+    Ar, br = A[er], b[er]
+    Cr, lr, ur = C[ir], l[ir], u[ir]
+    m = Ck.shape[0] + 2 * ke + 2 * ki
+    Cz = np.zeros((m, N))
+    lz = np.full(m, -np.inf)
+    uz = np.full(m, np.inf)
+    r = Ck.shape[0]
+    Cz[:r, :n] = Ck
+    lz[:r], uz[:r] = lk, uk
+    Ie, Ii = np.eye(ke), np.eye(ki)
+    Cz[r:r + ke, :n] = Ar
+    Cz[r:r + ke, n:n + ke] = -Ie
+    uz[r:r + ke] = br
+    r += ke
+    Cz[r:r + ke, :n] = Ar
+    Cz[r:r + ke, n:n + ke] = Ie
+    lz[r:r + ke] = br
+    r += ke
+    Cz[r:r + ki, :n] = Cr
+    Cz[r:r + ki, n + ke:] = -Ii
+    uz[r:r + ki] = ur
+    r += ki
+    Cz[r:r + ki, :n] = Cr
+    Cz[r:r + ki, n + ke:] = Ii
+    lz[r:r + ki] = lr
+    return Hz, gz, Az, bk, Cz, lz, uz
+
+
+@pytest.mark.parametrize("formulation", ["reduced", "full"])
+def test_the_oracle_check_catches_a_relaxation_without_its_sign_rows(panda, monkeypatch, formulation):
+    """Meta-test of the check above: with ``s_i ≥ 0`` removed from the elastic problem (a copy of
+    ``Relaxation.build`` without that block), the check fails, both on the controller's answer and on the
+    raw solution of the broken elastic QP (so it does not rest on the controller's own negative-slack guard)."""
+    ctrl, q, v = _racing_to_the_limit(panda, formulation)
+    eq, ineq = ctrl.tick.relaxable_rows()
+    assert any(ineq)   # joint-limit rows: the case that has inequality slacks
+    monkeypatch.setattr(Relaxation, "build", _build_without_the_sign_rows)
+    _, res = ctrl.step(q, v)
+    qp = [np.array(a) for a in ctrl.qp()]
+    oracle = _elastic_oracle(qp, eq, ineq)
+    with pytest.raises(AssertionError):
+        _check_relaxed_answer(_x_of(ctrl, res), ctrl.relaxation.slack, qp, eq, ineq, oracle)
+    relax = ctrl.relaxation
+    sol = relax.solver.solve(*relax.build(*qp))
+    n = qp[0].shape[0]
+    with pytest.raises(AssertionError):
+        _check_relaxed_answer(sol.x[:n], sol.x[n:], qp, eq, ineq, oracle)
+    monkeypatch.undo()   # and with the real build the same check passes on the same tick's QP
+    sol = relax.solver.solve(*relax.build(*qp))
+    _check_relaxed_answer(sol.x[:n], sol.x[n:], qp, eq, ineq, oracle)
 
 
 class _Broken:
@@ -245,6 +470,7 @@ def test_a_wrong_solver_answer_is_caught(panda, x_of_n, reason):
                           solver=_Broken(x_of_n))
     tau, res = ctrl.step(panda.q_home, np.zeros(7))
     assert res.fallback.startswith(f"relaxed: {reason}") and res.relaxed
+    _inside_before_the_clamp(res)
     # the relaxed QP (ProxSuite) finds the nominal answer: at rest at the reference, gravity
     np.testing.assert_allclose(tau, _gravity(panda, panda.q_home), atol=1e-5)
 
@@ -298,6 +524,7 @@ def test_ft_dropout_rides_through_then_holds(panda):
     for k in range(10):
         _, res = ctrl.step(q, v, {"wrench": np.full(6, np.inf)})
         assert res.solved and ctrl.rd.wrench_stale == k + 1
+        _inside_before_the_clamp(res)
         assert force.integral == integral   # frozen on stale data
     _, res = ctrl.step(q, v, {"wrench": np.full(6, np.nan)})
     assert res.fallback.startswith("hold: F/T reading stale for 11 ticks")
@@ -322,6 +549,7 @@ def test_no_state_leaks_between_controllers(panda):
     for q, v in states:
         _, r_other = other.step(q, -v)
         assert r_other.relaxed
+        _inside_before_the_clamp(r_other)
         out.append(a.step(q, v)[0].copy())
     assert all(np.array_equal(x, y) for x, y in zip(ref, out))
     # and the same inputs give the same torque, failure path included
