@@ -34,7 +34,8 @@ def _validate(args) -> int:
         print(f"{'parameter':<16} {'default':>12} {'unit':<8} description")
         for key, p in sc.params.items():
             choices = f" (one of {', '.join(map(str, p.choices))})" if p.choices else ""
-            print(f"{key:<16} {p.default!s:>12} {p.unit:<8} {p.help}{choices}")
+            formerly = f" (formerly {', '.join(p.aliases)})" if p.aliases else ""
+            print(f"{key:<16} {p.default!s:>12} {p.unit:<8} {p.help}{choices}{formerly}")
         print(f"{'--duration':<16} {sc.default_duration:>12} {'s':<8} simulated time")
         return 0
     try:
@@ -43,6 +44,9 @@ def _validate(args) -> int:
     except (KeyError, ValueError) as exc:
         print(f"osc validate: {exc.args[0]}", file=sys.stderr)
         return 2
+    for old, new in scenarios.former_names(sc.params).items():
+        if old in overrides:
+            print(f"osc validate: note: parameter {old!r} is now called {new!r}", file=sys.stderr)
     duration = sc.default_duration if args.duration is None else args.duration
     print(f"scenario {sc.name}: {sc.description}")
     changed = {k: v for k, v in params.items() if v != sc.params[k].default}

@@ -152,6 +152,14 @@ class Log:
         """Boolean mask of the ticks at or after time ``t0`` [s]."""
         return self.t >= t0 - 1e-12
 
+    def between(self, t0: float, t1: float) -> np.ndarray:
+        """Boolean mask of the ticks from ``t0`` to ``t1`` [s], both included."""
+        return (self.t >= t0 - 1e-12) & (self.t <= t1 + 1e-12)
+
+    def last(self, seconds: float) -> np.ndarray:
+        """Boolean mask of the ticks of the last ``seconds`` [s] of the run (a steady-state window)."""
+        return self.t >= self.t[-1] - seconds
+
 
 def run_closed_loop(
     sim: Simulation,

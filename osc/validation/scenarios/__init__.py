@@ -14,6 +14,7 @@ from . import (  # noqa: F401
     stand,
     whole_body_push,
 )
-from .base import Metric, Param, Scenario, ScenarioResult, get, names, parse_overrides
+from .base import Metric, Param, Params, Scenario, ScenarioResult, former_names, get, names, parse_overrides
 
-__all__ = ["Metric", "Param", "Scenario", "ScenarioResult", "get", "names", "parse_overrides"]
+__all__ = ["Metric", "Param", "Params", "Scenario", "ScenarioResult", "former_names", "get", "names",
+           "parse_overrides"]

@@ -9,20 +9,32 @@ nothing is stored.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
-import numpy as np
+from ..metrics import rms  # noqa: F401  (re-exported: scenarios and users import it from here)
 
-__all__ = ["Param", "Metric", "Scenario", "ScenarioResult", "Setup", "register", "get", "names", "parse_overrides"]
+__all__ = ["Param", "Params", "Metric", "Scenario", "ScenarioResult", "Setup", "register", "get", "names",
+           "parse_overrides"]
 
 
 @dataclass(frozen=True)
 class Param:
+    """A scenario parameter: default (its type is the parameter's), unit, help, allowed values.
+
+    ``aliases``: former names of the parameter, still accepted by ``--set`` and by the
+    parameters' dict (:class:`Params`), so that command lines written before a rename keep working.
+    """
+
     default: Any
     unit: str = ""
     help: str = ""
     choices: tuple | None = None
+    aliases: tuple = ()
+
+    def with_default(self, default: Any) -> "Param":
+        """The same parameter with another default."""
+        return replace(self, default=default)
 
     def parse(self, name: str, text: str) -> Any:
         """Convert a ``--set`` string to the type of the default; ``ValueError`` naming the parameter."""
@@ -46,6 +58,38 @@ class Param:
         if self.choices is not None and value not in self.choices:
             raise ValueError(f"parameter {name!r} must be one of {self.choices}, got {value!r}")
         return value
+
+
+class Params(dict):
+    """The parameters in force, by name (what :meth:`Scenario.resolve` returns): a plain dict whose
+    keys are the parameters' names, except that a former name (:attr:`Param.aliases`) reads and
+    writes the parameter it now names."""
+
+    aliases: dict[str, str] = {}  # (a class default too: copy and pickle set the items before the state)
+
+    def __init__(self, values: dict, aliases: dict[str, str] | None = None) -> None:
+        super().__init__(values)
+        self.aliases = dict(aliases or {})
+
+    def _key(self, key):
+        return self.aliases.get(key, key)
+
+    def __getitem__(self, key):
+        return super().__getitem__(self._key(key))
+
+    def __setitem__(self, key, value) -> None:
+        super().__setitem__(self._key(key), value)
+
+    def __contains__(self, key) -> bool:
+        return super().__contains__(self._key(key))
+
+    def get(self, key, default=None):
+        return super().get(self._key(key), default)
+
+
+def former_names(params: dict[str, Param]) -> dict[str, str]:
+    """``{former name: name}`` of a scenario's parameters."""
+    return {old: key for key, p in params.items() for old in p.aliases}
 
 
 @dataclass(frozen=True)
@@ -148,9 +192,13 @@ class Scenario:
     params: dict[str, Param] = {}
     default_duration: float = 1.0
 
-    def resolve(self, overrides: dict | None = None) -> dict:
-        values = {k: p.default for k, p in self.params.items()}
+    def resolve(self, overrides: dict | None = None) -> Params:
+        """The parameters in force: the defaults with ``overrides`` (strings are parsed to the
+        default's type; a parameter's former name is accepted for it)."""
+        renamed = former_names(self.params)
+        values = Params({k: p.default for k, p in self.params.items()}, renamed)
         for key, value in (overrides or {}).items():
+            key = renamed.get(key, key)
             if key not in self.params:
                 import difflib
 
@@ -218,10 +266,3 @@ def parse_overrides(items: list[str]) -> dict[str, str]:
         k, v = item.split("=", 1)
         out[k.strip()] = v.strip()
     return out
-
-
-def rms(x: np.ndarray) -> float:
-    x = np.asarray(x, dtype=float)
-    if x.size == 0:
-        return float("nan")
-    return float(np.sqrt(np.mean(np.sum(x.reshape(len(x), -1) ** 2, axis=1))))

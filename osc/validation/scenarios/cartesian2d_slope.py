@@ -6,11 +6,13 @@ Task coordinates ``u`` (normal to the surface, into it) and ``v`` (along it), th
 ``v_d`` and press with ``f_d1``.
 
 ``mode=stiffness`` (the seed's exercise): :class:`~tasks.StiffnessTask` on ``(u, v)`` with
-``k_p``, ``k_v``; ``u_d = u_e + f_d1/k_p`` from the hint. Predictions: ``v → v_d`` and
-``f̄ = k_p k_e (u_d − u_e)/(k_p + k_e)`` (slightly below ``f_d1`` because ``k_e`` is finite).
+``stiffness`` k_p [N/m], ``damping`` k_v [N·s/m]; ``u_d = u_e + f_d/k_p`` from the hint (the seed's
+``f_d1``). Predictions: ``v → v_d`` and ``f̄ = k_p k_e (u_d − u_e)/(k_p + k_e)`` (slightly below
+``f_d`` because ``k_e`` is finite).
 
 ``mode=hybrid``: :class:`~tasks.HybridTask` — force control along ``u`` (law ``force_law``),
-position control along ``v``: ``f̄ = f_d1`` (within 1 %) while ``v → v_d``.
+position control along ``v`` with gains ``kp`` [1/s²], ``kd`` [1/s]: ``f̄ = f_d`` (within 1 %)
+while ``v → v_d``.
 
 Metrics: ``v_final`` (MuJoCo tool position, mean of the last 0.5 s) within 1 cm of ``v_d``,
 ``f_ss`` (MuJoCo contact force, same window) within 1 % of the prediction.
@@ -24,11 +26,9 @@ import numpy as np
 
 import robots
 import tasks
-from osc.controller import Controller
-from osc.validation.harness import Simulation
 
 from .base import Metric, Param, Scenario, Setup, register
-from .common import tool_recorder
+from .common import AVERAGE, DT, make_controller, make_simulation, tool_recorder
 
 
 @register
@@ -40,20 +40,22 @@ class Cartesian2dSlope(Scenario):
         "mode": Param("stiffness", "", "controller", ("stiffness", "hybrid")),
         "angle": Param(45.0, "deg", "surface inclination (normal from −x towards +z)"),
         "v_d": Param(3.0, "m", "desired position along the surface"),
-        "f_d1": Param(2.0, "N", "desired normal force"),
+        "f_d": Param(2.0, "N", "desired normal force (the seed's f_d1)", aliases=("f_d1",)),
         "k_e": Param(1000.0, "N/m", "surface stiffness"),
         "u_e": Param(3.0 / math.sqrt(2.0), "m", "surface position along u"),
         "v_0": Param(5.0, "m", "start position along v"),
         "u_0": Param(3.0 / math.sqrt(2.0), "m", "start position along u"),
         "m1": Param(1.0, "kg", "mass moved by q1 (horizontal)"),
         "m2": Param(1.0, "kg", "mass of the vertical carriage"),
-        "k_p": Param(10.0, "N/m", "stiffness / position gain"),
-        "k_v": Param(10.0, "N·s/m", "damping / velocity gain"),
-        "force_law": Param("explicit", "", "hybrid mode force law", ("explicit", "fe", "fd")),
-        "force_kp": Param(0.5, "", "hybrid explicit law K_P"),
-        "force_ki": Param(5.0, "1/s", "hybrid explicit law K_I"),
-        "average": Param(0.5, "s", "steady-state window"),
-        "dt": Param(1e-3, "s", "control period"),
+        "stiffness": Param(10.0, "N/m", "stiffness mode: StiffnessTask.stiffness (the seed's k_p)", aliases=("k_p",)),
+        "damping": Param(10.0, "N·s/m", "stiffness mode: StiffnessTask.damping (the seed's k_v)", aliases=("k_v",)),
+        "kp": Param(10.0, "1/s^2", "hybrid mode: HybridTask.kp, position gain along v"),
+        "kd": Param(10.0, "1/s", "hybrid mode: HybridTask.kd, velocity gain along v"),
+        "force_law": Param("explicit", "", "hybrid mode force law (ForceTask.law)", ("explicit", "fe", "fd")),
+        "force_kp": Param(0.5, "", "hybrid explicit law K_P (ForceTask.kp)"),
+        "force_ki": Param(5.0, "1/s", "hybrid explicit law K_I (ForceTask.ki)"),
+        "average": AVERAGE,
+        "dt": DT,
     }
 
     @staticmethod
@@ -74,31 +76,31 @@ class Cartesian2dSlope(Scenario):
         q0 = np.zeros(2)
         q0[robot.joint_index("q1")] = start[0]
         q0[robot.joint_index("q2")] = start[2]
-        u_d = p["u_e"] + p["f_d1"] / p["k_p"]
+        u_d = p["u_e"] + p["f_d"] / p["stiffness"]
         if p["mode"] == "stiffness":
-            task = tasks.StiffnessTask(robot.tool_frame, p["k_p"], damping=p["k_v"], rotation=R, axes=(0, 2))
+            task = tasks.StiffnessTask(robot.tool_frame, p["stiffness"], damping=p["damping"], rotation=R, axes=(0, 2))
             task.set_reference(u_d * u_hat + p["v_d"] * v_hat)
         else:
             opts = {"law": p["force_law"], "kp": p["force_kp"], "ki": p["force_ki"], "k_e": p["k_e"],
                     "speed_limit": 1.0, "search_distance": 1.0}
-            task = tasks.HybridTask(robot.tool_frame, force_axis=0, rotation=R, f_d=p["f_d1"],
-                                    kp=p["k_p"], kd=p["k_v"], orientation_kp=None, force_options=opts)
+            task = tasks.HybridTask(robot.tool_frame, force_axis=0, rotation=R, f_d=p["f_d"],
+                                    kp=p["kp"], kd=p["kd"], orientation_kp=None, force_options=opts)
             task.set_reference(p["u_e"] * u_hat + p["v_d"] * v_hat)
-        ctrl = Controller(robot, [task, tasks.TorqueLimit()], dt=p["dt"])
-        sim = Simulation(robot, [surface], dt=p["dt"], q0=q0)
+        ctrl = make_controller(robot, [task, tasks.TorqueLimit()], p)
+        sim = make_simulation(robot, [surface], p, q0=q0)
         return Setup(robot, ctrl, sim, None, tool_recorder(robot.tool_frame),
                      context={"u_hat": u_hat, "v_hat": v_hat, "u_d": u_d})
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
-        mask = log.t >= log.t[-1] - p["average"]
+        mask = log.last(p["average"])
         pos = log.extra["tool_pos"][mask]
         v_final = float(np.mean(pos @ st.context["v_hat"]))
         f = float(np.mean(log.surface_force[mask, 0]))
         if p["mode"] == "stiffness":
-            kp, ke = p["k_p"], p["k_e"]
+            kp, ke = p["stiffness"], p["k_e"]
             f_pred = kp * ke * (st.context["u_d"] - p["u_e"]) / (kp + ke)
         else:
-            f_pred = p["f_d1"]
+            f_pred = p["f_d"]
         return {
             "v_final": Metric(v_final, p["v_d"], 0.01, "abs", "m"),
             "f_ss": Metric(f, f_pred, 0.01, "rel", "N"),

@@ -1,17 +1,111 @@
-"""Helpers shared by scenarios: what to record from MuJoCo and how to summarise it."""
+"""Helpers shared by scenarios: the run parameters and what they build, the tool's start pose,
+the explicit force law's parameters, what to record from MuJoCo and how to summarise it."""
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["tool_recorder", "orientation_errors", "timing_info", "reference_hook"]
+from osc.controller import Controller
+from osc.validation.harness import Simulation
+from osc.validation.metrics import RELAXED, clipped_ticks, fallback_ticks
+
+from .base import Param
+
+__all__ = [
+    "AVERAGE",
+    "DT",
+    "DOWN",
+    "SUBSTEPS",
+    "body_velocity",
+    "explicit_force_options",
+    "explicit_force_params",
+    "make_controller",
+    "make_simulation",
+    "orientation_errors",
+    "reference_hook",
+    "run_params",
+    "timing_info",
+    "tool_down_start",
+    "tool_recorder",
+]
+
+# --------------------------------------------------------------------------- run parameters
+DT = Param(1e-3, "s", "control period")
+SUBSTEPS = Param(2, "", "MuJoCo steps per control tick")
+AVERAGE = Param(0.5, "s", "steady-state window: the last `average` seconds of the run")
 
 
+def run_params() -> dict:
+    """``formulation``, ``solver``, ``dt``, ``substeps``: how the controller's QP is built and solved
+    and how the loop is stepped (see :func:`make_controller`, :func:`make_simulation`)."""
+    return {
+        "formulation": Param("reduced", "", "QP formulation", ("reduced", "full")),
+        "solver": Param("proxsuite", "", "proxsuite or a qpsolvers backend name"),
+        "dt": DT,
+        "substeps": SUBSTEPS,
+    }
+
+
+def make_controller(robot, stack, p: dict) -> Controller:
+    """The controller of ``stack`` at the period ``p["dt"]``, with ``p``'s ``formulation`` and
+    ``solver`` where the scenario has them (else the controller's defaults)."""
+    kw = {k: p[k] for k in ("formulation", "solver") if k in p}
+    return Controller(robot, stack, dt=p["dt"], **kw)
+
+
+def make_simulation(robot, scene, p: dict, q0=None) -> Simulation:
+    """MuJoCo's ``robot`` in ``scene`` stepped at ``p["dt"]`` (with ``p["substeps"]`` physics steps
+    per tick where the scenario has it, else the harness's default), from ``q0`` at rest."""
+    kw = {"substeps": p["substeps"]} if "substeps" in p else {}
+    return Simulation(robot, scene, dt=p["dt"], q0=q0, **kw)
+
+
+# --------------------------------------------------------------------------- the tool
+#: a tool z axis pointing down (world −z); also the task frame of the Panda's table scenarios
+DOWN = np.diag([1.0, -1.0, -1.0])
+
+
+def tool_down_start(robot, x: float, y: float, z: float) -> tuple[pin.SE3, np.ndarray]:
+    """The tool placement at ``(x, y, z)`` [m] pointing down (:data:`DOWN`) and the posture that
+    reaches it (inverse kinematics, :func:`robots.ik.solve_posture`)."""
+    from robots.ik import solve_posture
+
+    pose = pin.SE3(DOWN, np.array([x, y, z], dtype=float))
+    return pose, solve_posture(robot, robot.tool_frame, pose)
+
+
+def explicit_force_params(**defaults) -> dict:
+    """The explicit force law's parameters, named after the :class:`~tasks.ForceTask` attributes
+    they set (the force task is ``HybridTask.force``): ``force_kp`` → ``force.kp``,
+    ``force_ki`` → ``force.ki``, ``force_damping`` → ``force.damping``, and ``speed_limit``,
+    ``search_distance``, ``compensate_tangential``; ``defaults`` overrides their defaults."""
+    p = {
+        "force_kp": Param(0.5, "", "explicit force law K_P (ForceTask.kp)"),
+        "force_ki": Param(20.0, "1/s", "explicit force law K_I (ForceTask.ki)"),
+        "force_damping": Param(100.0, "1/s", "damping of the motion along the force axis (ForceTask.damping)"),
+        "speed_limit": Param(0.1, "m/s", "runaway protection: max speed along the push"),
+        "search_distance": Param(0.1, "m", "travel without contact before stopping"),
+        "compensate_tangential": Param(True, "", "feed the measured tangential (friction) force forward"),
+    }
+    for k, v in defaults.items():
+        p[k] = p[k].with_default(v)
+    return p
+
+
+def explicit_force_options(p: dict) -> dict:
+    """``HybridTask(force_options=…)`` of the explicit law from :func:`explicit_force_params`."""
+    return {"law": "explicit", "kp": p["force_kp"], "ki": p["force_ki"], "damping": p["force_damping"],
+            "speed_limit": p["speed_limit"], "search_distance": p["search_distance"],
+            "compensate_tangential": bool(p["compensate_tangential"])}
+
+
+# --------------------------------------------------------------------------- references and records
 def reference_hook(reference, duration: float, dt: float, apply):
     """Tabulate ``reference(t) -> (p, v, a)`` for every tick once (the planner's job, not the
     controller's) and return ``(hook, P)``: ``hook(t, ctrl)`` calls ``apply(p, v, a)`` with the
-    tick's row; ``P`` holds the positions, for the metrics."""
+    tick's row; ``P`` holds the positions, for the metrics (:func:`osc.validation.metrics.reference_at`)."""
     n = int(round(duration / dt)) + 1
     P, V, A = (np.array(x) for x in zip(*(reference(k * dt) for k in range(n))))
     last = n - 1
@@ -25,12 +119,24 @@ def reference_hook(reference, duration: float, dt: float, apply):
     return hook, P
 
 
-def tool_recorder(body: str):
-    """``record`` callback logging MuJoCo's own position and rotation of ``body`` each tick."""
+def body_velocity(sim, body: str) -> np.ndarray:
+    """Linear velocity [m/s] of ``body``'s origin, world axes (MuJoCo)."""
+    out = np.zeros(6)
+    mujoco.mj_objectVelocity(sim.model, sim.data, mujoco.mjtObj.mjOBJ_BODY, sim.model.body(body).id, out, 0)
+    return out[3:].copy()
+
+
+def tool_recorder(body: str, *, velocity: bool = False):
+    """``record`` callback logging MuJoCo's own position (``tool_pos``, m) and rotation
+    (``tool_rot``, flattened 3×3) of ``body`` each tick, and with ``velocity`` its linear
+    velocity (``tool_vel``, m/s, world axes)."""
 
     def record(sim, _res):
         b = sim.data.body(body)
-        return {"tool_pos": b.xpos.copy(), "tool_rot": b.xmat.copy()}
+        out = {"tool_pos": b.xpos.copy(), "tool_rot": b.xmat.copy()}
+        if velocity:
+            out["tool_vel"] = body_velocity(sim, body)
+        return out
 
     return record
 
@@ -41,7 +147,8 @@ def orientation_errors(rot_log: np.ndarray, R_ref: np.ndarray) -> np.ndarray:
 
 
 def timing_info(log, ctrl) -> dict:
-    """Per-tick controller times from a closed-loop log [µs] and the QP size (information only)."""
+    """Per-tick controller times from a closed-loop log [µs], the QP size and the ticks on a
+    fallback or with a clamped torque (information only)."""
     t = log.t_total * 1e6
     return {
         "tick_median_us": float(np.median(t)),
@@ -49,5 +156,6 @@ def timing_info(log, ctrl) -> dict:
         "solve_median_us": float(np.median(log.t_solve * 1e6)),
         "qp_size": ctrl.qp_size,
         "all_solved": bool(np.all(log.solved)),
-        "fallback_ticks": int(np.sum(log.fallback > 0)),  # relaxed QP or safe hold (osc.safety)
+        "fallback_ticks": fallback_ticks(log, RELAXED),  # relaxed QP or safe hold (osc.safety)
+        "clipped_ticks": clipped_ticks(log),  # τ clamped to the limits (see max_torque_ratio)
     }

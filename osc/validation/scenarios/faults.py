@@ -31,60 +31,39 @@ the one of the fault-free runs.
   damping (200 1/s: half the approach speed, else the impact overshoots ≈ 95 % and
   bounces once). Pass: [e_ss] < 1 % of ``f_d``, [oscillation] < 2 %,
   [contact_lost_ticks] after the first contact = 0, impact [overshoot] ≤ 50 %.
-* ``fault-push`` — while in contact, an unmeasured push ``push`` [N] along +y on the elbow
+* ``fault-push`` — while in contact, an unmeasured push of ``force`` [N] along +y on the elbow
   (``panda_link4``, before the wrist sensor) for ``push_duration``. Pass:
   [contact_lost_ticks] = 0; [force_dev] = max |f − f_d| during and after the push < 10 % of
   ``f_d``; [force_final] within 1 % of ``f_d`` over the last 0.3 s; [pos_dev] x–y < 5 mm;
   [pos_final] < 0.5 mm.
 
-Every scenario also checks [max_torque_ratio] ≤ 1 (τ inside the effort limits).
+Every scenario also checks [max_torque_ratio] ≤ 1 (the QP's torque, before the clamp, inside the limits).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
 import robots
 from osc.validation.faults import Push, SensorFaults, with_mass_error
-from osc.validation.harness import Simulation
+from osc.validation.metrics import (
+    HOLD,
+    contact_lost_ticks,
+    fallback_ticks,
+    lost_after_first_contact,
+    max_torque_ratio,
+    runaway_metrics,
+    steady_force_metrics,
+)
 
 from .base import Metric, Param, Scenario, Setup, register
-from .panda_force import _COMMON, _body_velocity, _pressing_controller, _start
+from .common import AVERAGE
+from .panda_force import _COMMON, pressing
 
-_X, _Y = 0.5, 0.0  # where the tool presses [m]
-
-
-@dataclass
-class _Press:
-    robot: object
-    table: object
-    task: object
-    controller: object
-    sim: object
-    record: object
-    pose: object
-
-
-def _pressing(p: dict, *, controller_robot=None) -> _Press:
-    """Robot, table, controller (built on ``controller_robot``, default the true robot) and sim."""
-    robot = robots.load("panda")
-    pose, q0 = _start(robot, _X, _Y, p["table_z"] + p["gap"])
-    table = robots.table(p["table_z"], center=(_X, _Y), stiffness=p["k_e"], size=(0.2, 0.2))
-    task, ctrl = _pressing_controller(controller_robot or robot, p, pose, q0, "press")
-    sim = Simulation(robot, [table], dt=p["dt"], q0=q0)
-    tool = robot.tool_frame
-
-    def record(sim_, res):
-        return {"tool_pos": sim_.data.body(tool).xpos.copy(), "tool_vel": _body_velocity(sim_, tool)}
-
-    return _Press(robot, table, task, ctrl, sim, record, pose)
-
-
-def _torque_ratio(log, robot) -> Metric:
-    return Metric(float(np.max(np.abs(log.tau) / robot.effort_limit)), 1.0, 0.0, "le", "")
+#: every fault scenario's parameters: the pressing ones on a 5000 N/m table
+_FAULT = {**_COMMON, "k_e": Param(5000.0, "N/m", "table stiffness")}
 
 
 def _xy_error(log, pose, mask) -> np.ndarray:
@@ -97,35 +76,31 @@ class FaultContactLoss(Scenario):
     description = "the table is removed in the middle of a force task: speed limit, stop, no-contact report"
     default_duration = 3.0
     params: ClassVar[dict] = {
-        **_COMMON,
-        "k_e": Param(5000.0, "N/m", "table stiffness"),
+        **_FAULT,
         "t_loss": Param(1.0, "s", "the table vanishes at this time"),
-        "search_distance": Param(0.03, "m", "travel without contact before stopping"),
+        "search_distance": _FAULT["search_distance"].with_default(0.03),
     }
 
     def setup(self, p: dict, duration: float) -> Setup:
-        x = _pressing(p)
+        x = pressing(p, velocity=True)
 
         def hook(t, _ctrl):
             if t >= p["t_loss"] and x.sim.model.geom_contype[x.table.geom_id]:
                 x.table.set_enabled(x.sim.model, False)
 
-        return Setup(x.robot, x.controller, x.sim, hook, x.record, context={"task": x.task})
+        return x.setup(hook, context={"task": x.task})
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
         after = log.after(p["t_loss"])
         before = (log.t >= p["t_loss"] - 0.1) & ~after
         z = log.extra["tool_pos"][:, 2]
-        v_push = -log.extra["tool_vel"][:, 2]
         z_loss = z[after][0]
         f_before = float(np.mean(log.surface_force[before, 0]))
         return {
             "force_before": Metric(f_before, p["f_d"], 0.02, "rel", "N"),
-            "max_speed": Metric(float(np.max(v_push[after])), p["speed_limit"], 0.0, "le", "m/s"),
             "travel": Metric(float(z_loss - np.min(z[after])), p["search_distance"] + 0.01, 0.0, "le", "m"),
-            "no_contact_reported": Metric(1.0 if st.context["task"].status == "no_contact" else 0.0, 1.0, 0.0),
-            "final_speed": Metric(float(abs(v_push[-1])), 0.0, 1e-3, "abs", "m/s"),
-            "max_torque_ratio": _torque_ratio(log, st.robot),
+            **runaway_metrics(log, st.context["task"], p["speed_limit"], after),
+            "max_torque_ratio": max_torque_ratio(log),
         }
 
 
@@ -135,8 +110,7 @@ class FaultSensor(Scenario):
     description = "F/T force noise (σ = 0.5 N) and a 50 ms dropout (NaN readings) while pressing"
     default_duration = 2.5
     params: ClassVar[dict] = {
-        **_COMMON,
-        "k_e": Param(5000.0, "N/m", "table stiffness"),
+        **_FAULT,
         "noise": Param(0.5, "N", "σ of the white noise on each F/T force axis"),
         "t_dropout": Param(1.5, "s", "dropout start"),
         "dropout": Param(0.05, "s", "dropout duration (every reading NaN)"),
@@ -145,9 +119,8 @@ class FaultSensor(Scenario):
     }
 
     def setup(self, p: dict, duration: float) -> Setup:
-        x = _pressing(p)
         faults = SensorFaults(force_std=p["noise"], dropouts=[(p["t_dropout"], p["dropout"])], seed=p["seed"])
-        return Setup(x.robot, x.controller, x.sim, None, x.record, sensors=faults, context={"faults": faults})
+        return pressing(p).setup(sensors=faults, context={"faults": faults})
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
         f_d = p["f_d"]
@@ -158,10 +131,10 @@ class FaultSensor(Scenario):
             "e_mean": Metric(abs(float(np.mean(f[mask])) - f_d), 0.0, 0.02 * f_d, "abs", "N"),
             "force_std": Metric(float(np.std(f[mask])), p["force_kp"] * p["noise"], 0.0, "le", "N"),
             "dropout_dev": Metric(float(np.max(np.abs(f[window] - f_d))), 0.0, 0.1 * f_d, "abs", "N"),
-            "hold_ticks": Metric(float(np.sum(log.fallback == 2)), 0.0, 0.0, "abs", "ticks"),
+            "hold_ticks": Metric(float(fallback_ticks(log, HOLD)), 0.0, 0.0, "abs", "ticks"),
             "dropped_ticks": Metric(float(st.context["faults"].dropped), round(p["dropout"] / p["dt"]), 1.0, "abs",
                                     "ticks"),
-            "max_torque_ratio": _torque_ratio(log, st.robot),
+            "max_torque_ratio": max_torque_ratio(log),
         }
 
 
@@ -171,40 +144,29 @@ class FaultMass(Scenario):
     description = "±20 % error in the link or payload masses of the controller's model while pressing"
     default_duration = 2.0
     params: ClassVar[dict] = {
-        **_COMMON,
-        "k_e": Param(5000.0, "N/m", "table stiffness"),
+        **_FAULT,
         "error": Param(0.2, "", "relative mass error of the controller's model (+0.2 = 20 % too heavy)"),
         "part": Param("links", "", "which masses are wrong", ("links", "payload")),
         "settle": Param(1.0, "s", "metrics start here"),
-        "average": Param(0.5, "s", "steady-state window"),
+        "average": AVERAGE,
     }
 
     def setup(self, p: dict, duration: float) -> Setup:
-        true = robots.load("panda")
-        believed = with_mass_error(true, p["error"], p["part"])
-        x = _pressing(p, controller_robot=believed)
-        return Setup(x.robot, x.controller, x.sim, None, x.record, context={"pose": x.pose})
+        believed = with_mass_error(robots.load("panda"), p["error"], p["part"])
+        x = pressing(p, controller_robot=believed)
+        return x.setup(context={"pose": x.pose})
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
         f_d = p["f_d"]
         g = float(np.linalg.norm(st.robot.model.gravity.linear))
         f_pred = f_d - p["error"] * st.robot.payload.mass * g
-        ss = log.t >= log.t[-1] - p["average"]
+        ss = log.last(p["average"])
         mask = log.after(p["settle"])
         return {
             "f_ss": Metric(float(np.mean(log.surface_force[ss, 0])), f_pred, 0.01 * f_d, "abs", "N"),
             "pos_err": Metric(float(np.max(_xy_error(log, st.context["pose"], mask))), 1e-2, 0.0, "le", "m"),
-            "max_torque_ratio": _torque_ratio(log, st.robot),
+            "max_torque_ratio": max_torque_ratio(log),
         }
-
-
-def _steady_force_metrics(log, p: dict, osc_tol: float) -> dict:
-    f = log.surface_force[:, 0]
-    mask = log.t >= log.t[-1] - p["average"]
-    return {
-        "e_ss": Metric(abs(p["f_d"] - float(np.mean(f[mask]))), 0.0, 0.01 * p["f_d"], "abs", "N"),
-        "oscillation": Metric(0.5 * float(np.max(f[mask]) - np.min(f[mask])), 0.0, osc_tol * p["f_d"], "abs", "N"),
-    }
 
 
 @register
@@ -213,18 +175,17 @@ class FaultDelay(Scenario):
     description = "one or two ticks of actuation delay while pressing on a 20000 N/m table"
     default_duration = 2.5
     params: ClassVar[dict] = {
-        **_COMMON,
+        **_FAULT,
         "k_e": Param(20000.0, "N/m", "table stiffness"),
         "delay": Param(1, "ticks", "actuation delay", (0, 1, 2)),
-        "average": Param(0.5, "s", "steady-state window"),
+        "average": AVERAGE,
     }
 
     def setup(self, p: dict, duration: float) -> Setup:
-        x = _pressing(p)
-        return Setup(x.robot, x.controller, x.sim, None, x.record, delay=p["delay"])
+        return pressing(p).setup(delay=p["delay"])
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
-        return dict(_steady_force_metrics(log, p, 0.02), max_torque_ratio=_torque_ratio(log, st.robot))
+        return {**steady_force_metrics(log, p["f_d"], p["average"], 0.02), "max_torque_ratio": max_torque_ratio(log)}
 
 
 @register
@@ -233,26 +194,25 @@ class FaultStiff(Scenario):
     description = "explicit PI force control on a very stiff table (k_e = 1e5 N/m)"
     default_duration = 2.5
     params: ClassVar[dict] = {
-        **_COMMON,
+        **_FAULT,
         "k_e": Param(1e5, "N/m", "table stiffness"),
         # a slower approach (terminal speed F_cmd / (Λ · damping)) keeps the impact small
-        "force_damping": Param(200.0, "1/s", "damping of the motion along the force axis"),
-        "average": Param(0.5, "s", "steady-state window"),
+        "force_damping": _FAULT["force_damping"].with_default(200.0),
+        "average": AVERAGE,
     }
 
     def setup(self, p: dict, duration: float) -> Setup:
-        x = _pressing(p)
-        return Setup(x.robot, x.controller, x.sim, None, x.record)
+        return pressing(p).setup()
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
         f = log.surface_force[:, 0]
-        touched = np.flatnonzero(f > 0.0)
-        lost = float(np.sum(f[touched[0]:] <= 0.0)) if touched.size else float(len(f))
         overshoot = (float(np.max(f)) - p["f_d"]) / p["f_d"]
-        return dict(_steady_force_metrics(log, p, 0.02),
-                    contact_lost_ticks=Metric(lost, 0.0, 0.0, "abs", "ticks"),
-                    overshoot=Metric(overshoot, 0.5, 0.0, "le", ""),
-                    max_torque_ratio=_torque_ratio(log, st.robot))
+        return {
+            **steady_force_metrics(log, p["f_d"], p["average"], 0.02),
+            "contact_lost_ticks": Metric(lost_after_first_contact(f), 0.0, 0.0, "abs", "ticks"),
+            "overshoot": Metric(overshoot, 0.5, 0.0, "le", ""),
+            "max_torque_ratio": max_torque_ratio(log),
+        }
 
 
 @register
@@ -261,35 +221,34 @@ class FaultPush(Scenario):
     description = "an unmeasured push on the elbow while pressing: contact kept, force and position recover"
     default_duration = 2.5
     params: ClassVar[dict] = {
-        **_COMMON,
-        "k_e": Param(5000.0, "N/m", "table stiffness"),
-        "push": Param(20.0, "N", "push along +y on the elbow (panda_link4)"),
+        **_FAULT,
+        "force": Param(20.0, "N", "push along +y on the elbow (panda_link4): Push.force's y", aliases=("push",)),
         "body": Param("panda_link4", "", "pushed body"),
         "t_push": Param(1.0, "s", "push start"),
         "push_duration": Param(0.2, "s", "push duration"),
     }
 
     def setup(self, p: dict, duration: float) -> Setup:
-        x = _pressing(p)
-        push = Push(p["body"], (0.0, p["push"], 0.0), p["t_push"], p["push_duration"])
+        x = pressing(p)
+        push = Push(p["body"], (0.0, p["force"], 0.0), p["t_push"], p["push_duration"])
 
         def hook(t, _ctrl):
             push.apply(x.sim, t)
 
-        return Setup(x.robot, x.controller, x.sim, hook, x.record, context={"pose": x.pose})
+        return x.setup(hook, context={"pose": x.pose})
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
         f_d = p["f_d"]
         f = log.surface_force[:, 0]
         during = log.after(p["t_push"])
         contact = log.after(p["t_push"] - 0.5)
-        final = log.t >= log.t[-1] - 0.3
+        final = log.last(0.3)
         xy = _xy_error(log, st.context["pose"], during)
         return {
-            "contact_lost_ticks": Metric(float(np.sum(f[contact] <= 0.0)), 0.0, 0.0, "abs", "ticks"),
+            "contact_lost_ticks": Metric(contact_lost_ticks(f, contact), 0.0, 0.0, "abs", "ticks"),
             "force_dev": Metric(float(np.max(np.abs(f[during] - f_d))), 0.0, 0.1 * f_d, "abs", "N"),
             "force_final": Metric(float(np.mean(f[final])), f_d, 0.01, "rel", "N"),
             "pos_dev": Metric(float(np.max(xy)), 5e-3, 0.0, "le", "m"),
             "pos_final": Metric(float(xy[-1]), 5e-4, 0.0, "le", "m"),
-            "max_torque_ratio": _torque_ratio(log, st.robot),
+            "max_torque_ratio": max_torque_ratio(log),
         }

@@ -30,7 +30,7 @@ Phases (``t_start`` then back to back; :func:`schedule`):
    per tick), then after ``t_pause`` the CoM goes back (quintic, ``t_shift``).
 
 Metrics (MuJoCo's measurements, from the first tick at which the floor carries 95 % of the
-weight, :func:`.whole_body.supported_from`, to the end): ``force_jump`` [N] — the largest
+weight, :func:`osc.validation.metrics.supported_from`, to the end): ``force_jump`` [N] — the largest
 one-tick change of any foot's contact force vector (lift-off and touch-down included);
 ``lift_height`` [m] — the lifted foot's highest rise above its start (MuJoCo body of its contact
 frame); ``no_fall`` [m] — the largest change of the base height; ``non_foot_contacts``
@@ -46,19 +46,12 @@ import pinocchio as pin
 
 import robots
 import tasks
-from osc.controller import Controller
-from osc.validation.harness import Simulation
+from osc.validation.metrics import drift, foot_slip, max_torque_ratio, non_foot_contact_ticks, rise, supported_tick
 
 from .base import Metric, Param, Scenario, Setup, register
+from .common import make_controller, make_simulation
 from .stand import balance_params, floor
-from .whole_body import (
-    balance_stack,
-    contact_recorder,
-    foot_geoms,
-    resting_start,
-    slip,
-    supported_from,
-)
+from .whole_body import balance_stack, contact_recorder, floor_recorder, resting_start
 
 __all__ = ["GO2_LEGS", "Go2LiftLeg", "com_target", "lift_profile", "schedule", "smoothstep5"]
 
@@ -136,15 +129,13 @@ def schedule(p: dict) -> dict:
 
 
 def _params() -> dict:
-    p = balance_params(f_min=1.0)
-    for k in ("amplitude", "frequency", "ramp", "settle"):  # no sway here
-        del p[k]
+    p = balance_params(with_sway=False, f_min=1.0)
     p.update({
         "leg": Param("FL", "", "the leg that lifts its foot", GO2_LEGS),
         "height": Param(0.05, "m", "lift height of the foot"),
         "com_margin": Param(0.05, "m", "the shifted CoM is this far inside every edge of the stance triangle"),
-        "kp_foot": Param(400.0, "1/s^2", "lifted foot position task stiffness"),
-        "w_foot": Param(1.0, "", "lifted foot position task weight"),
+        "foot_kp": Param(400.0, "1/s^2", "lifted foot position task stiffness", aliases=("kp_foot",)),
+        "foot_weight": Param(1.0, "", "lifted foot position task weight", aliases=("w_foot",)),
         "t_start": Param(0.25, "s", "start of the CoM shift"),
         "t_shift": Param(1.0, "s", "duration of each CoM shift (towards the stance feet and back)"),
         "t_unload": Param(0.3, "s", "contact deactivation ramp (normal force to zero)"),
@@ -171,11 +162,11 @@ class Go2LiftLeg(Scenario):
         contacts, com, _, _, stack = balance_stack(robot, p)
         leg = GO2_LEGS.index(p["leg"])
         contact = contacts[leg]
-        foot = tasks.PositionTask(contact.frame, kp=p["kp_foot"], weight=p["w_foot"], name=f"swing:{contact.frame}")
+        foot = tasks.PositionTask(contact.frame, kp=p["foot_kp"], weight=p["foot_weight"],
+                                  name=f"swing:{contact.frame}")
         stack.append(foot)
-        dt = p["dt"]
-        ctrl = Controller(robot, stack, dt=dt, formulation=p["formulation"], solver=p["solver"])
-        sim = Simulation(robot, [floor(p)], dt=dt, substeps=p["substeps"])
+        ctrl = make_controller(robot, stack, p)
+        sim = make_simulation(robot, [floor(p)], p)
         q0 = resting_start(sim)
 
         m = robot.model
@@ -217,44 +208,31 @@ class Go2LiftLeg(Scenario):
                 foot.set_position_reference(state["lift"] + p["height"] * b * ez, p["height"] * db * ez,
                                             p["height"] * ddb * ez)
 
-        floor_geoms = {g for g in range(sim.model.ngeom) if sim.model.geom_bodyid[g] == 0}
-        feet_geoms = {int(g) for ids in foot_geoms(sim) for g in ids}
-        base_body = sim.data.body("base").id
-
-        def extra(s, _res):
-            others = 0
-            for i in range(s.data.ncon):
-                g1, g2 = int(s.data.contact[i].geom1), int(s.data.contact[i].geom2)
-                if (g1 in floor_geoms) != (g2 in floor_geoms) and not ({g1, g2} & feet_geoms):
-                    others += 1
-            return {"base_pos": s.data.xpos[base_body].copy(), "non_foot_contacts": others}
-
-        return Setup(robot, ctrl, sim, hook, contact_recorder(sim, extra),
+        return Setup(robot, ctrl, sim, hook, contact_recorder(sim, floor_recorder(sim)),
                      context={"leg": leg, "stance": stance, "state": state, "T": T, "c1": c1, "c0": c0})
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
         ctx = st.context
         leg, stance, T = ctx["leg"], ctx["stance"], ctx["T"]
         F = log.extra["foot_force"]
-        k0 = supported_from(F, st.robot.mass * 9.81)
+        k0 = supported_tick(log, st.robot)
         n = len(log.t)
         empty = k0 >= n - 1
         jump = float(np.max(np.linalg.norm(np.diff(F[k0:], axis=0), axis=-1))) if not empty else float("inf")
         P = log.extra["feet_pos"]
-        lift = float(np.max(P[k0:, leg, 2]) - P[k0, leg, 2]) if not empty else float("nan")
+        lift = rise(P[k0:, leg, 2])
         # lift-off: the last tick before the swing starts; landing: the end of the swing (after it
         # the loaded leg rolls on its sphere, which moves the sphere's centre legitimately)
         k_lift = min(int(np.searchsorted(log.t, T["swing"] - 1e-9)), n - 1)
         k_land = min(int(np.searchsorted(log.t, T["load"] - 1e-9)), n - 1)
         td = float(np.linalg.norm(P[k_land, leg, :2] - P[k_lift, leg, :2]))
-        z = log.extra["base_pos"][:, 2]
         return {
             "force_jump": Metric(jump, p["max_force_jump"], 0.0, "le", "N"),
             "lift_height": Metric(lift, p["height"], 0.1 * p["height"], "abs", "m"),
-            "no_fall": Metric(float(np.max(np.abs(z - z[0]))), p["max_height_change"], 0.0, "le", "m"),
-            "non_foot_contacts": Metric(float(np.sum(log.extra["non_foot_contacts"] > 0)), 0.0, 0.0, "le", "ticks"),
-            "foot_slip": Metric(slip(log.extra["feet_slide"][k0:, stance]) if not empty else float("nan"), 0.0, 1e-3, "abs", "m"),
-            "max_torque_ratio": Metric(float(np.max(np.abs(log.tau) / st.robot.effort_limit)), 1.0, 0.0, "le", ""),
+            "no_fall": Metric(drift(log.extra["base_pos"][:, 2]), p["max_height_change"], 0.0, "le", "m"),
+            "non_foot_contacts": Metric(non_foot_contact_ticks(log), 0.0, 0.0, "le", "ticks"),
+            "foot_slip": Metric(foot_slip(log, st.robot, stance), 0.0, 1e-3, "abs", "m"),
+            "max_torque_ratio": max_torque_ratio(log),
             "touchdown_error": Metric(td, p["max_touchdown_error"], 0.0, "le", "m"),
         }
 

@@ -8,15 +8,12 @@ measurement) from its start position over the run [m]; it must stay below 1 mm.
 
 from __future__ import annotations
 
-import numpy as np
-
 import robots
 import tasks
-from osc.controller import Controller
-from osc.validation.harness import Simulation
+from osc.validation.metrics import drift, max_torque_ratio
 
 from .base import Metric, Param, Scenario, Setup, register
-from .common import tool_recorder
+from .common import DT, SUBSTEPS, make_controller, make_simulation, tool_recorder
 
 
 @register
@@ -26,24 +23,21 @@ class Hold(Scenario):
     default_duration = 5.0
     params = {
         "robot": Param("panda", "", "robot to hold", ("panda", "ur5")),
-        "kp": Param(10.0, "1/s^2", "posture stiffness"),
+        "kp": Param(10.0, "1/s^2", "posture stiffness (PostureTask.kp)"),
         "max_drift": Param(1e-3, "m", "pass threshold on the tool drift"),
-        "dt": Param(1e-3, "s", "control period"),
-        "substeps": Param(2, "", "MuJoCo steps per control tick"),
+        "dt": DT,
+        "substeps": SUBSTEPS,
     }
 
     def setup(self, p: dict, duration: float) -> Setup:
         robot = robots.load(p["robot"])
         posture = tasks.PostureTask(kp=p["kp"], weight=1.0, reference=robot.q_home)
-        ctrl = Controller(robot, [posture, tasks.TorqueLimit()], dt=p["dt"])
-        sim = Simulation(robot, [robots.Ground()], dt=p["dt"], substeps=p["substeps"], q0=robot.q_home)
+        ctrl = make_controller(robot, [posture, tasks.TorqueLimit()], p)
+        sim = make_simulation(robot, [robots.Ground()], p, q0=robot.q_home)
         return Setup(robot, ctrl, sim, None, tool_recorder(robot.tool_frame))
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
-        pos = log.extra["tool_pos"]
-        drift = float(np.max(np.linalg.norm(pos - pos[0], axis=1)))
-        ratio = float(np.max(np.abs(log.tau) / st.robot.effort_limit))
         return {
-            "drift": Metric(drift, 0.0, p["max_drift"], "abs", "m"),
-            "max_torque_ratio": Metric(ratio, 1.0, 0.0, "le", ""),
+            "drift": Metric(drift(log.extra["tool_pos"]), 0.0, p["max_drift"], "abs", "m"),
+            "max_torque_ratio": max_torque_ratio(log),
         }

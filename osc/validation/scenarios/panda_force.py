@@ -20,54 +20,80 @@ through the flange F/T sensor (hand weight and inertia compensated by the contro
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 import robots
 import tasks
-from osc.controller import Controller
-from osc.validation.harness import Simulation
-from robots.ik import solve_posture
+from osc.validation.metrics import contact_lost_ticks, max_torque_ratio, rms, runaway_metrics, steady_force_metrics
 
-from .base import Metric, Param, Scenario, Setup, register, rms
-from .common import reference_hook, tool_recorder
+from .base import Metric, Param, Scenario, Setup, register
+from .common import (
+    AVERAGE,
+    DOWN,
+    DT,
+    explicit_force_options,
+    explicit_force_params,
+    make_controller,
+    make_simulation,
+    reference_hook,
+    tool_down_start,
+    tool_recorder,
+)
 
-DOWN = np.diag([1.0, -1.0, -1.0])  # tool z axis pointing down; also the hybrid task frame
+PRESS_XY = (0.5, 0.0)  # where the tool presses [m] (a table centred under it)
 
 
-def _start(robot, x: float, y: float, z: float):
-    pose = pin.SE3(DOWN, np.array([x, y, z]))
-    return pose, solve_posture(robot, robot.tool_frame, pose)
+@dataclass
+class Press:
+    """The Panda pressing down on a table (or on nothing): what :func:`pressing` builds."""
+
+    robot: object
+    table: object  # None: no table
+    task: object
+    controller: object
+    sim: object
+    record: object
+    pose: object
+
+    def setup(self, hook=None, **kw) -> Setup:
+        """The scenario's :class:`Setup` (``kw``: ``sensors``, ``context``, ``delay``)."""
+        return Setup(self.robot, self.controller, self.sim, hook, self.record, **kw)
 
 
-def _pressing_controller(robot, p: dict, pose, q0, name: str, kp: float = 400.0):
-    """Hybrid task pushing down (force along −z, position in x–y, orientation held) + posture + τ limits."""
-    task = tasks.HybridTask(robot.tool_frame, force_axis=2, rotation=DOWN, f_d=p["f_d"], kp=kp,
-                            force_options=_force_options(p), name=name)
+def pressing(p: dict, *, xy=PRESS_XY, name: str = "press", table: dict | bool | None = None, kp: float = 400.0,
+             controller_robot=None, velocity: bool = False) -> Press:
+    """The tool ``gap`` above a table of stiffness ``k_e`` at ``table_z``, pointing down at ``xy``,
+    and its controller: a :class:`~tasks.HybridTask` pushing ``f_d`` along −z with the explicit
+    force law (position in x–y with stiffness ``kp``, orientation held) + posture + torque limits,
+    built on ``controller_robot`` (default: the simulated robot).
+
+    ``table``: keyword arguments of :func:`robots.table` over the default (centred under the tool,
+    20 cm square), or ``False`` for no table. ``velocity``: also record the tool's velocity."""
+    robot = robots.load("panda")
+    pose, q0 = tool_down_start(robot, xy[0], xy[1], p["table_z"] + p["gap"])
+    surface = None
+    if table is not False:
+        kw = {"center": tuple(xy), "size": (0.2, 0.2), **(table or {})}
+        surface = robots.table(p["table_z"], stiffness=p["k_e"], **kw)
+    ctrl_robot = controller_robot or robot
+    task = tasks.HybridTask(ctrl_robot.tool_frame, force_axis=2, rotation=DOWN, f_d=p["f_d"], kp=kp,
+                            force_options=explicit_force_options(p), name=name)
     task.set_reference(pose.translation)
     task.set_orientation_reference(DOWN)
-    ctrl = Controller(robot, [task, tasks.PostureTask(kp=10.0, weight=1e-3, reference=q0), tasks.TorqueLimit()],
-                      dt=p["dt"])
-    return task, ctrl
-
-
-def _force_options(p: dict) -> dict:
-    return {"law": "explicit", "kp": p["force_kp"], "ki": p["force_ki"], "damping": p["force_damping"],
-            "speed_limit": p["speed_limit"], "search_distance": p["search_distance"],
-            "compensate_tangential": bool(p.get("compensate_tangential", True))}
+    stack = [task, tasks.PostureTask(kp=10.0, weight=1e-3, reference=q0), tasks.TorqueLimit()]
+    ctrl = make_controller(ctrl_robot, stack, p)
+    sim = make_simulation(robot, [] if surface is None else [surface], p, q0=q0)
+    return Press(robot, surface, task, ctrl, sim, tool_recorder(robot.tool_frame, velocity=velocity), pose)
 
 
 _COMMON = {
     "f_d": Param(10.0, "N", "desired normal force"),
-    "force_kp": Param(0.5, "", "explicit law K_P"),
-    "force_ki": Param(20.0, "1/s", "explicit law K_I"),
-    "force_damping": Param(100.0, "1/s", "damping of the motion along the force axis"),
-    "speed_limit": Param(0.1, "m/s", "runaway protection: max speed along the push"),
-    "search_distance": Param(0.1, "m", "travel without contact before stopping"),
+    **explicit_force_params(),
     "table_z": Param(0.3, "m", "table height (rest position of the surface)"),
     "gap": Param(0.01, "m", "start height of the tool above the table"),
-    "dt": Param(1e-3, "s", "control period"),
+    "dt": DT,
 }
 
 
@@ -79,7 +105,6 @@ class PandaWipe(Scenario):
     params = dict(_COMMON, **{
         "k_e": Param(5000.0, "N/m", "table stiffness"),
         "friction": Param(0.2, "", "tool–table Coulomb friction coefficient (applied by the scene, see robots.scene)"),
-        "compensate_tangential": Param(True, "", "feed the measured tangential (friction) force forward"),
         "radius": Param(0.1, "m", "circle radius"),
         "frequency": Param(0.5, "Hz", "circle frequency"),
         "kp": Param(400.0, "1/s^2", "position gain on the table plane"),
@@ -91,14 +116,12 @@ class PandaWipe(Scenario):
     })
 
     def setup(self, p: dict, duration: float) -> Setup:
-        robot = robots.load("panda")
-        pose, q0 = _start(robot, p["x"], p["y"], p["table_z"] + p["gap"])
-        table = robots.table(p["table_z"], center=(p["x"] - p["radius"], p["y"]), stiffness=p["k_e"],
-                             friction=p["friction"], size=(0.3, 0.3))
-        task, ctrl = _pressing_controller(robot, p, pose, q0, "wipe", kp=p["kp"])
-        w = 2.0 * math.pi * p["frequency"]
         r = p["radius"]
-        c = pose.translation - np.array([r, 0.0, 0.0])
+        x = pressing(p, xy=(p["x"], p["y"]), name="wipe", kp=p["kp"],
+                     table={"center": (p["x"] - r, p["y"]), "friction": p["friction"], "size": (0.3, 0.3)})
+        task = x.task
+        w = 2.0 * math.pi * p["frequency"]
+        c = x.pose.translation - np.array([r, 0.0, 0.0])
         t0 = p["circle_start"]
 
         ramp = p["ramp"]
@@ -125,21 +148,18 @@ class PandaWipe(Scenario):
             return pos, vel, acc
 
         hook, _ = reference_hook(ref, duration, p["dt"], task.set_reference)
-
-        sim = Simulation(robot, [table], dt=p["dt"], q0=q0)
-        return Setup(robot, ctrl, sim, hook, tool_recorder(robot.tool_frame), context={"ref": ref, "task": task})
+        return x.setup(hook, context={"ref": ref, "task": task})
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
         mask = log.after(p["settle"])
         f = log.surface_force[mask, 0]
         ref = np.array([st.context["ref"](t)[0] for t in log.t[mask]])
         err = (ref - log.extra["tool_pos"][mask])[:, :2]
-        ratio = float(np.max(np.abs(log.tau) / st.robot.effort_limit))
         return {
             "force_rms": Metric(rms(f - p["f_d"]), 0.0, 0.5, "abs", "N"),
             "track_rms": Metric(rms(err), 0.0, 2e-3, "abs", "m"),
-            "contact_lost_ticks": Metric(float(np.sum(f <= 0.0)), 0.0, 0.0, "abs", "ticks"),
-            "max_torque_ratio": Metric(ratio, 1.0, 0.0, "le", ""),
+            "contact_lost_ticks": Metric(contact_lost_ticks(f), 0.0, 0.0, "abs", "ticks"),
+            "max_torque_ratio": max_torque_ratio(log),
         }
 
 
@@ -149,28 +169,14 @@ class PandaPushFree(Scenario):
     description = "force task commanded with nothing to push against: speed limit and no-contact report"
     default_duration = 4.0
     # light motion damping so that, without the protection, the push would run away
-    params = dict(_COMMON, force_damping=Param(5.0, "1/s", "damping of the motion along the force axis"))
+    params = dict(_COMMON, force_damping=_COMMON["force_damping"].with_default(5.0))
 
     def setup(self, p: dict, duration: float) -> Setup:
-        robot = robots.load("panda")
-        pose, q0 = _start(robot, 0.5, 0.0, p["table_z"] + p["gap"])
-        task, ctrl = _pressing_controller(robot, p, pose, q0, "push")
-        sim = Simulation(robot, [], dt=p["dt"], q0=q0)
-
-        def record(sim_, res):
-            b = sim_.data.body(robot.tool_frame)
-            return {"tool_pos": b.xpos.copy(), "tool_vel": _body_velocity(sim_, robot.tool_frame)}
-
-        return Setup(robot, ctrl, sim, None, record, context={"task": task})
+        x = pressing(p, name="push", table=False, velocity=True)
+        return x.setup(context={"task": x.task})
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
-        v_push = -log.extra["tool_vel"][:, 2]
-        reported = 1.0 if st.context["task"].status == "no_contact" else 0.0
-        return {
-            "max_speed": Metric(float(np.max(v_push)), p["speed_limit"], 0.0, "le", "m/s"),
-            "no_contact_reported": Metric(reported, 1.0, 0.0, "abs", ""),
-            "final_speed": Metric(float(np.abs(v_push[-1])), 0.0, 1e-3, "abs", "m/s"),
-        }
+        return runaway_metrics(log, st.context["task"], p["speed_limit"])
 
 
 @register
@@ -180,31 +186,12 @@ class PandaForcePI(Scenario):
     default_duration = 3.0
     params = dict(_COMMON, **{
         "k_e": Param(20000.0, "N/m", "surface stiffness"),
-        "average": Param(0.5, "s", "steady-state window"),
+        "average": AVERAGE,
     })
 
     def setup(self, p: dict, duration: float) -> Setup:
-        robot = robots.load("panda")
-        pose, q0 = _start(robot, 0.5, 0.0, p["table_z"] + p["gap"])
-        surface = robots.table(p["table_z"], center=(0.5, 0.0), stiffness=p["k_e"], size=(0.2, 0.2))
-        task, ctrl = _pressing_controller(robot, p, pose, q0, "press")
-        sim = Simulation(robot, [surface], dt=p["dt"], q0=q0)
-        return Setup(robot, ctrl, sim, None, tool_recorder(robot.tool_frame), context={"task": task})
+        x = pressing(p)
+        return x.setup(context={"task": x.task})
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
-        mask = log.t >= log.t[-1] - p["average"]
-        f = log.surface_force[mask, 0]
-        e_ss = abs(p["f_d"] - float(np.mean(f)))
-        osc = 0.5 * float(np.max(f) - np.min(f))
-        return {
-            "e_ss": Metric(e_ss, 0.0, 0.01 * p["f_d"], "abs", "N"),
-            "oscillation": Metric(osc, 0.0, 0.01 * p["f_d"], "abs", "N"),
-        }
-
-
-def _body_velocity(sim, body: str) -> np.ndarray:
-    import mujoco
-
-    out = np.zeros(6)
-    mujoco.mj_objectVelocity(sim.model, sim.data, mujoco.mjtObj.mjOBJ_BODY, sim.model.body(body).id, out, 0)
-    return out[3:].copy()  # linear velocity, world axes
+        return steady_force_metrics(log, p["f_d"], p["average"], 0.01)

@@ -1,6 +1,6 @@
 """``panda-impedance``: the Panda's tool behaves as the chosen mass–spring–damper.
 
-:class:`~tasks.ImpedanceTask` on the tool position (stiffness ``K_P``, damping ratio ζ),
+:class:`~tasks.ImpedanceTask` on the tool position (``stiffness`` K_P, ``damping_ratio`` ζ),
 orientation held, posture in the redundancy. A known force ``F`` is applied to the tool in
 MuJoCo (``xfrc_applied``, unknown to the controller unless it senses it) along x, then y,
 then z, each for ``hold`` seconds with a pause between.
@@ -27,12 +27,9 @@ import pinocchio as pin
 
 import robots
 import tasks
-from osc.controller import Controller
-from osc.validation.harness import Simulation
-from robots.ik import solve_posture
 
 from .base import Metric, Param, Scenario, Setup, register
-from .common import tool_recorder
+from .common import DT, make_controller, make_simulation, tool_down_start, tool_recorder
 from .slider_force import second_order_fit
 
 AXES = "xyz"
@@ -45,7 +42,7 @@ class PandaImpedance(Scenario):
     default_duration = 6.5
     params = {
         "stiffness": Param(500.0, "N/m", "K_P (isotropic)"),
-        "zeta": Param(0.7, "", "damping ratio"),
+        "damping_ratio": Param(0.7, "", "damping ratio ζ", aliases=("zeta",)),
         "inertia_shaping": Param(False, "", "feed the F/T wrench back and impose M_d"),
         "inertia": Param(2.0, "kg", "M_d with inertia shaping"),
         "force": Param(10.0, "N", "push applied to the tool along each axis"),
@@ -55,21 +52,20 @@ class PandaImpedance(Scenario):
         "x": Param(0.5, "m", "tool position x"),
         "y": Param(0.0, "m", "tool position y"),
         "z": Param(0.4, "m", "tool position z"),
-        "dt": Param(1e-3, "s", "control period"),
+        "dt": DT,
     }
 
     def setup(self, p: dict, duration: float) -> Setup:
         robot = robots.load("panda")
-        pose = pin.SE3(np.diag([1.0, -1.0, -1.0]), np.array([p["x"], p["y"], p["z"]]))
-        q0 = solve_posture(robot, robot.tool_frame, pose)
-        imp = tasks.ImpedanceTask(robot.tool_frame, p["stiffness"], damping_ratio=p["zeta"],
+        pose, q0 = tool_down_start(robot, p["x"], p["y"], p["z"])
+        imp = tasks.ImpedanceTask(robot.tool_frame, p["stiffness"], damping_ratio=p["damping_ratio"],
                                   inertia=p["inertia"] if p["inertia_shaping"] else None, name="impedance")
         imp.set_reference(pose.translation)
         rot = tasks.OrientationTask(robot.tool_frame, kp=400.0, name="orientation")
         rot.set_reference(pose)
-        ctrl = Controller(robot, [imp, rot, tasks.PostureTask(kp=10.0, weight=1e-4, reference=q0), tasks.TorqueLimit()],
-                          dt=p["dt"])
-        sim = Simulation(robot, [], dt=p["dt"], q0=q0)
+        ctrl = make_controller(robot, [imp, rot, tasks.PostureTask(kp=10.0, weight=1e-4, reference=q0),
+                                       tasks.TorqueLimit()], p)
+        sim = make_simulation(robot, [], p, q0=q0)
         body = sim.data.body(robot.tool_frame).id
         period = p["pause"] + p["hold"]
 
@@ -89,7 +85,7 @@ class PandaImpedance(Scenario):
     def evaluate(self, st: Setup, log, p: dict) -> dict:
         out = {}
         pos = log.extra["tool_pos"] - st.context["x0"]
-        K, zeta = p["stiffness"], p["zeta"]
+        K, zeta = p["stiffness"], p["damping_ratio"]
         for k, axis in enumerate(AXES):
             t_on = k * st.context["period"] + p["pause"]
             t_off = t_on + p["hold"]

@@ -11,25 +11,33 @@ Reference: ``p_r(t) = p_0 + r [0, sin ωt, cos ωt − 1]`` in the world y–z p
 reference starts moving at ``r ω``); metrics are taken after ``settle`` seconds.
 
 Metrics (measured by MuJoCo on the tool body): ``pos_rms`` [m] and ``rot_rms`` [rad] of
-the tracking error after ``settle``, ``max_torque_ratio`` = max |τ_i| / effort_i over the run.
+the tracking error after ``settle``, ``max_torque_ratio`` = max |τ_i| / τ_max,i of the QP's torque before
+the clamp to the limits, over the run (:func:`osc.validation.metrics.max_torque_ratio`).
 """
 
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
 import robots
 import tasks
-from osc.controller import Controller
-from osc.validation.harness import Simulation
-from robots.ik import solve_posture
+from osc.validation.metrics import max_torque_ratio, reference_at, rms
 
-from .base import Metric, Param, Scenario, Setup, register, rms
-from .common import orientation_errors, reference_hook, tool_recorder
+from .base import Metric, Param, Scenario, Setup, register
+from .common import (
+    make_controller,
+    make_simulation,
+    orientation_errors,
+    reference_hook,
+    run_params,
+    tool_down_start,
+    tool_recorder,
+)
 
 
 def circle_reference(t: float, p0: np.ndarray, radius: float, omega: float):
+    """``p0 + r [0, sin ωt, cos ωt − 1]`` (a circle in the world y–z plane through ``p0`` at
+    ``t = 0``) with its exact velocity and acceleration: ``(p, v, a)``."""
     s, c = np.sin(omega * t), np.cos(omega * t)
     p = p0 + radius * np.array([0.0, s, c - 1.0])
     v = radius * omega * np.array([0.0, c, -s])
@@ -54,21 +62,16 @@ class PandaReach(Scenario):
         "start_y": Param(0.0, "m", "tool start position y"),
         "start_z": Param(0.45, "m", "tool start position z"),
         "settle": Param(1.0, "s", "metrics ignore the first `settle` seconds"),
-        "formulation": Param("reduced", "", "QP formulation", ("reduced", "full")),
-        "solver": Param("proxsuite", "", "proxsuite or a qpsolvers backend name"),
-        "dt": Param(1e-3, "s", "control period"),
-        "substeps": Param(2, "", "MuJoCo steps per control tick"),
+        **run_params(),
     }
 
     def setup(self, p: dict, duration: float) -> Setup:
         robot = robots.load("panda")
         frame = robot.tool_frame
-        start = pin.SE3(np.diag([1.0, -1.0, -1.0]), np.array([p["start_x"], p["start_y"], p["start_z"]]))
-        q0 = solve_posture(robot, frame, start)
+        start, q0 = tool_down_start(robot, p["start_x"], p["start_y"], p["start_z"])
         ee = tasks.FrameTask(frame, kp=p["kp"], kd=p["kd"], weight=p["weight"], name="tool")
         posture = tasks.PostureTask(kp=p["posture_kp"], weight=p["posture_weight"], reference=q0)
-        ctrl = Controller(robot, [ee, posture, tasks.TorqueLimit()], dt=p["dt"],
-                          formulation=p["formulation"], solver=p["solver"])
+        ctrl = make_controller(robot, [ee, posture, tasks.TorqueLimit()], p)
         ee.set_reference(start)
         omega = 2.0 * np.pi * p["frequency"]
         p0 = start.translation.copy()
@@ -76,19 +79,17 @@ class PandaReach(Scenario):
         hook, P = reference_hook(lambda t: circle_reference(t, p0, p["radius"], omega), duration, dt,
                                  ee.set_position_reference)
 
-        sim = Simulation(robot, [robots.Ground()], dt=dt, substeps=p["substeps"], q0=q0)
+        sim = make_simulation(robot, [robots.Ground()], p, q0=q0)
         return Setup(robot, ctrl, sim, hook, tool_recorder(frame),
                      context={"P": P, "dt": dt, "R_ref": start.rotation.copy()})
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
-        k = np.minimum(np.round(log.t / st.context["dt"]).astype(int), len(st.context["P"]) - 1)
-        ref = st.context["P"][k]
+        ref = reference_at(st.context["P"], log, st.context["dt"])
         mask = log.after(p["settle"])
         pos_err = ref[mask] - log.extra["tool_pos"][mask]
         rot_err = orientation_errors(log.extra["tool_rot"][mask], st.context["R_ref"])
-        ratio = float(np.max(np.abs(log.tau) / st.robot.effort_limit))
         return {
             "pos_rms": Metric(rms(pos_err), 0.0, 2e-3, "abs", "m"),
             "rot_rms": Metric(rms(rot_err), 0.0, 1e-2, "abs", "rad"),
-            "max_torque_ratio": Metric(ratio, 1.0, 0.0, "le", ""),
+            "max_torque_ratio": max_torque_ratio(log),
         }

@@ -44,11 +44,11 @@ import pinocchio as pin
 
 import robots
 import tasks
-from osc.controller import Controller
-from osc.validation.harness import Simulation
+from osc.validation.metrics import contact_lost_ticks, max_torque_ratio, reference_at, rms, tick_at
 
-from .base import Metric, Param, Scenario, Setup, register, rms
-from .common import reference_hook, tool_recorder
+from .base import Metric, Param, Scenario, Setup, register
+from .common import make_controller, make_simulation, orientation_errors, reference_hook, run_params, tool_recorder
+from .panda_reach import circle_reference
 
 __all__ = ["PeerS1", "PeerS2", "s2_force_reference", "s2_posture_reference"]
 
@@ -62,24 +62,23 @@ def _common_params() -> dict:
         "weight": Param(1.0, "", "end-effector task weight"),
         "posture_kp": Param(10.0, "1/s^2", "posture stiffness (damping 2 sqrt(kp))"),
         "posture_weight": Param(1e-3, "", "posture task weight"),
-        "formulation": Param("reduced", "", "QP formulation", ("reduced", "full")),
-        "solver": Param("proxsuite", "", "proxsuite or a qpsolvers backend name"),
-        "dt": Param(1e-3, "s", "control period"),
-        "substeps": Param(2, "", "MuJoCo steps per control tick"),
+        **run_params(),
+        "max_rot_err": Param(5e-3, "rad", "pass threshold on the orientation error at t = 2 s"),
     }
 
 
-def _tick_at(log, t: float, dt: float) -> int:
-    k = round(t / dt)
-    if k >= len(log.t):
-        raise ValueError(f"the run is too short for the metric at t = {t} s: use a duration > {t} s")
-    return k
-
-
-def _tool_placement(robot, q) -> pin.SE3:
+def _panda_at_home():
+    """The Panda, the peers' start posture ``q0`` (its ``q_home``) and the tool placement there."""
+    robot = robots.load("panda")
+    q0 = robot.q_home.copy()
     data = robot.model.createData()
-    pin.framesForwardKinematics(robot.model, data, q)
-    return data.oMf[robot.frame_id(robot.tool_frame)].copy()
+    pin.framesForwardKinematics(robot.model, data, q0)
+    return robot, q0, data.oMf[robot.frame_id(robot.tool_frame)].copy()
+
+
+def _rotation_error(log, R0: np.ndarray) -> np.ndarray:
+    """Angle [rad] between the tool's logged rotation (MuJoCo) and ``R0`` at each tick."""
+    return np.linalg.norm(orientation_errors(log.extra["tool_rot"], R0), axis=1)
 
 
 @register
@@ -92,47 +91,34 @@ class PeerS1(Scenario):
         "radius": Param(0.05, "m", "circle radius (y-z plane)"),
         "frequency": Param(0.5, "Hz", "revolutions per second"),
         "max_pos_err": Param(1e-3, "m", "pass threshold on the position error at t = 2 s"),
-        "max_rot_err": Param(5e-3, "rad", "pass threshold on the orientation error at t = 2 s"),
     }
 
     def setup(self, p: dict, duration: float) -> Setup:
-        robot = robots.load("panda")
-        q0 = robot.q_home.copy()
+        robot, q0, start = _panda_at_home()
         frame = robot.tool_frame
-        start = _tool_placement(robot, q0)
         ee = tasks.FrameTask(frame, kp=p["kp"], kd=p["kd"], weight=p["weight"], name="ee")
         posture = tasks.PostureTask(kp=p["posture_kp"], weight=p["posture_weight"], reference=q0)
-        ctrl = Controller(robot, [ee, posture, tasks.TorqueLimit()], dt=p["dt"],
-                          formulation=p["formulation"], solver=p["solver"])
+        ctrl = make_controller(robot, [ee, posture, tasks.TorqueLimit()], p)
         ee.set_reference(start)
         p0 = start.translation.copy()
         r, w = p["radius"], 2.0 * math.pi * p["frequency"]
-
-        def circle(t):
-            s, c = math.sin(w * t), math.cos(w * t)
-            return (p0 + r * np.array([0.0, s, c - 1.0]), r * w * np.array([0.0, c, -s]),
-                    -r * w * w * np.array([0.0, s, c]))
-
-        hook, P = reference_hook(circle, duration, p["dt"], ee.set_position_reference)
-        sim = Simulation(robot, [robots.Ground()], dt=p["dt"], substeps=p["substeps"], q0=q0)
+        hook, P = reference_hook(lambda t: circle_reference(t, p0, r, w), duration, p["dt"],
+                                 ee.set_position_reference)
+        sim = make_simulation(robot, [robots.Ground()], p, q0=q0)
         return Setup(robot, ctrl, sim, hook, tool_recorder(frame),
                      context={"P": P, "R0": start.rotation.copy(), "dt": p["dt"]})
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
         dt = st.context["dt"]
-        P = st.context["P"]
-        k = np.minimum(np.round(log.t / dt).astype(int), len(P) - 1)
-        err = np.linalg.norm(P[k] - log.extra["tool_pos"], axis=1)
-        rot = np.array([np.linalg.norm(pin.log3(st.context["R0"].T @ r.reshape(3, 3)))
-                        for r in log.extra["tool_rot"]])
-        i2 = _tick_at(log, T_TRACK, dt)
-        window = (log.t >= 1.0 - 1e-12) & (log.t <= T_TRACK + 1e-12)
-        ratio = float(np.max(np.abs(log.tau) / st.robot.effort_limit))
+        err = np.linalg.norm(reference_at(st.context["P"], log, dt) - log.extra["tool_pos"], axis=1)
+        rot = _rotation_error(log, st.context["R0"])
+        i2 = tick_at(log, T_TRACK, dt)
+        window = log.between(1.0, T_TRACK)
         return {
             "pos_err_at_2s": Metric(float(err[i2]), 0.0, p["max_pos_err"], "abs", "m"),
             "rot_err_at_2s": Metric(float(rot[i2]), 0.0, p["max_rot_err"], "abs", "rad"),
             "pos_err_rms_1to2s": Metric(rms(err[window]), 0.0, p["max_pos_err"], "abs", "m"),
-            "max_torque_ratio": Metric(ratio, 1.0, 0.0, "le", ""),
+            "max_torque_ratio": max_torque_ratio(log),
         }
 
 
@@ -169,14 +155,11 @@ class PeerS2(Scenario):
         "settle": Param(0.2, "s", "force metrics start here"),
         "max_force_err": Param(0.5, "N", "pass threshold on the force errors"),
         "max_pos_err": Param(1e-3, "m", "pass threshold on the tool drift at t = 2 s"),
-        "max_rot_err": Param(5e-3, "rad", "pass threshold on the orientation error at t = 2 s"),
     }
 
     def setup(self, p: dict, duration: float) -> Setup:
-        robot = robots.load("panda")
-        q0 = robot.q_home.copy()
+        robot, q0, start = _panda_at_home()
         frame = robot.tool_frame
-        start = _tool_placement(robot, q0)
         kc = p["contact_kp"]
         contact = tasks.PointContact(frame, normal=(0.0, 0.0, 1.0), mu=p["mu"], f_min=0.0, f_max=p["f_max"],
                                      rigid=True, kp=kc, kd=2.0 * math.sqrt(kc), name="ee_contact")
@@ -184,8 +167,7 @@ class PeerS2(Scenario):
                                        name="force_ref")
         ori = tasks.OrientationTask(frame, kp=p["kp"], kd=p["kd"], weight=p["weight"], name="ee_ori")
         posture = tasks.PostureTask(kp=p["posture_kp"], weight=p["posture_weight"], reference=q0)
-        ctrl = Controller(robot, [contact, force, ori, posture, tasks.TorqueLimit()], dt=p["dt"],
-                          formulation=p["formulation"], solver=p["solver"])
+        ctrl = make_controller(robot, [contact, force, ori, posture, tasks.TorqueLimit()], p)
         ori.set_reference(start)
         dt = p["dt"]
         n = round(duration / dt) + 1
@@ -203,28 +185,25 @@ class PeerS2(Scenario):
         # the table surface at the tool's start height: contact exactly at t = 0, no force yet
         table = robots.table(start.translation[2], center=(start.translation[0], start.translation[1]),
                              stiffness=p["k_e"], damping=p["table_damping"], friction=p["mu"], size=(0.15, 0.15))
-        sim = Simulation(robot, [table], dt=dt, substeps=p["substeps"], q0=q0)
+        sim = make_simulation(robot, [table], p, q0=q0)
         return Setup(robot, ctrl, sim, hook, tool_recorder(frame),
                      context={"p0": start.translation.copy(), "R0": start.rotation.copy(), "dt": dt,
                               "F": np.array(F)})
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
         dt = st.context["dt"]
-        F = st.context["F"]
+        f = log.surface_force[:, 0]
         # the force measured at tick k results from the torque of tick k − 1
-        k_prev = np.clip(np.round(log.t / dt).astype(int) - 1, 0, len(F) - 1)
-        f_err = log.surface_force[:, 0] - F[k_prev, 2]
+        f_err = f - reference_at(st.context["F"], log, dt, lag=1)[:, 2]
         mask = log.after(p["settle"])
-        i2 = _tick_at(log, T_TRACK, dt)
+        i2 = tick_at(log, T_TRACK, dt)
         drift = np.linalg.norm(log.extra["tool_pos"] - st.context["p0"], axis=1)
-        rot = np.linalg.norm(pin.log3(st.context["R0"].T @ log.extra["tool_rot"][i2].reshape(3, 3)))
-        ratio = float(np.max(np.abs(log.tau) / st.robot.effort_limit))
-        lost = float(np.sum(log.surface_force[mask, 0] <= 0.0))
+        rot = _rotation_error(log, st.context["R0"])
         return {
             "force_rms_err": Metric(rms(f_err[mask]), 0.0, p["max_force_err"], "abs", "N"),
             "force_err_at_2s": Metric(float(abs(f_err[i2])), 0.0, p["max_force_err"], "abs", "N"),
             "pos_err_at_2s": Metric(float(drift[i2]), 0.0, p["max_pos_err"], "abs", "m"),
-            "rot_err_at_2s": Metric(float(rot), 0.0, p["max_rot_err"], "abs", "rad"),
-            "contact_lost_ticks": Metric(lost, 0.0, 0.0, "abs", "ticks"),
-            "max_torque_ratio": Metric(ratio, 1.0, 0.0, "le", ""),
+            "rot_err_at_2s": Metric(float(rot[i2]), 0.0, p["max_rot_err"], "abs", "rad"),
+            "contact_lost_ticks": Metric(contact_lost_ticks(f, mask), 0.0, 0.0, "abs", "ticks"),
+            "max_torque_ratio": max_torque_ratio(log),
         }

@@ -4,7 +4,8 @@ A slider of mass ``m`` touches a wall of stiffness ``k_e`` (``f_e = k_e x``) and
 with ``f_d``; an unknown constant disturbance ``f_dist`` also resists its motion (applied in
 MuJoCo as a joint force ``−f_dist``, never told to the controller). The
 :class:`~tasks.ForceTask` runs law ``fe`` or ``fd`` (``ḟ_e = k_e ẋ``, the variant without force
-derivatives, unless ``derivative=force``).
+derivatives, unless ``derivative=force``), with the force-error gains k_pf, k_vf (the
+parameters ``kpf``, ``kvf``: ``ForceTask.kpf``, ``ForceTask.kvf``).
 
 Predictions (seed 000):
 
@@ -26,10 +27,9 @@ import numpy as np
 
 import robots
 import tasks
-from osc.controller import Controller
-from osc.validation.harness import Simulation
 
 from .base import Metric, Param, Scenario, Setup, register
+from .common import AVERAGE, DT, make_controller, make_simulation
 
 
 def second_order_fit(y: np.ndarray, dt: float) -> tuple[float, float]:
@@ -58,22 +58,22 @@ class SliderForce(Scenario):
         "k_e": Param(1000.0, "N/m", "environment stiffness"),
         "f_d": Param(10.0, "N", "desired force (step at t = 0)"),
         "f_dist": Param(1.0, "N", "unknown constant disturbance force"),
-        "k_pf": Param(400.0, "1/s^2", "force error stiffness gain"),
-        "k_vf": Param(16.0, "1/s", "force error damping gain"),
+        "kpf": Param(400.0, "1/s^2", "force error stiffness gain k_pf (ForceTask.kpf)", aliases=("k_pf",)),
+        "kvf": Param(16.0, "1/s", "force error damping gain k_vf (ForceTask.kvf)", aliases=("k_vf",)),
         "derivative": Param("velocity", "", "ė_f from k_e ẋ or from the measured force", ("velocity", "force")),
         "x_e": Param(0.1, "m", "wall position (the slider starts touching it)"),
         "fit_window": Param(0.6, "s", "step-response window for omega_n, zeta"),
-        "average": Param(0.5, "s", "steady-state window"),
-        "dt": Param(1e-3, "s", "control period"),
+        "average": AVERAGE,
+        "dt": DT,
     }
 
     def setup(self, p: dict, duration: float) -> Setup:
         robot = robots.load("slider1d", mass=p["m"])
         wall = robots.wall(p["x_e"], stiffness=p["k_e"])
         task = tasks.ForceTask(robot.tool_frame, direction=(1.0, 0.0, 0.0), f_d=p["f_d"], law=p["law"],
-                               k_e=p["k_e"], kpf=p["k_pf"], kvf=p["k_vf"], derivative=p["derivative"])
-        ctrl = Controller(robot, [task, tasks.TorqueLimit()], dt=p["dt"])
-        sim = Simulation(robot, [wall], dt=p["dt"], q0=[p["x_e"]])
+                               k_e=p["k_e"], kpf=p["kpf"], kvf=p["kvf"], derivative=p["derivative"])
+        ctrl = make_controller(robot, [task, tasks.TorqueLimit()], p)
+        sim = make_simulation(robot, [wall], p, q0=[p["x_e"]])
         dof = sim.mj.dof_adr[0]
 
         def hook(t, _ctrl):
@@ -83,7 +83,7 @@ class SliderForce(Scenario):
 
     @staticmethod
     def predictions(p: dict) -> tuple[float, float, float]:
-        ke, m, kpf, kvf, fdist = p["k_e"], p["m"], p["k_pf"], p["k_vf"], p["f_dist"]
+        ke, m, kpf, kvf, fdist = p["k_e"], p["m"], p["kpf"], p["kvf"], p["f_dist"]
         if p["law"] == "fe":
             e_ss = ke * fdist / (kpf * m)
             wn = math.sqrt(kpf)
@@ -94,8 +94,7 @@ class SliderForce(Scenario):
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
         f = log.surface_force[:, 0]
-        mask = log.t >= log.t[-1] - p["average"]
-        f_ss = float(np.mean(f[mask]))
+        f_ss = float(np.mean(f[log.last(p["average"])]))
         e_ss = p["f_d"] - f_ss
         e_pred, wn_pred, zeta_pred = self.predictions(p)
         window = (log.t > 2 * p["dt"]) & (log.t <= p["fit_window"])

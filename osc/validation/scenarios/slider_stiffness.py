@@ -1,7 +1,8 @@
 """``slider-stiffness``: seed 001's stiffness control of a 1-DOF robot against a wall.
 
-The slider (mass ``m``) runs a :class:`~tasks.StiffnessTask` (PD + gravity compensation)
-towards ``x_d`` inside a wall of stiffness ``k_e`` at ``x_e``. Seed 001 predicts
+The slider (mass ``m``) runs a :class:`~tasks.StiffnessTask` (PD + gravity compensation;
+``stiffness`` k_p, ``damping`` k_v) towards ``x_d`` inside a wall of stiffness ``k_e`` at ``x_e``.
+Seed 001 predicts
 
     x̄ = (k_p x_d + k_e x_e) / (k_p + k_e),     f̄ = k_p k_e (x_d − x_e) / (k_p + k_e)
 
@@ -15,11 +16,9 @@ import numpy as np
 
 import robots
 import tasks
-from osc.controller import Controller
-from osc.validation.harness import Simulation
 
 from .base import Metric, Param, Scenario, Setup, register
-from .common import tool_recorder
+from .common import AVERAGE, DT, make_controller, make_simulation, tool_recorder
 
 
 @register
@@ -29,30 +28,30 @@ class SliderStiffness(Scenario):
     default_duration = 4.0
     params = {
         "m": Param(1.0, "kg", "slider mass"),
-        "k_p": Param(100.0, "N/m", "controller stiffness"),
-        "k_v": Param(20.0, "N·s/m", "controller damping"),
+        "stiffness": Param(100.0, "N/m", "controller stiffness k_p (StiffnessTask.stiffness)", aliases=("k_p",)),
+        "damping": Param(20.0, "N·s/m", "controller damping k_v (StiffnessTask.damping)", aliases=("k_v",)),
         "k_e": Param(1000.0, "N/m", "wall stiffness"),
         "x_e": Param(0.1, "m", "wall rest position"),
         "x_d": Param(0.15, "m", "desired position (inside the wall)"),
         "x_0": Param(0.0, "m", "start position"),
-        "average": Param(0.5, "s", "steady state = mean over the last `average` seconds"),
-        "dt": Param(1e-3, "s", "control period"),
+        "average": AVERAGE,
+        "dt": DT,
     }
 
     def setup(self, p: dict, duration: float) -> Setup:
         robot = robots.load("slider1d", mass=p["m"])
         wall = robots.wall(p["x_e"], stiffness=p["k_e"])
-        task = tasks.StiffnessTask(robot.tool_frame, p["k_p"], damping=p["k_v"], axes=(0,))
+        task = tasks.StiffnessTask(robot.tool_frame, p["stiffness"], damping=p["damping"], axes=(0,))
         task.set_reference([p["x_d"], 0.0, 0.0])
-        ctrl = Controller(robot, [task, tasks.TorqueLimit()], dt=p["dt"])
-        sim = Simulation(robot, [wall], dt=p["dt"], q0=[p["x_0"]])
+        ctrl = make_controller(robot, [task, tasks.TorqueLimit()], p)
+        sim = make_simulation(robot, [wall], p, q0=[p["x_0"]])
         return Setup(robot, ctrl, sim, None, tool_recorder(robot.tool_frame), context={"wall": wall})
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
-        mask = log.t >= log.t[-1] - p["average"]
+        mask = log.last(p["average"])
         x = float(np.mean(log.extra["tool_pos"][mask, 0]))
         f = float(np.mean(log.surface_force[mask, 0]))
-        kp, ke, xd, xe = p["k_p"], p["k_e"], p["x_d"], p["x_e"]
+        kp, ke, xd, xe = p["stiffness"], p["k_e"], p["x_d"], p["x_e"]
         x_pred = (kp * xd + ke * xe) / (kp + ke)
         f_pred = kp * ke * (xd - xe) / (kp + ke)
         return {

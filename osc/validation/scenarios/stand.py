@@ -24,7 +24,7 @@ three axes, after ``settle``); from the first tick at which the floor carries 95
 weight (the model starts at zero penetration; that takes ~2 ms) to the end: ``foot_slip`` [m]
 (largest horizontal displacement of a foot body), ``friction_ok`` (largest ``‖f_t‖/f_n`` of any
 single robot–floor contact point, ≤ the controller's μ); ``max_torque_ratio`` (max
-|τ_i| / effort_i over the run).
+|τ_i| / τ_max,i of the QP's torque before the clamp, over the run).
 """
 
 from __future__ import annotations
@@ -32,18 +32,14 @@ from __future__ import annotations
 import numpy as np
 
 import robots
-from osc.controller import Controller
-from osc.validation.harness import Simulation
+from osc.validation.metrics import foot_slip, friction_ratio, max_torque_ratio, reference_at, rms, tick_at
 
-from .base import Metric, Param, Scenario, Setup, register, rms
-from .common import reference_hook
-from .whole_body import (
-    balance_stack,
-    contact_recorder,
-    resting_start,
-    slip,
-    supported_from,
-)
+from .base import Metric, Param, Scenario, Setup, register
+from .common import make_controller, make_simulation, reference_hook, run_params
+from .whole_body import balance_stack, contact_recorder, resting_start
+
+#: the entries of :func:`balance_params` that only the CoM sway uses
+SWAY = ("amplitude", "frequency", "ramp", "settle")
 
 
 def sway(amplitude: float, omega: float, c0: np.ndarray, axis: int = 1, ramp: float = 0.0):
@@ -68,7 +64,10 @@ def sway(amplitude: float, omega: float, c0: np.ndarray, axis: int = 1, ramp: fl
     return ref
 
 
-def balance_params(**overrides) -> dict:
+def balance_params(*, with_sway: bool = True, **defaults) -> dict:
+    """The balance stack's parameters (:func:`.whole_body.balance_stack`: each task's gain and weight
+    named ``<task>_<attribute>``), MuJoCo's floor, the CoM sway (unless ``with_sway`` is false) and
+    the run parameters; ``defaults`` overrides their defaults."""
     p = {
         "amplitude": Param(0.03, "m", "CoM sway amplitude (sideways, world y)"),
         "frequency": Param(0.5, "Hz", "CoM sway frequency"),
@@ -79,25 +78,25 @@ def balance_params(**overrides) -> dict:
         "floor_solimp0": Param(0.9, "", "MuJoCo's solimp d0 of the floor contact (0.9 default; → 1 is harder)"),
         "f_min": Param(5.0, "N", "minimum normal force per contact"),
         "f_max": Param(1000.0, "N", "maximum normal force per contact"),
-        "kp_contact": Param(10.0, "1/s^2", "rigid-contact stabilisation gain"),
-        "kp_com": Param(10.0, "1/s^2", "CoM task stiffness"),
-        "w_com": Param(1.0, "", "CoM task weight"),
-        "kp_posture": Param(10.0, "1/s^2", "posture task stiffness"),
-        "w_posture": Param(1e-3, "", "posture task weight"),
-        "w_force": Param(1e-5, "", "contact force regularisation weight"),
+        "contact_kp": Param(10.0, "1/s^2", "rigid-contact stabilisation gain", aliases=("kp_contact",)),
+        "com_kp": Param(10.0, "1/s^2", "CoM task stiffness", aliases=("kp_com",)),
+        "com_weight": Param(1.0, "", "CoM task weight", aliases=("w_com",)),
+        "posture_kp": Param(10.0, "1/s^2", "posture task stiffness", aliases=("kp_posture",)),
+        "posture_weight": Param(1e-3, "", "posture task weight", aliases=("w_posture",)),
+        "force_weight": Param(1e-5, "", "contact force regularisation weight", aliases=("w_force",)),
         "force_reg": Param("tsid", "", "force regularisation: towards an even share with CoP-scaled moments, or TSID's rows",
                            ("cop", "tsid")),
-        "w_base": Param(1.0, "", "base orientation task weight (0: no task)"),
-        "kp_base": Param(10.0, "1/s^2", "base orientation task stiffness"),
+        "base_weight": Param(1.0, "", "base orientation task weight (0: no task)", aliases=("w_base",)),
+        "base_kp": Param(10.0, "1/s^2", "base orientation task stiffness", aliases=("kp_base",)),
         "ramp": Param(1.0, "s", "the sway amplitude rises smoothly from 0 over `ramp` seconds"),
         "settle": Param(1.0, "s", "com_rms ignores the first `settle` seconds"),
-        "formulation": Param("reduced", "", "QP formulation", ("reduced", "full")),
-        "solver": Param("proxsuite", "", "proxsuite or a qpsolvers backend name"),
-        "dt": Param(1e-3, "s", "control period"),
-        "substeps": Param(2, "", "MuJoCo steps per control tick"),
+        **run_params(),
     }
-    for k, v in overrides.items():
-        p[k] = Param(v, p[k].unit, p[k].help, p[k].choices)
+    if not with_sway:
+        for k in SWAY:
+            del p[k]
+    for k, v in defaults.items():
+        p[k] = p[k].with_default(v)
     return p
 
 
@@ -114,11 +113,11 @@ class _Stand(Scenario):
     def setup(self, p: dict, duration: float) -> Setup:
         robot = robots.load(self.robot_name)
         _contacts, com, _posture, _forces, stack = balance_stack(robot, p)
-        ctrl = Controller(robot, stack, dt=p["dt"], formulation=p["formulation"], solver=p["solver"])
+        ctrl = make_controller(robot, stack, p)
         dt = p["dt"]
         hook, C = reference_hook(sway(p["amplitude"], 2 * np.pi * p["frequency"], com.c_ref.copy(), ramp=p["ramp"]),
                                  duration, dt, com.set_reference)
-        sim = Simulation(robot, [floor(p)], dt=dt, substeps=p["substeps"])
+        sim = make_simulation(robot, [floor(p)], p)
         resting_start(sim)
         return Setup(robot, ctrl, sim, hook, contact_recorder(sim), context={"C": C, "dt": dt})
 
@@ -127,16 +126,13 @@ class _Stand(Scenario):
 
 
 def balance_metrics(st: Setup, log, p: dict) -> dict:
-    k = np.minimum(np.round(log.t / st.context["dt"]).astype(int), len(st.context["C"]) - 1)
     mask = log.after(p["settle"])
-    com_err = st.context["C"][k][mask] - log.extra["com"][mask]
-    k0 = supported_from(log.extra["foot_force"], st.robot.mass * 9.81)
+    com_err = reference_at(st.context["C"], log, st.context["dt"])[mask] - log.extra["com"][mask]
     return {
         "com_rms": Metric(rms(com_err), 0.0, 5e-3, "abs", "m"),
-        "foot_slip": Metric(slip(log.extra["feet_slide"][k0:]), 0.0, 1e-3, "abs", "m"),
-        "friction_ok": Metric(float(np.max(log.extra["friction_ratio"][k0:], initial=np.inf if k0 >= len(log.t) else 0.0)),
-                              p["mu"], 0.0, "le", ""),
-        "max_torque_ratio": Metric(float(np.max(np.abs(log.tau) / st.robot.effort_limit)), 1.0, 0.0, "le", ""),
+        "foot_slip": Metric(foot_slip(log, st.robot), 0.0, 1e-3, "abs", "m"),
+        "friction_ok": Metric(friction_ratio(log, st.robot), p["mu"], 0.0, "le", ""),
+        "max_torque_ratio": max_torque_ratio(log),
     }
 
 
@@ -183,19 +179,17 @@ class PeerS3(_Stand):
     description = "The peers' S3: Talos, two 6-D sole contacts, CoM sway ±3 cm at 0.5 Hz, TSID's weights"
     robot_name = "talos"
     default_duration = 2.1
-    params = {k: v for k, v in balance_params(w_posture=0.1, w_force=1e-5, w_base=0.0, ramp=0.0,
+    params = {k: v for k, v in balance_params(posture_weight=0.1, force_weight=1e-5, base_weight=0.0, ramp=0.0,
                                               force_reg="tsid").items() if k not in ("settle",)}
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
         dt = st.context["dt"]
-        k = np.minimum(np.round(log.t / dt).astype(int), len(st.context["C"]) - 1)
-        err = np.linalg.norm(st.context["C"][k] - log.extra["com"], axis=1)
-        i2 = min(int(round(2.0 / dt)), len(log.t) - 1)
-        window = (log.t >= 1.0 - 1e-12) & (log.t <= 2.0 + 1e-12)
-        k0 = supported_from(log.extra["foot_force"], st.robot.mass * 9.81)
+        err = np.linalg.norm(reference_at(st.context["C"], log, dt) - log.extra["com"], axis=1)
+        i2 = tick_at(log, 2.0, dt)
+        window = log.between(1.0, 2.0)
         return {
             "com_err_at_2s": Metric(float(err[i2]), 0.0, 0.02, "abs", "m"),
-            "com_err_max_1to2s": Metric(float(err[window].max()) if window.any() else float("nan"), 0.0, 0.02, "abs", "m"),
-            "foot_slip": Metric(slip(log.extra["feet_slide"][k0:]), 0.0, 1e-3, "abs", "m"),
-            "max_torque_ratio": Metric(float(np.max(np.abs(log.tau) / st.robot.effort_limit)), 1.0, 0.0, "le", ""),
+            "com_err_max_1to2s": Metric(float(err[window].max()), 0.0, 0.02, "abs", "m"),
+            "foot_slip": Metric(foot_slip(log, st.robot), 0.0, 1e-3, "abs", "m"),
+            "max_torque_ratio": max_torque_ratio(log),
         }

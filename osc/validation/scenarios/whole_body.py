@@ -25,10 +25,12 @@ import numpy as np
 import pinocchio as pin
 
 import tasks
+from osc.validation.metrics import slip, supported_from  # noqa: F401  (re-exported, their former home)
 
 __all__ = [
     "balance_stack",
     "contact_recorder",
+    "floor_recorder",
     "foot_contacts",
     "foot_geoms",
     "resting_start",
@@ -55,8 +57,9 @@ def foot_contacts(robot, *, mu: float, f_min: float, f_max: float, kp: float, tr
 
 def balance_stack(robot, p: dict):
     """(contacts, com task, posture task, force tasks, stack) from the scenario parameters
-    ``mu, f_min, f_max, kp_contact, kp_com, w_com, kp_posture, w_posture, w_force``."""
-    contacts = foot_contacts(robot, mu=p["mu"], f_min=p["f_min"], f_max=p["f_max"], kp=p["kp_contact"])
+    ``mu, f_min, f_max, contact_kp, com_kp, com_weight, posture_kp, posture_weight, force_weight,
+    force_reg`` and, for the base orientation task, ``base_kp, base_weight``."""
+    contacts = foot_contacts(robot, mu=p["mu"], f_min=p["f_min"], f_max=p["f_max"], kp=p["contact_kp"])
     share = robot.mass * 9.81 / len(contacts)
     forces = []
     style = p.get("force_reg", "cop")
@@ -69,13 +72,13 @@ def balance_stack(robot, p: dict):
             ref[2] = share
             if c.dim == 6:
                 scale = [1.0, 1.0, 1.0, 1.0 / c.half_width, 1.0 / c.half_length, 1.0 / min(c.half_width, c.half_length)]
-        forces.append(tasks.ContactForceTask(c, reference=ref, weight=p["w_force"], scale=scale))
-    com = tasks.CoMTask(kp=p["kp_com"], weight=p["w_com"])
-    posture = tasks.PostureTask(kp=p["kp_posture"], weight=p["w_posture"])
+        forces.append(tasks.ContactForceTask(c, reference=ref, weight=p["force_weight"], scale=scale))
+    com = tasks.CoMTask(kp=p["com_kp"], weight=p["com_weight"])
+    posture = tasks.PostureTask(kp=p["posture_kp"], weight=p["posture_weight"])
     stack = [*contacts, *forces, com, posture, tasks.TorqueLimit()]
-    if p.get("w_base", 0.0) > 0:  # keep the base (pelvis) orientation of the start posture
+    if p.get("base_weight", 0.0) > 0:  # keep the base (pelvis) orientation of the start posture
         base = robot.model.frames[2].name  # the root link, first frame after universe and root_joint
-        stack.append(tasks.OrientationTask(base, kp=p["kp_base"], weight=p["w_base"], name="base_orientation"))
+        stack.append(tasks.OrientationTask(base, kp=p["base_kp"], weight=p["base_weight"], name="base_orientation"))
     return contacts, com, posture, forces, stack
 
 
@@ -149,22 +152,25 @@ def contact_recorder(sim, extra=None):
     return record
 
 
-def slip(feet_pos: np.ndarray, mask: np.ndarray | None = None) -> float:
-    """Largest horizontal displacement [m] of any foot from its position at the first tick of
-    ``mask`` (pass the recorder's ``feet_slide``: sinking into MuJoCo's soft floor and a sphere
-    foot's rolling are not slip)."""
-    P = feet_pos if mask is None else feet_pos[mask]
-    return float(np.max(np.linalg.norm(P[..., :2] - P[0, :, :2], axis=-1)))
+def floor_recorder(sim):
+    """Extra :func:`contact_recorder` entries: ``non_foot_contacts``, how many contacts the floor
+    (MuJoCo's ``ground`` geom) has with robot geoms that are not a foot's, and ``base_pos``, the
+    MuJoCo position of the base body (the root joint's)."""
+    feet = {int(g) for ids in foot_geoms(sim) for g in ids}
+    ground = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_GEOM, "ground")
+    base = sim.model.jnt_bodyid[mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_JOINT, "root_joint")]
 
+    def extra(s, _res):
+        n = 0
+        for i in range(s.data.ncon):
+            c = s.data.contact[i]
+            g1, g2 = int(c.geom1), int(c.geom2)
+            if ground in (g1, g2):
+                other = g2 if g1 == ground else g1
+                n += other not in feet
+        return {"non_foot_contacts": n, "base_pos": s.data.xpos[base].copy()}
 
-def supported_from(foot_force: np.ndarray, weight: float, fraction: float = 0.95) -> int:
-    """First tick at which MuJoCo's floor carries ``fraction`` of the robot's weight.
-
-    The models start at zero penetration, so MuJoCo's soft contacts need a few milliseconds to
-    build up the weight; contact metrics (friction, slip) start there."""
-    total = foot_force[:, :, 2].sum(axis=1)
-    ok = np.flatnonzero(total >= fraction * weight)
-    return int(ok[0]) if ok.size else len(total)
+    return extra
 
 
 def static_torque(robot, q: np.ndarray) -> np.ndarray:

@@ -9,38 +9,32 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-import mujoco
 import numpy as np
 import pinocchio as pin
 
 import robots
 import tasks
-from osc.controller import Controller
 from osc.validation.faults import Push
-from osc.validation.harness import Simulation
-
-from .base import Metric, Param, Scenario, Setup, register, rms
-from .stand import balance_params, floor
-from .whole_body import (
-    balance_stack,
-    contact_recorder,
-    foot_geoms,
-    resting_start,
-    slip,
-    supported_from,
+from osc.validation.metrics import (
+    drift,
+    foot_slip,
+    friction_ratio,
+    lost_after_first_contact,
+    max_torque_ratio,
+    non_foot_contact_ticks,
+    rise,
+    rms,
+    supported_tick,
 )
+
+from .base import Metric, Param, Scenario, Setup, register
+from .common import explicit_force_options, explicit_force_params, make_controller, make_simulation
+from .stand import balance_params, floor
+from .whole_body import balance_stack, contact_recorder, floor_recorder, resting_start
 
 __all__ = ["G1Push", "G1WallPush", "arm_ik", "recover_time"]
 
 _AXES = {"x": (1.0, 0.0, 0.0), "-x": (-1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "-y": (0.0, -1.0, 0.0)}
-_SWAY = ("amplitude", "frequency", "ramp", "settle")  # balance_params entries of the sway only
-
-
-def _balance(**overrides) -> dict:
-    p = balance_params(**overrides)
-    for k in _SWAY:
-        del p[k]
-    return p
 
 
 def recover_time(t: np.ndarray, err: np.ndarray, t0: float, threshold: float) -> float:
@@ -57,33 +51,9 @@ def recover_time(t: np.ndarray, err: np.ndarray, t0: float, threshold: float) ->
 
 def _stack(robot, p: dict):
     _contacts, com, _posture, _forces, stack = balance_stack(robot, p)
-    if p["w_momentum"] > 0:
-        stack.append(tasks.MomentumTask(kd=p["kd_momentum"], weight=p["w_momentum"], components="angular"))
+    if p["momentum_weight"] > 0:
+        stack.append(tasks.MomentumTask(kd=p["momentum_kd"], weight=p["momentum_weight"], components="angular"))
     return com, stack
-
-
-def _floor_recorder(sim):
-    """Extra record entries: how many robot geoms that are not a foot's touch the floor, and
-    the MuJoCo height of the base body."""
-    feet = {int(g) for ids in foot_geoms(sim) for g in ids}
-    ground = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_GEOM, "ground")
-    base = sim.model.jnt_bodyid[mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_JOINT, "root_joint")]
-
-    def extra(s, _res):
-        n = 0
-        for i in range(s.data.ncon):
-            c = s.data.contact[i]
-            g1, g2 = int(c.geom1), int(c.geom2)
-            if ground in (g1, g2):
-                other = g2 if g1 == ground else g1
-                n += other not in feet
-        return {"non_foot_contacts": n, "base_pos": s.data.xpos[base].copy()}
-
-    return extra
-
-
-def _torque_ratio(log, robot) -> Metric:
-    return Metric(float(np.max(np.abs(log.tau) / robot.effort_limit)), 1.0, 0.0, "le", "")
 
 
 # ----------------------------------------------------------------------------- g1-push
@@ -122,14 +92,15 @@ class G1Push(Scenario):
     description = "Unitree G1 standing, pushed on the pelvis with 100 N for 0.1 s (unknown to the controller)"
     default_duration = 3.0
     params: ClassVar[dict] = {
-        **_balance(kp_com=20.0, f_min=60.0),
+        **balance_params(with_sway=False, com_kp=20.0, f_min=60.0),
         "force": Param(100.0, "N", "push force"),
         "push_duration": Param(0.1, "s", "push duration"),
         "t_push": Param(0.5, "s", "push start"),
         "direction": Param("x", "", "push direction (world axes; x is forward)", tuple(_AXES)),
         "body": Param("pelvis", "", "pushed body"),
-        "w_momentum": Param(1e-2, "", "angular momentum damping task weight (0: no task)"),
-        "kd_momentum": Param(10.0, "1/s", "angular momentum damping gain"),
+        "momentum_weight": Param(1e-2, "", "angular momentum damping task weight (0: no task)",
+                                 aliases=("w_momentum",)),
+        "momentum_kd": Param(10.0, "1/s", "angular momentum damping gain", aliases=("kd_momentum",)),
         "com_threshold": Param(5e-3, "m", "CoM error below which the robot has recovered"),
         "recover_max": Param(1.5, "s", "com_recover_time must be below this"),
         "height_tol": Param(0.03, "m", "largest change of the pelvis height"),
@@ -140,15 +111,15 @@ class G1Push(Scenario):
     def setup(self, p: dict, duration: float) -> Setup:
         robot = robots.load("g1")
         com, stack = _stack(robot, p)
-        ctrl = Controller(robot, stack, dt=p["dt"], formulation=p["formulation"], solver=p["solver"])
-        sim = Simulation(robot, [floor(p)], dt=p["dt"], substeps=p["substeps"])
+        ctrl = make_controller(robot, stack, p)
+        sim = make_simulation(robot, [floor(p)], p)
         resting_start(sim)
         push = Push(p["body"], tuple(p["force"] * np.array(_AXES[p["direction"]])), p["t_push"], p["push_duration"])
 
         def hook(t, _ctrl):
             push.apply(sim, t)
 
-        record = contact_recorder(sim, _floor_recorder(sim))
+        record = contact_recorder(sim, floor_recorder(sim))
         return Setup(robot, ctrl, sim, hook, record, context={"com": com, "push": push})
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
@@ -157,19 +128,14 @@ class G1Push(Scenario):
         err = np.linalg.norm(x["com"] - c_ref, axis=1)
         t_end = p["t_push"] + p["push_duration"]
         rec = recover_time(log.t, err, t_end, p["com_threshold"])
-        k0 = supported_from(x["foot_force"], st.robot.mass * 9.81)
-        feet = x["feet_pos"][k0:]
-        slip_ = slip(x["feet_slide"][k0:]) if len(feet) else float("inf")
-        lift = float(np.max(feet[:, :, 2] - feet[0, :, 2])) if len(feet) else float("inf")
-        height = float(np.max(np.abs(x["base_pos"][:, 2] - x["base_pos"][0, 2])))
-        touches = float(np.sum(x["non_foot_contacts"] > 0))
+        k0 = supported_tick(log, st.robot)
         m = {
             "com_recover_time": Metric(rec, p["recover_max"], 0.0, "le", "s"),
-            "base_height_dev": Metric(height, p["height_tol"], 0.0, "le", "m"),
-            "foot_slip": Metric(slip_, p["slip_tol"], 0.0, "le", "m"),
-            "foot_lift": Metric(lift, p["lift_tol"], 0.0, "le", "m"),
-            "non_foot_contacts": Metric(touches, 0.0, 0.0, "abs", "ticks"),
-            "max_torque_ratio": _torque_ratio(log, st.robot),
+            "base_height_dev": Metric(drift(x["base_pos"][:, 2]), p["height_tol"], 0.0, "le", "m"),
+            "foot_slip": Metric(foot_slip(log, st.robot), p["slip_tol"], 0.0, "le", "m"),
+            "foot_lift": Metric(rise(x["feet_pos"][k0:, :, 2]), p["lift_tol"], 0.0, "le", "m"),
+            "non_foot_contacts": Metric(non_foot_contact_ticks(log), 0.0, 0.0, "abs", "ticks"),
+            "max_torque_ratio": max_torque_ratio(log),
         }
         standing = all(m[k].passed for k in ("base_height_dev", "foot_slip", "foot_lift", "non_foot_contacts"))
         m["stays_standing"] = Metric(float(standing), 1.0, 0.0, "abs", "")
@@ -267,7 +233,7 @@ class G1WallPush(Scenario):
     description = "Unitree G1 presses a wall with its left hand at 30 N (hybrid force task) while balancing"
     default_duration = 4.0
     params: ClassVar[dict] = {
-        **_balance(floor_impratio=100.0),
+        **balance_params(with_sway=False, floor_impratio=100.0),
         "f_d": Param(30.0, "N", "desired normal force on the wall"),
         "f_touch": Param(2.0, "N", "force reference during the approach"),
         "t_ramp": Param(0.5, "s", "the force reference starts rising from f_touch"),
@@ -283,15 +249,10 @@ class G1WallPush(Scenario):
         "hand_y": Param(0.05, "m", "start position of the left hand contact sphere centre, y"),
         "hand_z": Param(0.80, "m", "start position of the left hand contact sphere centre, z"),
         "gap": Param(0.01, "m", "wall rest surface ahead of the hand sphere centre at the start"),
-        "kp_hand": Param(400.0, "1/s^2", "hybrid task position gain (y, z)"),
-        "kp_hand_rot": Param(100.0, "1/s^2", "hybrid task orientation gain"),
-        "w_hand": Param(1.0, "", "hybrid task weight"),
-        "force_kp": Param(0.5, "", "explicit force law K_P"),
-        "force_ki": Param(20.0, "1/s", "explicit force law K_I"),
-        "force_damping": Param(100.0, "1/s", "damping of the hand motion along the wall normal"),
-        "speed_limit": Param(0.05, "m/s", "runaway protection: hand speed limit along the normal"),
-        "search_distance": Param(0.05, "m", "travel without contact before the force task stops"),
-        "compensate_tangential": Param(True, "", "feed the measured tangential (friction) force forward"),
+        "hand_kp": Param(400.0, "1/s^2", "hybrid task position gain (y, z)", aliases=("kp_hand",)),
+        "hand_kp_rot": Param(100.0, "1/s^2", "hybrid task orientation gain", aliases=("kp_hand_rot",)),
+        "hand_weight": Param(1.0, "", "hybrid task weight", aliases=("w_hand",)),
+        **explicit_force_params(speed_limit=0.05, search_distance=0.05),
     }
 
     def setup(self, p: dict, duration: float) -> Setup:
@@ -302,7 +263,7 @@ class G1WallPush(Scenario):
         wall = robots.wall(hand[0] + p["gap"], stiffness=p["k_e"], y=hand[1], z=hand[2], friction=p["wall_friction"],
                            friction_model=p["wall_friction_model"], friction_eps=p["wall_friction_eps"],
                            tool_radius=radius, size=(0.15, 0.15), name="wall")
-        sim = Simulation(robot, [floor(p), wall], dt=p["dt"], substeps=p["substeps"])
+        sim = make_simulation(robot, [floor(p), wall], p)
         q0 = resting_start(sim, q0)
 
         _contacts, com, posture, _forces, stack = balance_stack(robot, p)
@@ -316,14 +277,11 @@ class G1WallPush(Scenario):
         c_final = x_s + (1.0 - p["cop_back"]) * delta
         com.set_reference(c0)
         task = tasks.HybridTask("left_hand_contact", force_axis=0, rotation=np.eye(3), f_d=p["f_touch"],
-                                kp=p["kp_hand"], orientation_kp=p["kp_hand_rot"], weight=p["w_hand"], name="wall_push",
-                                force_options={"law": "explicit", "kp": p["force_kp"], "ki": p["force_ki"],
-                                               "damping": p["force_damping"], "speed_limit": p["speed_limit"],
-                                               "search_distance": p["search_distance"],
-                                               "compensate_tangential": p["compensate_tangential"]})
+                                kp=p["hand_kp"], orientation_kp=p["hand_kp_rot"], weight=p["hand_weight"],
+                                name="wall_push", force_options=explicit_force_options(p))
         task.set_reference(hand)
         task.set_orientation_reference(np.eye(3))
-        ctrl = Controller(robot, [*stack, task], dt=p["dt"], formulation=p["formulation"], solver=p["solver"])
+        ctrl = make_controller(robot, [*stack, task], p)
 
         f0, f1 = p["f_touch"], p["f_d"]
         ex = np.array([1.0, 0.0, 0.0])
@@ -346,15 +304,10 @@ class G1WallPush(Scenario):
     def evaluate(self, st: Setup, log, p: dict) -> dict:
         f = log.surface_force[:, 0]
         settled = log.after(p["settle"])
-        touched = np.flatnonzero(f > 0.0)
-        lost = float(np.sum(f[touched[0]:] <= 0.0)) if touched.size else float(len(f))
-        x = log.extra
-        k0 = supported_from(x["foot_force"], st.robot.mass * 9.81)
         return {
             "force_rms": Metric(rms(f[settled] - p["f_d"]), 0.0, 1.5, "abs", "N"),
-            "contact_lost_ticks": Metric(lost, 0.0, 0.0, "abs", "ticks"),
-            "foot_slip": Metric(slip(x["feet_slide"][k0:]) if k0 < len(f) else float("inf"), 0.0, 1e-3, "abs", "m"),
-            "friction_ok": Metric(float(np.max(x["friction_ratio"][k0:], initial=np.inf if k0 >= len(f) else 0.0)),
-                                  p["mu"], 0.0, "le", ""),
-            "max_torque_ratio": _torque_ratio(log, st.robot),
+            "contact_lost_ticks": Metric(lost_after_first_contact(f), 0.0, 0.0, "abs", "ticks"),
+            "foot_slip": Metric(foot_slip(log, st.robot), 0.0, 1e-3, "abs", "m"),
+            "friction_ok": Metric(friction_ratio(log, st.robot), p["mu"], 0.0, "le", ""),
+            "max_torque_ratio": max_torque_ratio(log),
         }

@@ -1,0 +1,216 @@
+"""Scenario metrics that several scenarios compute, each written once, from a closed-loop log
+(:class:`~osc.validation.harness.Log`).
+
+The functions return plain numbers (the measured value) unless their name is the metric's:
+:func:`max_torque_ratio`, :func:`steady_force_metrics` and :func:`runaway_metrics` return
+:class:`~osc.validation.scenarios.base.Metric` objects with their one pass criterion, the
+same in every scenario that reports them. Masks are boolean arrays over the log's ticks
+(``log.after(t)``, ``log.between(t0, t1)``, ``log.last(seconds)``); ``None`` means every tick.
+
+Values that cannot be measured (an empty window, a robot the floor never carried) are
+``nan`` or ``inf``, never a number that passes: a :class:`Metric` with a non-finite
+measurement fails.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "RELAXED",
+    "HOLD",
+    "rms",
+    "torque_ratio",
+    "max_torque_ratio",
+    "clipped_ticks",
+    "fallback_ticks",
+    "contact_lost_ticks",
+    "lost_after_first_contact",
+    "steady_force_metrics",
+    "runaway_metrics",
+    "reference_at",
+    "tick_at",
+    "drift",
+    "rise",
+    "slip",
+    "supported_from",
+    "supported_tick",
+    "foot_slip",
+    "friction_ratio",
+    "non_foot_contact_ticks",
+]
+
+#: ``log.fallback`` levels (:mod:`osc.safety`): 1 the relaxed QP, 2 the safe hold
+RELAXED, HOLD = 1, 2
+
+#: share of the robot's weight the floor must carry before the contact metrics start
+SUPPORTED = 0.95
+GRAVITY = 9.81  # [m/s²], as the scenarios' robots' weight m g
+
+
+def _ticks(values: np.ndarray, mask) -> np.ndarray:
+    return values if mask is None else values[mask]
+
+
+# --------------------------------------------------------------------------- generic
+def rms(x: np.ndarray) -> float:
+    """Root mean square over the ticks (rows) of the Euclidean norm of each row [unit of ``x``];
+    ``nan`` for no rows. A 1-D ``x`` is one scalar per tick."""
+    x = np.asarray(x, dtype=float)
+    if x.size == 0:
+        return float("nan")
+    return float(np.sqrt(np.mean(np.sum(x.reshape(len(x), -1) ** 2, axis=1))))
+
+
+def drift(x: np.ndarray, mask=None) -> float:
+    """Largest distance of a logged position (rows of ``x``: a vector or a scalar per tick) from
+    its value at the first tick of ``mask`` [unit of ``x``, m for positions]."""
+    x = _ticks(np.asarray(x, dtype=float), mask)
+    if len(x) == 0:
+        return float("inf")
+    d = x - x[0]
+    return float(np.max(np.abs(d) if d.ndim == 1 else np.linalg.norm(d.reshape(len(d), -1), axis=1)))
+
+
+def rise(z: np.ndarray) -> float:
+    """Largest rise of a logged height (or of any of several, ``z``: ticks × k) above its value at
+    the first tick [m]; ``inf`` for no ticks."""
+    z = np.asarray(z, dtype=float)
+    return float(np.max(z - z[0])) if len(z) else float("inf")
+
+
+def reference_at(table: np.ndarray, log, dt: float, lag: int = 0) -> np.ndarray:
+    """Rows of a per-tick reference table (row ``k`` for ``t = k dt``, as
+    :func:`~osc.validation.scenarios.common.reference_hook` tabulates it) at each logged tick,
+    ``lag`` ticks earlier (clamped to the table): the reference the controller was given."""
+    k = np.clip(np.round(log.t / dt).astype(int) - lag, 0, len(table) - 1)
+    return table[k]
+
+
+def tick_at(log, t: float, dt: float) -> int:
+    """Index of the logged tick at time ``t`` [s]; ``ValueError`` if the run ended before it."""
+    k = round(t / dt)
+    if k >= len(log.t):
+        raise ValueError(f"the run is too short for the metric at t = {t} s: use a duration > {t} s")
+    return k
+
+
+# --------------------------------------------------------------------------- torques and fallbacks
+def torque_ratio(log, mask=None) -> float:
+    """Largest ``max_k |τ_k| / τ_max,k`` [-] over the ticks of ``mask`` of the controller's torque
+    *before* its clamp to the torque limits (``log.torque_ratio``, from ``StepResult.torque_ratio``):
+    above 1 when the QP's torque broke a limit, even though the clamped ``log.tau`` never does.
+    ``nan`` (a failing value) if a tick did not report it or there are no ticks."""
+    r = _ticks(np.asarray(log.torque_ratio, dtype=float), mask)
+    return float(np.max(r)) if r.size else float("nan")
+
+
+def max_torque_ratio(log, mask=None):
+    """Metric ``max_torque_ratio``: :func:`torque_ratio` over the run (or ``mask``), pass if ≤ 1."""
+    from .scenarios.base import Metric
+
+    return Metric(torque_ratio(log, mask), 1.0, 0.0, "le", "")
+
+
+def clipped_ticks(log, mask=None) -> int:
+    """Ticks [count] whose torque the controller clamped to the limits by more than its ``residual_tol``."""
+    return int(np.sum(_ticks(np.asarray(log.clipped, dtype=bool), mask)))
+
+
+def fallback_ticks(log, level: int = RELAXED, mask=None) -> int:
+    """Ticks [count] on a fallback of at least ``level``: :data:`RELAXED` (the relaxed QP or the safe
+    hold) or :data:`HOLD` (the safe hold only)."""
+    return int(np.sum(_ticks(np.asarray(log.fallback), mask) >= level))
+
+
+# --------------------------------------------------------------------------- contact forces
+def contact_lost_ticks(force: np.ndarray, mask=None) -> float:
+    """Ticks [count, as a float] of ``mask`` at which a surface's normal force ``force`` [N] (one
+    value per tick, e.g. ``log.surface_force[:, 0]``) is not positive: no contact."""
+    return float(np.sum(_ticks(np.asarray(force), mask) <= 0.0))
+
+
+def lost_after_first_contact(force: np.ndarray) -> float:
+    """Ticks [count, as a float] without contact force after the first tick with one (every tick
+    if the surface is never touched)."""
+    force = np.asarray(force)
+    touched = np.flatnonzero(force > 0.0)
+    return contact_lost_ticks(force[touched[0]:]) if touched.size else float(len(force))
+
+
+def steady_force_metrics(log, f_d: float, average: float, oscillation_tol: float) -> dict:
+    """Metrics ``e_ss`` and ``oscillation`` [N] of the first surface's normal force over the last
+    ``average`` seconds: ``|f_d − mean f|`` within 1 % of ``f_d``, and half its peak-to-peak
+    within ``oscillation_tol · f_d`` (no sustained oscillation)."""
+    from .scenarios.base import Metric
+
+    f = log.surface_force[log.last(average), 0]
+    return {
+        "e_ss": Metric(abs(f_d - float(np.mean(f))), 0.0, 0.01 * f_d, "abs", "N"),
+        "oscillation": Metric(0.5 * float(np.max(f) - np.min(f)), 0.0, oscillation_tol * f_d, "abs", "N"),
+    }
+
+
+def runaway_metrics(log, task, speed_limit: float, mask=None) -> dict:
+    """A force task's runaway protection with nothing to push against (the recorder's ``tool_vel``,
+    the task pushing along world −z): ``max_speed`` [m/s] along the push over ``mask`` ≤
+    ``speed_limit``; ``no_contact_reported`` = 1 (the task's status is ``"no_contact"`` at the
+    end); ``final_speed`` [m/s] at the last tick below 1 mm/s (it stopped)."""
+    from .scenarios.base import Metric
+
+    v_push = -log.extra["tool_vel"][:, 2]
+    return {
+        "max_speed": Metric(float(np.max(_ticks(v_push, mask))), speed_limit, 0.0, "le", "m/s"),
+        "no_contact_reported": Metric(1.0 if task.status == "no_contact" else 0.0, 1.0, 0.0, "abs", ""),
+        "final_speed": Metric(float(abs(v_push[-1])), 0.0, 1e-3, "abs", "m/s"),
+    }
+
+
+# --------------------------------------------------------------------------- standing robots
+def slip(feet_pos: np.ndarray, mask: np.ndarray | None = None) -> float:
+    """Largest horizontal displacement [m] of any foot from its position at the first tick of
+    ``mask`` (pass the recorder's ``feet_slide``: sinking into MuJoCo's soft floor and a sphere
+    foot's rolling are not slip)."""
+    P = feet_pos if mask is None else feet_pos[mask]
+    return float(np.max(np.linalg.norm(P[..., :2] - P[0, :, :2], axis=-1)))
+
+
+def supported_from(foot_force: np.ndarray, weight: float, fraction: float = SUPPORTED) -> int:
+    """First tick at which MuJoCo's floor carries ``fraction`` of the robot's weight [N]
+    (``len`` of the log if it never does).
+
+    The models start at zero penetration, so MuJoCo's soft contacts need a few milliseconds to
+    build up the weight; contact metrics (friction, slip) start there."""
+    total = foot_force[:, :, 2].sum(axis=1)
+    ok = np.flatnonzero(total >= fraction * weight)
+    return int(ok[0]) if ok.size else len(total)
+
+
+def supported_tick(log, robot) -> int:
+    """:func:`supported_from` of a log (the contact recorder's ``foot_force``) and ``robot``'s weight."""
+    return supported_from(log.extra["foot_force"], robot.mass * GRAVITY)
+
+
+def foot_slip(log, robot, feet=None) -> float:
+    """Largest horizontal slide [m] of the feet (all, or the indices ``feet``; the contact
+    recorder's ``feet_slide``) from the first tick at which the floor carries the weight
+    (:func:`supported_from`) to the end; ``inf`` if it never does."""
+    k0 = supported_tick(log, robot)
+    if k0 >= len(log.t):
+        return float("inf")
+    slide = log.extra["feet_slide"][k0:]
+    return slip(slide if feet is None else slide[:, feet])
+
+
+def friction_ratio(log, robot) -> float:
+    """Largest ``‖f_t‖ / f_n`` [-] of any single robot–floor contact point (the contact recorder's
+    ``friction_ratio``) from the first tick at which the floor carries the weight to the end;
+    ``inf`` if it never does."""
+    k0 = supported_tick(log, robot)
+    return float(np.max(log.extra["friction_ratio"][k0:], initial=np.inf if k0 >= len(log.t) else 0.0))
+
+
+def non_foot_contact_ticks(log) -> float:
+    """Ticks [count, as a float] at which a robot geom other than a foot's touches the floor
+    (``non_foot_contacts`` of :func:`~osc.validation.scenarios.whole_body.floor_recorder`)."""
+    return float(np.sum(log.extra["non_foot_contacts"] > 0))
