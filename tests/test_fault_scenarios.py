@@ -1,43 +1,63 @@
-"""Fault scenarios in MuJoCo (osc/validation/scenarios/faults.py) meet their pass criteria."""
+"""Fault scenarios in MuJoCo (osc/validation/scenarios/faults.py) meet their pass criteria, and stay near
+what they measure today (regression bounds about 2–3× today's values, much tighter than the criteria)."""
 
 import pytest
+from test_scenarios import _inside_the_limits_before_the_clamp, _near_today
 
 from osc.validation import scenarios
 
 pytestmark = pytest.mark.slow
 
 
-def _check(result):
+def _check(result, bounds=None):
     assert result.passed, "\n" + result.table()
+    _inside_the_limits_before_the_clamp(result)
+    if bounds is not None:
+        _near_today(result, bounds)
     return result
 
 
+# (name, overrides, regression bounds {metric: (measured today, bound)}); specs: f_ss 0.1 N, pos_err 1e-2 m,
+# e_ss 0.1 N, oscillation 0.2 N (~1e-7 N today: + 1e-6 N), force_dev 1 N, force_final 1 %, pos_final 5e-4 m,
+# max_torque_ratio 1 (pos_err of the link-mass errors, ~4–6 mm, and pos_dev are within 3× of their specs)
 CASES = [
-    ("fault-mass", {"part": "links", "error": "0.2"}),
-    ("fault-mass", {"part": "links", "error": "-0.2"}),
-    ("fault-mass", {"part": "payload", "error": "0.2"}),
-    ("fault-mass", {"part": "payload", "error": "-0.2"}),
-    ("fault-delay", {"delay": "1"}),
-    ("fault-delay", {"delay": "2"}),
-    ("fault-stiff", {}),
-    ("fault-push", {}),
+    ("fault-mass", {"part": "links", "error": "0.2"}, {"f_ss": (4.32e-4, 1.2e-3), "max_torque_ratio": (0.287, 0.8)}),
+    ("fault-mass", {"part": "links", "error": "-0.2"}, {"f_ss": (1.55e-5, 4e-5), "max_torque_ratio": (0.289, 0.8)}),
+    ("fault-mass", {"part": "payload", "error": "0.2"},
+     {"f_ss": (1.97e-5, 5e-5), "pos_err": (1.46e-4, 4e-4), "max_torque_ratio": (0.284, 0.8)}),
+    ("fault-mass", {"part": "payload", "error": "-0.2"},
+     {"f_ss": (2.43e-5, 7e-5), "pos_err": (1.6e-4, 5e-4), "max_torque_ratio": (0.291, 0.8)}),
+    ("fault-delay", {"delay": "1"},
+     {"e_ss": (1.41e-7, 1.2e-6), "oscillation": (8.96e-8, 1.2e-6), "max_torque_ratio": (0.292, 0.8)}),
+    ("fault-delay", {"delay": "2"},
+     {"e_ss": (2.28e-7, 1.5e-6), "oscillation": (1.49e-7, 1.2e-6), "max_torque_ratio": (0.304, 0.8)}),
+    # (overshoot 0.38 today: its criterion 0.5 is the bound)
+    ("fault-stiff", {}, {"e_ss": (4.86e-8, 1.2e-6), "oscillation": (3.5e-8, 1.2e-6), "max_torque_ratio": (0.323, 0.9)}),
+    ("fault-push", {}, {"force_dev": (9.25e-2, 0.25), "force_final": (2.07e-6, 1e-4), "pos_final": (2.27e-6, 6e-6),
+                        "max_torque_ratio": (0.291, 0.8)}),
 ]
 
 
-@pytest.mark.parametrize("name,overrides", CASES, ids=[f"{n}-{i}" for i, (n, _) in enumerate(CASES)])
-def test_fault_scenarios_pass(name, overrides):
-    r = _check(scenarios.get(name)(overrides))
+@pytest.mark.parametrize("name,overrides,bounds", CASES, ids=[f"{n}-{i}" for i, (n, _, _) in enumerate(CASES)])
+def test_fault_scenarios_pass(name, overrides, bounds):
+    r = _check(scenarios.get(name)(overrides), bounds)
     assert r.metrics["max_torque_ratio"].measured <= 1.0
 
 
 def test_contact_loss_stops_and_reports():
-    r = _check(scenarios.get("fault-contact-loss")())
+    # specs: force_before 2 %, max_speed 0.1 m/s, final_speed 1e-3 m/s (travel 31 mm: its criterion 40 mm is the bound)
+    r = _check(scenarios.get("fault-contact-loss")(),
+               {"force_before": (4.94e-3, 1.5e-2), "max_speed": (3.32e-2, 8e-2), "final_speed": (9.1e-6, 2.5e-5),
+                "max_torque_ratio": (0.309, 0.8)})
     assert r.metrics["no_contact_reported"].measured == 1.0
     assert r.metrics["travel"].measured <= 0.04
 
 
 def test_sensor_dropout_does_not_trigger_the_hold():
-    r = _check(scenarios.get("fault-sensor")())
+    # specs: e_mean 0.2 N, force_std 0.25 N, dropout_dev 1 N
+    r = _check(scenarios.get("fault-sensor")(),
+               {"e_mean": (2.11e-2, 6e-2), "force_std": (7.15e-2, 0.18), "dropout_dev": (0.199, 0.5),
+                "max_torque_ratio": (0.292, 0.8)})
     assert r.metrics["dropped_ticks"].measured == 50 and r.metrics["hold_ticks"].measured == 0
 
 

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from test_scenarios import _inside_the_limits_before_the_clamp, _near_today
 
 from osc.validation.scenarios import get, names
 from osc.validation.scenarios.peer_scenarios import s2_force_reference, s2_posture_reference
@@ -32,6 +33,10 @@ def test_s1_closed_loop_tracks_like_the_peers():
     assert res.passed, res.table()
     # the peers (pinocchio's own dynamics as the simulator) report ≈ 5e-5 m at t = 2 s
     assert res.metrics["pos_err_at_2s"].measured < 2e-4
+    _inside_the_limits_before_the_clamp(res)
+    # regression bounds (measured today, bound); specs 1e-3 m, 5e-3 rad, 1e-3 m, 1
+    _near_today(res, {"pos_err_at_2s": (4.81e-5, 1.5e-4), "rot_err_at_2s": (1.82e-5, 5e-5),
+                      "pos_err_rms_1to2s": (8.8e-5, 2.5e-4), "max_torque_ratio": (0.274, 0.7)})
 
 
 @pytest.mark.slow
@@ -39,3 +44,8 @@ def test_s2_closed_loop_force_on_the_table():
     res = get("s2")()
     assert res.passed, res.table()
     assert res.metrics["force_rms_err"].measured < 0.5
+    _inside_the_limits_before_the_clamp(res)
+    # regression bounds (measured today, bound); specs 0.5 N, 0.5 N, 1e-3 m, 5e-3 rad, 1 (force_rms_err,
+    # 0.224 N, is within 3× of its spec)
+    _near_today(res, {"force_err_at_2s": (0.118, 0.3), "pos_err_at_2s": (1.07e-4, 3e-4),
+                      "rot_err_at_2s": (2.59e-4, 7e-4), "max_torque_ratio": (0.226, 0.6)})

@@ -162,23 +162,37 @@ def test_joint_impedance_refuses_a_floating_base(talos):
 
 
 # ----------------------------------------------------------------- closed loop (issue 4)
+# (name, overrides, regression bounds {metric: (measured today, bound)} at about 2–3× today's values); specs:
+# com_rms 5 mm, foot_slip 1 mm, friction_ok 0.3 (where 0.1 or less today), max_torque_ratio 1; s3: com_err_at_2s
+# 2 cm (com_err_max_1to2s, 9 mm, is within 3× of its spec)
 STANDS = [
-    ("talos-stand", {}),
-    ("talos-stand", {"amplitude": "0.02", "frequency": "0.25", "formulation": "full"}),
-    ("g1-stand", {}),
-    ("g1-stand", {"amplitude": "0.02", "kp_com": "20"}),
-    ("go2-stand", {}),
-    ("go2-stand", {"amplitude": "0.02", "frequency": "1.0"}),
-    ("s3", {}),
+    ("talos-stand", {}, {"com_rms": (7.59e-4, 2e-3), "foot_slip": (6.03e-5, 2e-4), "max_torque_ratio": (0.313, 0.8)}),
+    ("talos-stand", {"amplitude": "0.02", "frequency": "0.25", "formulation": "full"},
+     {"com_rms": (5.19e-4, 1.5e-3), "foot_slip": (1.12e-5, 3e-5), "friction_ok": (3.59e-2, 0.1),
+      "max_torque_ratio": (0.263, 0.7)}),
+    ("g1-stand", {}, {"com_rms": (1.15e-3, 3e-3), "foot_slip": (8.37e-5, 2.5e-4), "friction_ok": (8.35e-2, 0.2),
+                      "max_torque_ratio": (0.169, 0.5)}),
+    ("g1-stand", {"amplitude": "0.02", "kp_com": "20"},
+     {"com_rms": (6.87e-4, 2e-3), "foot_slip": (4.75e-5, 1.2e-4), "friction_ok": (4.03e-2, 0.12),
+      "max_torque_ratio": (0.146, 0.4)}),
+    ("go2-stand", {}, {"com_rms": (1.47e-3, 4e-3), "foot_slip": (1.15e-4, 3e-4), "friction_ok": (4.77e-2, 0.12),
+                       "max_torque_ratio": (0.18, 0.5)}),
+    ("go2-stand", {"amplitude": "0.02", "frequency": "1.0"},
+     {"com_rms": (9.88e-4, 2.5e-3), "foot_slip": (1.64e-4, 5e-4), "max_torque_ratio": (0.186, 0.5)}),
+    ("s3", {}, {"com_err_at_2s": (8.98e-4, 2.5e-3), "foot_slip": (2.47e-5, 7e-5), "max_torque_ratio": (0.277, 0.7)}),
 ]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name,overrides", STANDS, ids=[f"{n}-{i}" for i, (n, _) in enumerate(STANDS)])
-def test_stand_scenarios(name, overrides):
+@pytest.mark.parametrize("name,overrides,bounds", STANDS, ids=[f"{n}-{i}" for i, (n, _, _) in enumerate(STANDS)])
+def test_stand_scenarios(name, overrides, bounds):
+    from test_scenarios import _inside_the_limits_before_the_clamp, _near_today
+
     r = scenarios.get(name)(overrides)
     assert r.passed, "\n" + r.table()
     assert r.info["all_solved"]
+    _inside_the_limits_before_the_clamp(r)
+    _near_today(r, bounds)
 
 
 @pytest.mark.slow

@@ -4,6 +4,7 @@ import itertools
 
 import numpy as np
 import pytest
+from test_scenarios import _inside_the_limits_before_the_clamp, _near_today
 
 from osc.validation import scenarios
 from osc.validation.scenarios.go2_lift_leg import (
@@ -70,15 +71,22 @@ def test_schedule_fits_the_default_duration():
 
 
 # ------------------------------------------------------------------ closed loop (MuJoCo)
-def _check(result):
+def _check(result, bounds=None):
     assert result.passed, "\n" + result.table()
     assert result.info["all_solved"] and result.info["fallback_ticks"] == 0
+    _inside_the_limits_before_the_clamp(result)
+    if bounds is not None:
+        _near_today(result, bounds)
     return result
 
 
 @pytest.mark.slow
 def test_go2_lift_leg_defaults():
-    r = _check(scenarios.get("go2-lift-leg")())
+    # regression bounds (measured today, bound); specs: force_jump 5 N, lift_height ±5 mm, no_fall 3 cm,
+    # foot_slip 1 mm, touchdown_error 5 mm (max_torque_ratio, 0.357, is within 3× of its spec)
+    r = _check(scenarios.get("go2-lift-leg")(),
+               {"force_jump": (0.997, 2.5), "lift_height": (1.0e-3, 2.5e-3), "no_fall": (3.64e-3, 1e-2),
+                "foot_slip": (1.35e-4, 4e-4), "touchdown_error": (1.93e-5, 5e-5)})
     m = r.metrics
     assert m["force_jump"].measured < 5.0
     assert m["lift_height"].measured >= 0.045
@@ -95,7 +103,9 @@ def test_go2_lift_leg_defaults():
 @pytest.mark.slow
 def test_go2_lift_leg_rear_leg_higher_full_formulation():
     _check(scenarios.get("go2-lift-leg")({"leg": "RR", "height": "0.07", "t_swing": "1.2",
-                                          "formulation": "full"}, duration=4.2))
+                                          "formulation": "full"}, duration=4.2),
+           {"force_jump": (1.3, 3), "lift_height": (9.6e-4, 2.5e-3), "no_fall": (3.0e-3, 8e-3),
+            "foot_slip": (1.04e-4, 3e-4), "touchdown_error": (1.84e-5, 5e-5)})
 
 
 @pytest.mark.slow

@@ -3,20 +3,27 @@ the pieces they are computed from (fast)."""
 
 import numpy as np
 import pytest
+from test_scenarios import _inside_the_limits_before_the_clamp, _near_today
 
 from osc.validation import scenarios
 from osc.validation.scenarios.whole_body_push import recover_time
 
 
-def _check(result):
+def _check(result, bounds=None):
     assert result.passed, "\n" + result.table()
+    _inside_the_limits_before_the_clamp(result)
+    if bounds is not None:
+        _near_today(result, bounds)
     return result
 
 
 # ----------------------------------------------------------------- closed loop (slow)
 @pytest.mark.slow
 def test_g1_push_forward_defaults():
-    r = _check(scenarios.get("g1-push")())
+    # regression bounds (measured today, bound); specs base_height_dev 3 cm, foot_slip 3 mm, foot_lift 3 mm
+    # (com_recover_time 1.08 s and max_torque_ratio 0.56 are within 3× of their specs)
+    r = _check(scenarios.get("g1-push")(),
+               {"base_height_dev": (8.86e-3, 2e-2), "foot_slip": (3.21e-4, 1e-3), "foot_lift": (7.6e-4, 2e-3)})
     assert r.params["direction"] == "x" and r.params["force"] == 100.0 and r.params["push_duration"] == 0.1
     assert r.metrics["com_recover_time"].measured < 1.5
     assert r.metrics["stays_standing"].measured == 1.0
@@ -25,13 +32,17 @@ def test_g1_push_forward_defaults():
 
 @pytest.mark.slow
 def test_g1_push_sideways_stiffer_com_no_momentum_task():
-    r = _check(scenarios.get("g1-push")({"direction": "y", "kp_com": "30", "w_momentum": "0"}))
+    # (foot_slip 1.4 mm and foot_lift 1.3 mm are within 3× of their specs, 3 mm)
+    r = _check(scenarios.get("g1-push")({"direction": "y", "kp_com": "30", "w_momentum": "0"}),
+               {"base_height_dev": (1.9e-3, 5e-3)})
     assert r.metrics["com_recover_time"].measured < 1.5
 
 
 @pytest.mark.slow
 def test_g1_wall_push_defaults():
-    r = _check(scenarios.get("g1-wall-push")())
+    # regression bounds (measured today, bound); specs force_rms 1.5 N, foot_slip 1 mm (friction_ok 0.22 and
+    # max_torque_ratio 0.33 are within 3× of their specs)
+    r = _check(scenarios.get("g1-wall-push")(), {"force_rms": (5.7e-5, 1.5e-4), "foot_slip": (1.9e-4, 5e-4)})
     assert r.params["f_d"] == 30.0
     assert r.metrics["force_rms"].measured < 1.5
     assert r.metrics["foot_slip"].measured < 1e-3
@@ -46,7 +57,8 @@ def test_g1_wall_push_defaults():
 @pytest.mark.slow
 def test_g1_wall_push_other_parameters():
     _check(scenarios.get("g1-wall-push")({"f_d": "20", "k_e": "10000", "cop_back": "0.5", "hand_x": "0.28",
-                                           "wall_friction": "0.2"}))
+                                           "wall_friction": "0.2"}),
+           {"force_rms": (2.66e-5, 7e-5), "foot_slip": (1.27e-4, 4e-4), "max_torque_ratio": (0.242, 0.7)})
 
 
 # ----------------------------------------------------------------- pieces (fast)
