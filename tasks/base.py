@@ -357,6 +357,11 @@ class Compiled:
     """
 
     dim = property(lambda self: self._impl.dim, doc="number of rows")
+    # the interface flags a user's task declares are the compiled object's here (read-only)
+    relaxable = property(lambda self: self._impl.relaxable, doc="the relaxed QP of a failed tick may violate the rows")
+    constant_jacobian = property(lambda self: self._impl.constant, doc="the row blocks never change after bind")
+    tau_identity = property(lambda self: self._impl.tau_identity, doc="the rows are τ itself")
+    uses_wrench = property(lambda self: self._impl.uses_wrench, doc="the rows read the measured wrench")
     A_qdd = property(lambda self: self._impl.A, doc="rows on q̈ (dim × nv) at the last tick, or None")
     A_tau = property(lambda self: self._impl.A_tau, doc="rows on τ (dim × na), or None")
     A_lam = property(lambda self: self._impl.A_lam, doc="rows on the whole λ (dim × nλ), or None")

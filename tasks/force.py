@@ -89,8 +89,6 @@ class ForceTask(Compiled, Task):
         compensate_tangential: pin λ's tangential part to the measured tangential force.
     """
 
-    uses_wrench = True
-
     def __init__(self, frame: str, direction=(0.0, 0.0, -1.0), f_d: float = 10.0, *, law: str = "explicit",
                  kp: float = 0.5, ki: float = 20.0, damping: float = 50.0, integral_limit: float = 50.0,
                  speed_limit: float = 0.1, k_speed: float = 50.0, search_distance: float = 0.1,

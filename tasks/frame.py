@@ -112,6 +112,8 @@ class _FrameMotionTask(Compiled, Task):
         ``pinocchio.Quaternion`` (world), angular velocity and acceleration 3-vectors (world axes)."""
         if not self._has_reference:
             raise RuntimeError(f"{self.name}: bind the task to a controller (or set a full reference) first")
+        if self._rows[0] + self._rows[1] <= 3:
+            raise TypeError(f"{self.name}: a position task has no orientation reference")
         R = check_rotation(f"{self.name} orientation", rotation)
         w = np.zeros(3) if angular_velocity is None else check_vector(f"{self.name} angular velocity",
                                                                       angular_velocity, 3)

@@ -63,8 +63,6 @@ class HybridTask(Compiled, Task):
         force_options: the :class:`~tasks.force.ForceTask`'s options.
     """
 
-    uses_wrench = True
-
     def __init__(self, frame: str, *, force_axis: int = 2, rotation=None, f_d: float = 10.0,
                  kp: float = 400.0, kd: float | None = None, orientation_kp: float | None = 400.0,
                  orientation_kd: float | None = None, weight: float = 1.0, hard: bool = False,
@@ -94,8 +92,8 @@ class HybridTask(Compiled, Task):
     n_motion = property(lambda self: self._impl.n_motion, doc="Number of motion rows (2, or 5 with orientation).")
     kp = property(lambda self: self._impl.kp, doc="Stiffness [1/s²] of the two free axes.")
     kd = property(lambda self: self._impl.kd, doc="Damping [1/s] of the two free axes (one value).")
-    kp_rot = property(lambda self: self._impl.kp_rot, doc="Stiffness [1/s²] of the orientation rows.")
-    kd_rot = property(lambda self: self._impl.kd_rot, doc="Damping [1/s] of the orientation rows.")
+    orientation_kp = property(lambda self: self._impl.orientation_kp, doc="Stiffness [1/s²] of the orientation rows.")
+    orientation_kd = property(lambda self: self._impl.orientation_kd, doc="Damping [1/s] of the orientation rows.")
 
     def set_gains(self, kp, kd=None) -> None:
         """Position gains: ``kp`` [1/s²] (scalar or per free axis), ``kd`` [1/s] (default ``2 √kp``).
@@ -112,7 +110,7 @@ class HybridTask(Compiled, Task):
         if not self.hold_orientation:
             raise ValueError(f"{self.name}: built with orientation_kp=None, the orientation is free")
         kp, kd = check_gains(self.name, kp, kd, 3, "orientation_kp", "orientation_kd")
-        self._impl.kp_rot, self._impl.kd_rot = kp, kd
+        self._impl.orientation_kp, self._impl.orientation_kd = kp, kd
 
     @property
     def status(self) -> str:

@@ -99,7 +99,6 @@ class ImpedanceTask(Compiled, Task):
     # ---------------------------------------------------------------- parameters (next tick)
     frame = construction_only("frame", "The controlled frame's name.")
     contacts = property(lambda self: list(self._contacts), doc="The pinned contact of inertia shaping, if any.")
-    uses_wrench = property(lambda self: self._impl.shaping, doc="Inertia shaping reads the measured wrench.")
     D = property(lambda self: self._impl.D, doc="The task axes (3 × k, world).")
     k = property(lambda self: self._impl.k, doc="Number of axes.")
     shaping = property(lambda self: self._impl.shaping, doc="Inertia shaping (with the measured wrench).")
@@ -196,7 +195,8 @@ class JointImpedanceTask(Compiled, Task):
     def __init__(self, *, stiffness=50.0, damping=None, weight: float = 1.0, hard: bool = False,
                  reference=None, name: str = "joint_impedance") -> None:
         super().__init__(name, weight, hard, _impl=_core.JointImpedanceTask())
-        self._gains_in, self._ref_in = (stiffness, damping), reference
+        self._gains_in = (stiffness, damping)
+        self._ref_in = None if reference is None else (reference, None, None)  # (q, v, a) given before bind
         self._robot = None
 
     stiffness = property(lambda self: self._impl.stiffness, doc="``K_P`` [N·m/rad] per joint.")
@@ -225,13 +225,14 @@ class JointImpedanceTask(Compiled, Task):
             self.set_gains(*self._gains_in)
             self._gains_in = None
         if self._ref_in is not None or not self._impl.q_ref.size:
-            self.set_reference(robot.q_home if self._ref_in is None else self._ref_in)
+            ref = (robot.q_home, None, None) if self._ref_in is None else self._ref_in
             self._ref_in = None
+            self.set_reference(*ref)
 
     def set_reference(self, q, v=None, a=None) -> None:
         """Reference joint positions (inside the joint limits), velocities and accelerations."""
         if self._robot is None:
-            self._ref_in = q
+            self._ref_in = (q, v, a)
             return
         n = self._robot.nv
         impl = self._impl

@@ -49,7 +49,7 @@ class PostureTask(Compiled, Task):
     ) -> None:
         super().__init__(name, weight, hard, _impl=_core.PostureTask())
         self._gains_in = (kp, kd)
-        self._ref_in = reference  # a reference given before bind
+        self._ref_in = None if reference is None else (reference, None, None)  # (q, v, a) given before bind
         self._has_reference = False
         self._robot = None
         if np.ndim(kp) == 0 and (kd is None or np.ndim(kd) == 0):  # check scalar gains now, per-joint ones at bind
@@ -67,9 +67,9 @@ class PostureTask(Compiled, Task):
             self.set_gains(*self._gains_in)
             self._gains_in = None
         if self._ref_in is not None or not self._has_reference:
-            ref = robot.q_home if self._ref_in is None else self._ref_in
+            ref = (robot.q_home, None, None) if self._ref_in is None else self._ref_in
             self._ref_in = None
-            self.set_reference(ref)
+            self.set_reference(*ref)
 
     # ------------------------------------------------------------ settings
     kp = property(lambda self: self._impl.kp, doc="Stiffness ``K_P`` [1/s²] per joint.")
@@ -96,7 +96,7 @@ class PostureTask(Compiled, Task):
         (``nv`` or ``na``)."""
         robot = self._robot
         if robot is None:  # not bound yet: remember
-            self._ref_in = q
+            self._ref_in = (q, v, a)
             return
         impl = self._impl
         # finite float64 arrays inside the joint limits: one call

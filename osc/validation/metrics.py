@@ -105,11 +105,16 @@ def torque_ratio(log, mask=None) -> float:
     return float(np.max(r)) if r.size else float("nan")
 
 
+#: the torque ratio a saturated torque-limit row reaches within the QP's tolerance (measured: 1 + 6e-9)
+TORQUE_RATIO_TOL = 1e-6
+
+
 def max_torque_ratio(log, mask=None):
-    """Metric ``max_torque_ratio``: :func:`torque_ratio` over the run (or ``mask``), pass if ≤ 1."""
+    """Metric ``max_torque_ratio``: :func:`torque_ratio` over the run (or ``mask``), pass if ≤ 1 (+ the
+    tolerance :data:`TORQUE_RATIO_TOL` of a saturated limit row)."""
     from .scenarios.base import Metric
 
-    return Metric(torque_ratio(log, mask), 1.0, 0.0, "le", "")
+    return Metric(torque_ratio(log, mask), 1.0 + TORQUE_RATIO_TOL, 0.0, "le", "")
 
 
 def clipped_ticks(log, mask=None) -> int:

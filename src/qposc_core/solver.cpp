@@ -16,7 +16,7 @@ struct ProxQP::Impl {
   ActiveSetGuess guess;
   bool use_guess = false;
   bool has_prev = false;  // the last solve succeeded: its multipliers define the next guess
-  VectorXd z_prev, gx, gy, gz;
+  VectorXd z_prev, gx, gy, gz, cx;
   VectorXd x, y, z;
 };
 
@@ -129,6 +129,16 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
     qp->results.x = k.gx;
     if (has_eq) qp->results.y = k.gy;
     if (has_in) qp->results.z.head(m_in) = k.gz;
+  } else if (settings.warm_start && k.has_prev && has_in) {
+    // ProxSuite's stopping test reads the primal and dual residuals, not complementarity: from the previous
+    // solution, a row whose bound was loosened since (a contact activated, f_max raised) keeps a multiplier
+    // that still zeroes the dual residual, and the old x would be returned at iteration 0. Start instead from
+    // the multipliers of the rows still at their bound.
+    auto z = qp->results.z.head(m_in);
+    k.cx.noalias() = C * qp->results.x;
+    const double tol = settings.eps_abs;
+    for (int i = 0; i < m_in; ++i)
+      if ((z[i] > 0.0 && k.cx[i] < u[i] - tol) || (z[i] < 0.0 && k.cx[i] > l[i] + tol)) z[i] = 0.0;
   }
   const double t2 = seconds();
   t_update = t2 - t1;

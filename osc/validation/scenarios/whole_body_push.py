@@ -250,7 +250,8 @@ class G1WallPush(Scenario):
         "hand_z": Param(0.80, "m", "start position of the left hand contact sphere centre, z"),
         "gap": Param(0.01, "m", "wall rest surface ahead of the hand sphere centre at the start"),
         "hand_kp": Param(400.0, "1/s^2", "hybrid task position gain (y, z)", aliases=("kp_hand",)),
-        "hand_kp_rot": Param(100.0, "1/s^2", "hybrid task orientation gain", aliases=("kp_hand_rot",)),
+        "hand_orientation_kp": Param(100.0, "1/s^2", "hybrid task orientation gain",
+                                     aliases=("kp_hand_rot", "hand_kp_rot")),
         "hand_weight": Param(1.0, "", "hybrid task weight", aliases=("w_hand",)),
         **explicit_force_params(speed_limit=0.05, search_distance=0.05),
     }
@@ -277,7 +278,7 @@ class G1WallPush(Scenario):
         c_final = x_s + (1.0 - p["cop_back"]) * delta
         com.set_reference(c0)
         task = tasks.HybridTask("left_hand_contact", force_axis=0, rotation=np.eye(3), f_d=p["f_touch"],
-                                kp=p["hand_kp"], orientation_kp=p["hand_kp_rot"], weight=p["hand_weight"],
+                                kp=p["hand_kp"], orientation_kp=p["hand_orientation_kp"], weight=p["hand_weight"],
                                 name="wall_push", force_options=explicit_force_options(p))
         task.set_reference(hand)
         task.set_orientation_reference(np.eye(3))

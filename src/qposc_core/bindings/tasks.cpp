@@ -49,6 +49,7 @@ void bind_tasks(nb::module_& m) {
       .def_ro("constant", &Task::constant)
       .def_ro("tau_identity", &Task::tau_identity)
       .def_prop_ro("is_constraint", &Task::is_constraint)
+      .def_prop_ro("uses_wrench", [](Task& t) { return (t.needs() & NEEDS_WRENCH) != 0; })
       .def("bind", &Task::bind, "Size the rows for a robot.")
       .def(
           "update", [](Task& t, nb::handle rd) { t.update(tick_data(rd)); },
@@ -288,8 +289,8 @@ void bind_tasks(nb::module_& m) {
   ro_copy(hybrid, "R", &HybridTask::R);
   rw_copy(hybrid, "kp", &HybridTask::kp);
   rw_copy(hybrid, "kd", &HybridTask::kd);
-  rw_copy(hybrid, "kp_rot", &HybridTask::kp_rot);
-  rw_copy(hybrid, "kd_rot", &HybridTask::kd_rot);
+  rw_copy(hybrid, "orientation_kp", &HybridTask::orientation_kp);
+  rw_copy(hybrid, "orientation_kd", &HybridTask::orientation_kd);
   rw_copy(hybrid, "p_ref", &HybridTask::p_ref);
   rw_copy(hybrid, "v_ref", &HybridTask::v_ref);
   rw_copy(hybrid, "a_ref", &HybridTask::a_ref);

@@ -86,7 +86,8 @@ void ForceTask::explicit_law(const TickData& d, const Vector3d& x, double vel, d
   const Vector3d& n = direction;
   const double dt = d.dt;
   ff = f;
-  if (state == FORCE_NO_CONTACT) {  // hold where the search stopped; command no force
+  if (state == FORCE_NO_CONTACT) {  // hold where the search stopped; command no force (only what is measured)
+    command = ff;
     a = kHoldStiffness * n.dot(hold - x) - kHoldDamping * vel;
     return;
   }
@@ -103,6 +104,7 @@ void ForceTask::explicit_law(const TickData& d, const Vector3d& x, double vel, d
     hold = x;
     has_hold = true;
     integral = 0.0;
+    command = ff;
     a = -kHoldDamping * vel;
     return;
   }

@@ -49,7 +49,7 @@ void HybridTask::update(TickData& d) {
   if (hold_orientation) {  // as an OrientationTask with a zero reference rate
     const Vector3d er = Kinematics::log3(R_ref * Rf.transpose());
     A.middleRows<3>(2) = J6_.bottomRows<3>();
-    b.segment<3>(2) = kp_rot.cwiseProduct(er) - kd_rot.cwiseProduct(twist.tail<3>()) - drift.tail<3>();
+    b.segment<3>(2) = orientation_kp.cwiseProduct(er) - orientation_kd.cwiseProduct(twist.tail<3>()) - drift.tail<3>();
     error.segment<3>(2) = er;
   }
   force->compute_from(d, J6_, twist, p, drift);

@@ -21,7 +21,7 @@ class HybridTask : public Task {
   bool hold_orientation = true;
   int n_motion = 5;
   VectorXd kp, kd;                     // the two free axes
-  Vector3d kp_rot = Vector3d::Zero(), kd_rot = Vector3d::Zero();
+  Vector3d orientation_kp = Vector3d::Zero(), orientation_kd = Vector3d::Zero();
   Vector3d p_ref = Vector3d::Zero(), v_ref = Vector3d::Zero(), a_ref = Vector3d::Zero();
   Matrix3d R_ref = Matrix3d::Identity();
   void bind(const ModelSizes& m) override;
