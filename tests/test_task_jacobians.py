@@ -1,4 +1,5 @@
-"""Every task's rows against finite differences of the kinematics they claim to describe."""
+"""FrameTask's rows against finite differences of the kinematics they claim to describe (the other
+families' rows are in tests/test_task_rows.py)."""
 
 import numpy as np
 import pinocchio as pin
@@ -84,44 +85,3 @@ def test_frame_task_error_and_pd_law():
     expected = ar + task.kp * e + task.kd * (vr - J @ v) - rd.frame_drift(fid)
     np.testing.assert_allclose(task.b, expected, atol=1e-12)
     np.testing.assert_allclose(task.error[3:], [0.1, -0.2, 0.05], atol=1e-9)
-
-
-def test_posture_task_rows():
-    robot = robots.load("ur5")
-    task = tasks.PostureTask(kp=4.0, kd=3.0, weight=1.0)
-    task.bind(robot, 1e-3)
-    rd = RobotData(robot, 1e-3)
-    q, v = robot.q_home + 0.05, np.full(robot.nv, -0.1)
-    rd.update(q, v)
-    task.compute(rd)
-    np.testing.assert_allclose(task.A_qdd, np.eye(robot.nv))
-    np.testing.assert_allclose(task.b, 4.0 * (robot.q_home - q) - 3.0 * v, atol=1e-12)
-    qr = robot.q_home + 0.01
-    task.set_reference(qr, v=np.ones(robot.nv), a=np.full(robot.nv, 2.0))
-    task.compute(rd)
-    np.testing.assert_allclose(task.b, 2.0 + 4.0 * (qr - q) + 3.0 * (1.0 - v), atol=1e-12)
-
-
-def test_limit_rows():
-    robot = robots.load("panda")
-    rd = RobotData(robot, 1e-3)
-    pos = tasks.JointPositionLimit(horizon=0.1)
-    vel = tasks.JointVelocityLimit(horizon=0.01)
-    tq = tasks.TorqueLimit(scale=0.5)
-    for c in (pos, vel, tq):
-        c.bind(robot, 1e-3)
-    q = robot.q_home.copy()
-    v = np.full(robot.nv, 0.5)
-    rd.update(q, v)
-    for c in (pos, vel, tq):
-        c.compute(rd)
-    # the bounds are exactly the stated kinematics
-    T = 0.1
-    np.testing.assert_allclose(pos.upper, 2 * (robot.q_upper - q - v * T) / T**2)
-    np.testing.assert_allclose(vel.lower, (-robot.velocity_limit - v) / 0.01)
-    np.testing.assert_allclose(tq.upper, 0.5 * robot.effort_limit)
-    # outside the range: both ends of the bound push back towards it
-    q_out = robot.q_upper + 0.2
-    rd.update(q_out, np.zeros(robot.nv))
-    pos.compute(rd)
-    assert np.all(pos.lower <= pos.upper) and np.all(pos.upper < 0)

@@ -1,5 +1,6 @@
-"""Floating-base whole-body control: CoM and momentum rows, the base Newton–Euler rows of the
-formulation, posture and limits on the joints only, and the closed-loop stand scenarios."""
+"""Floating-base whole-body control: the base Newton–Euler rows of the formulation, posture and
+limits on the joints only, and the closed-loop stand scenarios (the CoM, momentum and contact rows
+against finite differences are in tests/test_task_rows.py)."""
 
 import numpy as np
 import pinocchio as pin
@@ -9,9 +10,6 @@ import osc
 import robots
 import tasks
 from osc.validation import scenarios
-from osc.robot_data import RobotData
-
-EPS = 1e-6
 
 
 @pytest.fixture(scope="module")
@@ -25,57 +23,6 @@ def _state(robot, seed=0):
     q[robot.q_joints] += rng.uniform(-0.1, 0.1, robot.na)
     q[robot.q_joints] = np.clip(q[robot.q_joints], robot.q_lower, robot.q_upper)
     return q, rng.normal(scale=0.5, size=robot.nv)
-
-
-def _integrate(robot, q, v, a, s):
-    """q(s) for the motion with q̇(0) = v, q̈ = a (second order in s)."""
-    return pin.integrate(robot.model, q, s * v + 0.5 * s * s * a)
-
-
-@pytest.mark.parametrize("name", ["talos", "go2"])
-def test_com_task_rows_are_the_com_acceleration(name):
-    """J_com q̈ + J̇_com v from the task's rows equals c̈ by central differences."""
-    robot = robots.load(name)
-    q, v = _state(robot, 3)
-    a = np.random.default_rng(4).normal(size=robot.nv)
-    rd = RobotData(robot, 1e-3)
-    rd.update(q, v)
-    task = tasks.CoMTask(kp=0.0, kd=0.0)
-    task.bind(robot, 1e-3)
-    task.set_reference(np.zeros(3))
-    task.compute(rd)
-    # with kp = kd = 0 and a zero reference: A q̈ = b  ⇔  J q̈ = −J̇ v, i.e. b = −drift
-    cdd_model = task.A_qdd @ a - task.b
-    d = robot.model.createData()
-
-    def c(s):
-        return pin.centerOfMass(robot.model, d, _integrate(robot, q, v, a, s)).copy()
-
-    h = 1e-4
-    cdd_fd = (c(h) - 2 * c(0.0) + c(-h)) / h**2
-    np.testing.assert_allclose(cdd_model, cdd_fd, atol=1e-4)
-    np.testing.assert_allclose(rd.com_velocity(), (c(EPS) - c(-EPS)) / (2 * EPS), atol=1e-6)
-
-
-def test_momentum_task_rows_are_the_momentum_rate(talos):
-    """A_G q̈ + Ȧ_G v (angular part) equals the derivative of k_G = (A_G v)_ang by differences."""
-    q, v = _state(talos, 5)
-    a = np.random.default_rng(6).normal(size=talos.nv)
-    rd = RobotData(talos, 1e-3)
-    rd.update(q, v)
-    task = tasks.MomentumTask(kd=0.0, components="angular")
-    task.bind(talos, 1e-3)
-    task.compute(rd)
-    rate_model = task.A_qdd @ a - task.b
-    d = talos.model.createData()
-
-    def k(s):
-        qs = _integrate(talos, q, v, a, s)
-        return pin.computeCentroidalMomentum(talos.model, d, qs, v + s * a).angular.copy()
-
-    h = 1e-5
-    np.testing.assert_allclose(rate_model, (k(h) - k(-h)) / (2 * h), atol=1e-3)
-    np.testing.assert_allclose(task.error, -pin.computeCentroidalMomentum(talos.model, d, q, v).angular, atol=1e-9)
 
 
 def _balance(robot):
@@ -201,39 +148,3 @@ def test_talos_stand_fails_when_it_should():
     CoP bounds make the CoM task unreachable and com_rms must FAIL."""
     r = scenarios.get("talos-stand")({"frequency": "2.0"}, duration=2.5)
     assert not r.metrics["com_rms"].passed
-
-
-def test_rolling_sphere_contact_rows():
-    """A sphere foot (PointContact radius r): J_p = J_lin + r [n]× J_ang is the velocity of the
-    foot's material point at the sphere's lowest point, and the drift is d/dt (J_p v) at q̈ = 0."""
-    go2 = robots.load("go2")
-    foot = go2.feet[0]
-    c = tasks.PointContact(foot.frame, radius=foot.radius, kp=0.0)
-    c.bind(go2, 1e-3)
-    q, v = _state(go2, 11)
-    rd = RobotData(go2, 1e-3)
-    rd.update(q, v)
-    Jp = c.jacobian(rd)
-    d = go2.model.createData()
-    fid = go2.frame_id(foot.frame)
-
-    def material_point(qq):  # the point of the foot that sits at the contact point at q
-        pin.framesForwardKinematics(go2.model, d, qq)
-        return d.oMf[fid].act(offset)
-
-    pin.framesForwardKinematics(go2.model, d, q)
-    offset = d.oMf[fid].actInv(c.contact_point(rd))  # in the foot frame
-    np.testing.assert_allclose(offset, d.oMf[fid].rotation.T @ np.array([0, 0, -foot.radius]), atol=1e-12)
-    vp = (material_point(pin.integrate(go2.model, q, EPS * v)) - material_point(pin.integrate(go2.model, q, -EPS * v))) / (2 * EPS)
-    np.testing.assert_allclose(Jp @ v, vp, atol=1e-6)
-
-    def Jv(qq):
-        r2 = RobotData(go2, 1e-3)
-        r2.update(qq, v)
-        cc = tasks.PointContact(foot.frame, radius=foot.radius)
-        cc.bind(go2, 1e-3)
-        return cc.jacobian(r2) @ v
-
-    h = 1e-6
-    dJv = (Jv(pin.integrate(go2.model, q, h * v)) - Jv(pin.integrate(go2.model, q, -h * v))) / (2 * h)
-    np.testing.assert_allclose(c.contact_drift(rd), dJv, atol=1e-5)
