@@ -209,15 +209,17 @@ def test_contact_search_restarts_where_contact_was_lost():
     assert task.status == "no_contact"
 
 
-@pytest.mark.xfail(strict=True, reason="ForceTask::explicit_law does not update `command` once the search "
-                   "stops: it keeps the last searching tick's f_d + K_P e while λ·d = −f is fed forward")
 def test_command_is_the_force_fed_forward_after_the_search_stops():
+    """``command`` is λ·d's opposite at every tick, also once the search stopped (it used to keep the
+    last searching tick's f_d + K_P e)."""
     rig = _explicit(search_distance=0.1, speed_limit=10.0)
     for x in (0.0, 0.1005, 0.12):
         rig.tick(x, 0.0, 0.0)
     assert rig.task.status == "no_contact"
     rig.assert_lambda(0.0, 0.0)
     assert rig.task.command == -rig.lam_along_d == 0.0
+    rig.tick(0.11, 0.0, 5.0)
+    assert rig.task.command == -rig.lam_along_d == 5.0
 
 
 def test_reset_clears_the_law_state():
