@@ -140,14 +140,11 @@ def test_surface_contact_cop_rows():
 
 
 @pytest.mark.parametrize("loosen", ["activate", "raise_f_max"])
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "a bound loosened between two ticks at an unchanged state (a contact activated, f_max raised) is ignored: "
-    "the active-set guess is rightly rejected, then ProxSuite, warm-started from the previous result "
-    "(src/qposc_core/solver.cpp, WARM_START_WITH_PREVIOUS_RESULT), stops at iteration 0 on the old x, whose "
-    "primal residual is still zero and whose old multiplier of the loosened row still zeroes the dual residual "
-    "(its stopping test checks no complementarity / duality gap): λ keeps the old value at every tick while "
-    "the state stays put, though the assembled QP is right (daqp on ctrl.qp() gives the new λ)"))
 def test_a_bound_loosened_at_rest_takes_effect_at_the_next_tick(loosen):
+    """A bound loosened between two ticks at an unchanged state (a contact activated, f_max raised) holds at
+    the next tick. (ProxSuite, warm-started from the previous result, used to stop at iteration 0 on the old
+    answer: its old multiplier of the loosened row still zeroed the dual residual, and its stopping test reads
+    no complementarity; λ kept the old value while the state stayed put, though the assembled QP was right.)"""
     qpsolvers = pytest.importorskip("qpsolvers")
     panda = robots.load("panda")
     contact = tasks.PointContact("panda_hand_tcp", normal=(0, 0, 1), mu=0.5, active=loosen != "activate",

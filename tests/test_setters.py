@@ -4,8 +4,10 @@ The parameters of the library's tasks live in the compiled core; the Python clas
 to it. For each setter (a ``set_*`` / ``activate`` / ``deactivate`` / ``configure`` method, a property
 with a setter, a settable :class:`tasks.base.Param`) the torque of a controller whose parameter is
 changed between two ticks equals, to 1e-9, the torque of a fresh controller built with the new value
-from the start, at the same states and sensors — and differs from the torque of a controller that
-keeps the old value.
+from the start, at the same states and sensors (and so does the QP of that tick) — and differs from
+the torque of a controller that keeps the old value. Where the change moves the QP's active set or
+re-lays the QP out, the two solvers start from different points: there the torques agree within the
+solver's tolerance at the tick of the change and to 1e-9 at the next one.
 
 The setters are enumerated from the classes, so a parameter added later without a case here makes
 :func:`test_every_setter_has_a_case` fail; attributes that are set at construction only are listed
@@ -64,7 +66,7 @@ CONSTRUCTION_ONLY = {
     tasks.ForceTask: _FORCE,
     tasks.ContactForceTask: _TASK | {"contact", "scale", "reference"},
     tasks.HybridTask: _TASK | {"frame", "force", "contacts", "R", "force_axis", "free_axes", "hold_orientation",
-                               "n_motion", "kp", "kd", "kp_rot", "kd_rot", "status", "reference",
+                               "n_motion", "kp", "kd", "orientation_kp", "orientation_kd", "status", "reference",
                                "orientation_reference", "frame_id"},
     tasks.ImpedanceTask: _IMPEDANCE,
     tasks.StiffnessTask: _IMPEDANCE,
@@ -93,8 +95,10 @@ def _construction_only(prop: property) -> bool:
 
 #: settable until the task joins a controller, fixed afterwards (in CONSTRUCTION_ONLY)
 FIXED_ONCE_OWNED = {"name"}
+#: the settings of a HybridTask's inner ForceTask's own rows (weight, hard ↔ soft): the hybrid's rows carry it
+HYBRID_FORCE_ROWS = {"weight", "hard", "configure"}
 #: setters a class refuses with an error of its own (each has a test below)
-REFUSED = {"OrientationTask.set_position_reference", "StiffnessTask.inertia"}
+REFUSED = {"OrientationTask.set_position_reference", "PositionTask.set_orientation_reference", "StiffnessTask.inertia"}
 
 
 def settable(cls) -> set[str]:
@@ -194,6 +198,10 @@ class Case:
     at_change_tick: Callable[[Any, float], None] | None = None
     #: applied in every run right after the controller is built
     setup: Callable[[Any], None] | None = None
+    #: the change moves the QP's active set or re-lays the QP out (hard ↔ soft): the changed controller's solver
+    #: starts from the old active set (or cold), the fresh one's from the new: their torques agree within the
+    #: solver's tolerance at the tick of the change, to 1e-9 from the next tick on
+    settles: bool = False
 
 
 def _ee_stack(cls, **kw):
@@ -215,9 +223,10 @@ def _frame_cases(cls, name):
         f"{name}.set_gains": Case(make, lambda t: t.set_gains(40.0, 9.0), fresh={"kp": 40.0, "kd": 9.0}),
         f"{name}.set_reference": Case(make, lambda t: t.set_reference(_offset_pose(t), np.full(6, 0.1),
                                                                       np.full(6, 0.5))),
-        f"{name}.set_orientation_reference": Case(
-            make, lambda t: t.set_orientation_reference(_offset_pose(t).rotation, [0.1, 0.0, -0.1], [0.5, 0.2, 0.0])),
     }
+    if cls is not tasks.PositionTask:   # (a PositionTask refuses an orientation reference: tested below)
+        c[f"{name}.set_orientation_reference"] = Case(
+            make, lambda t: t.set_orientation_reference(_offset_pose(t).rotation, [0.1, 0.0, -0.1], [0.5, 0.2, 0.0]))
     if cls is not tasks.OrientationTask:
         c[f"{name}.set_position_reference"] = Case(
             make, lambda t: t.set_position_reference(t.reference.translation + [0.03, -0.02, 0.01], [0.1, 0, 0],
@@ -418,13 +427,13 @@ def _cases() -> dict[str, Case]:
         sideways = np.r_[8.0, 0.0, 10.0, np.zeros(dim - 3)]   # outside μ = 0.5: the cone binds
         make = contact_make(cls, normal)
         c[f"{n}.mu"] = Case(contact_make(cls, sideways), lambda o: setattr(o[0], "mu", 0.3), fresh={"mu": 0.3})
-        c[f"{n}.f_min"] = Case(make, lambda o: setattr(o[0], "f_min", 15.0), fresh={"f_min": 15.0})
-        c[f"{n}.f_max"] = Case(make, lambda o: setattr(o[0], "f_max", 5.0), fresh={"f_max": 5.0})
+        c[f"{n}.f_min"] = Case(make, lambda o: setattr(o[0], "f_min", 15.0), fresh={"f_min": 15.0}, settles=True)
+        c[f"{n}.f_max"] = Case(make, lambda o: setattr(o[0], "f_max", 5.0), fresh={"f_max": 5.0}, settles=True)
         # a zero-length ramp started half a tick before the last tick: fully on / off there
         c[f"{n}.activate"] = Case(make, lambda o: o[0].activate(T_CHANGE - DT / 2, duration=0.0),
                                   fresh={"active": True}, old={"active": False})
         c[f"{n}.deactivate"] = Case(make, lambda o: o[0].deactivate(T_CHANGE - DT / 2, duration=0.0),
-                                    fresh={"active": False})
+                                    fresh={"active": False}, settles=True)
         # the default ramp duration of the deactivation that follows (in every run)
         c[f"{n}.transition"] = Case(make, lambda o: setattr(o[0], "transition", 0.0), fresh={"transition": 0.0},
                                     at_change_tick=lambda o, t: o[0].deactivate(t - DT / 2))
@@ -482,9 +491,9 @@ def _generic_cases(c: dict[str, Case]) -> None:
     for n, make in task_makes.items():
         s = sensors.get(n)
         c[f"{n}.weight"] = Case(make, lambda t: setattr(t, "weight", 7.0), fresh={"weight": 7.0}, sensors=s)
-        c[f"{n}.hard"] = Case(make, lambda t: setattr(t, "hard", True), fresh={"hard": True}, sensors=s)
+        c[f"{n}.hard"] = Case(make, lambda t: setattr(t, "hard", True), fresh={"hard": True}, sensors=s, settles=True)
         c[f"{n}.configure"] = Case(make, lambda t: t.configure("soft", 7.0), fresh={"weight": 7.0, "hard": False},
-                                   old={"hard": True}, sensors=s)
+                                   old={"hard": True}, sensors=s, settles=True)
 
 
 def _imp_generic(c: dict[str, Case]) -> None:
@@ -500,9 +509,9 @@ def _imp_generic(c: dict[str, Case]) -> None:
 
         s = WRENCH if shaping else None
         c[f"{n}.weight"] = Case(make, lambda t: setattr(t, "weight", 7.0), fresh={"weight": 7.0}, sensors=s)
-        c[f"{n}.hard"] = Case(make, lambda t: setattr(t, "hard", True), fresh={"hard": True}, sensors=s)
+        c[f"{n}.hard"] = Case(make, lambda t: setattr(t, "hard", True), fresh={"hard": True}, sensors=s, settles=True)
         c[f"{n}.configure"] = Case(make, lambda t: t.configure("soft", 7.0), fresh={"weight": 7.0, "hard": False},
-                                   old={"hard": True}, sensors=s)
+                                   old={"hard": True}, sensors=s, settles=True)
 
 
 def _contact_force_generic(c: dict[str, Case]) -> None:
@@ -513,8 +522,8 @@ def _contact_force_generic(c: dict[str, Case]) -> None:
 
     c["ContactForceTask.weight"] = Case(make, lambda t: setattr(t, "weight", 7.0), fresh={"weight": 7.0})
     # no hard keyword: hard from the start is configure("hard") before the first tick
-    c["ContactForceTask.hard"] = Case(make, lambda t: setattr(t, "hard", True))
-    c["ContactForceTask.configure"] = Case(make, lambda t: t.configure("hard", 3.0))
+    c["ContactForceTask.hard"] = Case(make, lambda t: setattr(t, "hard", True), settles=True)
+    c["ContactForceTask.configure"] = Case(make, lambda t: t.configure("hard", 3.0), settles=True)
 
 
 def all_cases() -> dict[str, Case]:
@@ -527,17 +536,8 @@ def all_cases() -> dict[str, Case]:
     return _CACHE["cases"]
 
 
-#: setters that do not reach the torque (library bugs, see the reasons)
-KNOWN_BROKEN = {
-    "PositionTask.set_orientation_reference": (
-        "PositionTask.set_orientation_reference stores a rotation the task never uses (its rows are the position "
-        "ones) and returns silently, while OrientationTask.set_position_reference raises TypeError"),
-}
-
-
-def _case_key(key: str) -> str:
-    """``Class.name`` of a case key (``Class.name(variant)`` / ``Class.name[variant]`` / ``Class.force.name``)."""
-    return key.split("(")[0].split("[")[0]
+#: setters that do not reach the torque (library bugs: an xfail each, with the reason)
+KNOWN_BROKEN: dict[str, str] = {}
 
 
 # ----------------------------------------------------------------------------- running a case
@@ -572,11 +572,10 @@ def _run(case: Case, ctor: dict, change_first: bool, change_at_tick: bool):
 
 def _check_case(case: Case):
     """A parameter changed on a built controller before tick 1 against a fresh controller with the new value
-    from the start (constructor keywords or the same setter before its first tick) and one that keeps the
-    old value: at tick 1 the QPs are equal (to 1e-9) and the torques too, within the solver's tolerance
-    (the changed controller's solver is warm-started from the old parameter's active set, or starts cold after
-    a hard ↔ soft re-layout); at tick 2 both are warm-started from the same active set: equal to 1e-9. The
-    torque at tick 1 differs from the old value's."""
+    from the start (constructor keywords, or the same setter before its first tick) and one that keeps the
+    old value, at the same states and sensors: at tick 1 the QPs and the torques of the changed and the fresh
+    controllers are equal to 1e-9 (a case that ``settles``: the torques within the solver's tolerance at tick 1,
+    to 1e-9 at tick 2), and the torque differs from the old value's."""
     changed, qp_changed = _run(case, case.old, change_first=False, change_at_tick=True)
     if case.fresh is None:
         fresh, qp_fresh = _run(case, case.old, change_first=True, change_at_tick=False)
@@ -590,8 +589,8 @@ def _check_case(case: Case):
         scale = 1.0 + (np.abs(b[finite]).max() if finite.any() else 0.0)
         np.testing.assert_allclose(a[finite], b[finite], rtol=0, atol=1e-9 * scale, err_msg=f"QP {name} at the change")
     t1 = CHANGE_TICK
-    np.testing.assert_allclose(changed[t1], fresh[t1], rtol=0, atol=1e-5 * (1.0 + np.abs(fresh[t1]).max()),
-                               err_msg="torque at the tick of the change")
+    tol = 1e-5 * (1.0 + np.abs(fresh[t1]).max()) if case.settles else 1e-9
+    np.testing.assert_allclose(changed[t1], fresh[t1], rtol=0, atol=tol, err_msg="torque at the tick of the change")
     np.testing.assert_allclose(changed[t1 + 1], fresh[t1 + 1], rtol=0, atol=1e-9,
                                err_msg="torque at the tick after the change")
     assert np.abs(changed[t1] - kept[t1]).max() > 1e-6, \
@@ -620,6 +619,14 @@ def test_set_position_reference_of_an_orientation_task_is_refused():
         task.set_position_reference([0.3, 0.0, 0.5])
 
 
+def test_set_orientation_reference_of_a_position_task_is_refused():
+    """(It used to store a rotation the position rows never read, silently.)"""
+    stack, task = _ee_stack(tasks.PositionTask)({})
+    osc.Controller(_panda(), stack)
+    with pytest.raises(TypeError, match="no orientation reference"):
+        task.set_orientation_reference(np.eye(3))
+
+
 def test_inertia_of_an_impedance_without_shaping_is_refused():
     task = tasks.StiffnessTask("panda_hand_tcp", 300.0)
     osc.Controller(_panda(), [task, tasks.PostureTask()])
@@ -628,10 +635,13 @@ def test_inertia_of_an_impedance_without_shaping_is_refused():
 
 
 # ----------------------------------------------------------------------------- completeness
+def _case_key(key: str) -> str:
+    """``Class.name`` of a case key (``Class.name(variant)``, ``Class.name[variant]``, ``HybridTask.force.name``)."""
+    return key.split("(")[0].split("[")[0]
+
+
 def _covered() -> set[str]:
-    keys = {_case_key(k) for k in all_cases()} | REFUSED
-    keys |= {k.replace(".force.", ".force:") for k in keys if ".force." in k}
-    return keys
+    return {_case_key(k) for k in all_cases()} | REFUSED
 
 
 @pytest.mark.parametrize("cls", CLASSES, ids=lambda c: c.__name__)
@@ -644,9 +654,8 @@ def test_every_setter_has_a_case(cls):
     assert not missing, f"{cls.__name__}: setters without a case in tests/test_setters.py: {sorted(missing)}"
     if cls is tasks.HybridTask:  # its force task's parameters, reached through .force
         force_names = settable(tasks.ForceTask) | setter_methods(tasks.ForceTask)
-        force_names -= {"weight", "hard", "configure"}  # the hybrid's own
-        covered_force = {k.split(".force.", 1)[1] for k in all_cases() if k.startswith("HybridTask.force.")}
-        covered_force = {_case_key("x." + n).split(".", 1)[1] for n in covered_force}
+        force_names -= HYBRID_FORCE_ROWS   # its rows are the hybrid's: see the xfail below
+        covered_force = {_case_key(k).split(".force.", 1)[1] for k in all_cases() if k.startswith("HybridTask.force.")}
         missing = force_names - covered_force
         assert not missing, f"HybridTask.force: setters without a case: {sorted(missing)}"
     unknown = {m for m in dir(cls) if not m.startswith("_") and inspect.isfunction(_static(cls, m))} \
@@ -720,11 +729,9 @@ def test_construction_only_attributes_refuse_an_assignment(cls, name):
     assert name not in vars(obj)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "the user-task interface flags (relaxable, constant_jacobian, tau_identity, uses_wrench) are class attributes "
-    "of tasks.base._Rows: on a library task an assignment makes an instance attribute that the compiled tick "
-    "never reads (no effect, no error), unlike the construction-only attributes"))
 def test_interface_flags_of_a_library_task_refuse_an_assignment():
+    """The user-task interface flags (relaxable, constant_jacobian, tau_identity, uses_wrench) are the compiled
+    object's on a library task: read-only (they used to be class attributes an assignment shadowed silently)."""
     accepted = []
     for cls in CLASSES:
         for name in sorted(INTERFACE_FLAGS & other_public(cls)):
@@ -738,10 +745,8 @@ def test_interface_flags_of_a_library_task_refuse_an_assignment():
 
 
 @pytest.mark.parametrize("cls", [tasks.PostureTask, tasks.JointImpedanceTask], ids=lambda c: c.__name__)
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "PostureTask / JointImpedanceTask.set_reference(q, v, a) before the task joins a controller keeps only q "
-    "(self._ref_in = q): the reference velocity and acceleration are dropped silently, bind() sets them to zero"))
 def test_a_reference_set_before_the_controller_keeps_its_velocity_and_acceleration(cls):
+    """(set_reference(q, v, a) before bind used to keep q only: v and a were dropped silently.)"""
     panda = _panda()
     q, v, a = _q_ref(), np.full(7, 0.2), np.full(7, -0.5)
     early = cls()
@@ -771,3 +776,21 @@ def test_the_check_catches_a_setter_that_does_not_write_through(monkeypatch):
     monkeypatch.setattr(tasks.FrameTask, "set_gains", set_gains)
     with pytest.raises(AssertionError, match="QP g at the change"):  # gains enter g = −Σ w Aᵀ b
         _check_case(case)
+
+
+@pytest.mark.parametrize("name", sorted(HYBRID_FORCE_ROWS))
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+    "a HybridTask's inner ForceTask (hybrid.force) is not in the stack, its rows are the hybrid's: its weight, "
+    "hard and configure() accept a value and change nothing (no error), unlike its law parameters, which reach "
+    "the next tick"))
+def test_the_row_settings_of_a_hybrids_force_task_take_effect_or_refuse(name):
+    change = {"weight": lambda f: setattr(f, "weight", 7.0), "hard": lambda f: setattr(f, "hard", True),
+              "configure": lambda f: f.configure("hard", 7.0)}[name]
+    case = Case(_hybrid_make, lambda h: change(h.force), sensors=WRENCH)
+    try:
+        changed, _ = _run(case, {}, change_first=False, change_at_tick=True)
+    except (AttributeError, TypeError, ValueError):
+        return   # refused: fine
+    kept, _ = _run(case, {}, change_first=False, change_at_tick=False)
+    assert np.abs(changed[CHANGE_TICK] - kept[CHANGE_TICK]).max() > 1e-6, \
+        f"hybrid.force.{name}: accepted, no effect on the torque"
