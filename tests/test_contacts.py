@@ -146,6 +146,8 @@ def test_a_bound_loosened_at_rest_takes_effect_at_the_next_tick(loosen):
     answer: its old multiplier of the loosened row still zeroed the dual residual, and its stopping test reads
     no complementarity; λ kept the old value while the state stayed put, though the assembled QP was right.)"""
     qpsolvers = pytest.importorskip("qpsolvers")
+    if "daqp" not in qpsolvers.available_solvers:
+        pytest.skip("daqp not installed")
     panda = robots.load("panda")
     contact = tasks.PointContact("panda_hand_tcp", normal=(0, 0, 1), mu=0.5, active=loosen != "activate",
                                  f_max=5.0 if loosen == "raise_f_max" else 1000.0)
