@@ -282,6 +282,14 @@ class Task(_Rows):
     current task-space error in ``error`` (reference − measured, the task's own units).
     """
 
+    #: the name of the task whose rows these are part of (a HybridTask's force task), or None
+    _part_of: str | None = None
+
+    def _not_a_part(self, what: str) -> None:
+        if self._part_of is not None:
+            raise AttributeError(f"{self.name!r} is part of {self._part_of!r}, whose rows it writes: set the {what} "
+                                 f"of {self._part_of!r}")
+
     def __init__(self, name: str, weight: float = 1.0, hard: bool = False, *, _impl=None) -> None:
         if _impl is None:  # a user's task: its rows are its own attributes, copied by the trampoline
             _impl = _core.PyTask(self, False)
@@ -299,6 +307,7 @@ class Task(_Rows):
 
     @weight.setter
     def weight(self, value: float) -> None:
+        self._not_a_part("weight")
         value = float(value)
         if not (math.isfinite(value) and value > 0):
             raise ValueError(f"task {self.name!r}: weight must be finite and > 0, got {value!r}")
@@ -311,6 +320,7 @@ class Task(_Rows):
 
     @hard.setter
     def hard(self, value: bool) -> None:
+        self._not_a_part("mode")
         value = bool(value)
         if value == self._impl.hard:
             return
@@ -323,6 +333,7 @@ class Task(_Rows):
         """PlaCo-style switch: ``configure("hard")`` or ``configure("soft", 10.0)``."""
         if mode not in ("hard", "soft"):
             raise ValueError(f"task {self.name!r}: mode must be 'hard' or 'soft', got {mode!r}")
+        self._not_a_part("mode")
         if weight is not None:
             self.weight = weight
         self.hard = mode == "hard"

@@ -70,9 +70,14 @@ class HybridTask(Compiled, Task):
         name = name or f"HybridTask:{frame}"
         R = np.eye(3) if rotation is None else check_rotation(f"{name} task frame rotation", rotation)
         selection_matrices([force_axis])  # validates the axis
+        force_options = dict(force_options or {})
+        for key in ("weight", "hard", "name"):
+            if key in force_options:
+                raise ValueError(f"{name}: force_options cannot set {key!r}: the force rows are the hybrid task's "
+                                 f"(set HybridTask's own {key})")
         self._frame = frame
-        self._force = ForceTask(frame, direction=R[:, force_axis], f_d=f_d, name=f"{name}:force",
-                                **(force_options or {}))
+        self._force = ForceTask(frame, direction=R[:, force_axis], f_d=f_d, name=f"{name}:force", **force_options)
+        self._force._part_of = name
         hold = orientation_kp is not None
         super().__init__(name, weight, hard, _impl=_core.HybridTask(self.force._impl, R, int(force_axis), hold))
         self.set_gains(kp, kd)

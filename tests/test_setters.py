@@ -779,10 +779,6 @@ def test_the_check_catches_a_setter_that_does_not_write_through(monkeypatch):
 
 
 @pytest.mark.parametrize("name", sorted(HYBRID_FORCE_ROWS))
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "a HybridTask's inner ForceTask (hybrid.force) is not in the stack, its rows are the hybrid's: its weight, "
-    "hard and configure() accept a value and change nothing (no error), unlike its law parameters, which reach "
-    "the next tick"))
 def test_the_row_settings_of_a_hybrids_force_task_take_effect_or_refuse(name):
     change = {"weight": lambda f: setattr(f, "weight", 7.0), "hard": lambda f: setattr(f, "hard", True),
               "configure": lambda f: f.configure("hard", 7.0)}[name]
