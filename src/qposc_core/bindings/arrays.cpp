@@ -117,6 +117,14 @@ static bool read_matrix_buffer(const Buffer& b, Eigen::Index rows, Eigen::Index 
 }
 
 bool read_matrix(nb::handle o, Eigen::Index rows, Eigen::Index cols, Eigen::MatrixXd& out) {
+  const char* data;
+  Py_ssize_t s0, s1;
+  if (numpy::matrix_view(o.ptr(), rows, cols, &data, &s0, &s1)) {  // the common case: a float64 numpy array
+    out.resize(rows, cols);
+    for (Eigen::Index i = 0; i < rows; ++i)
+      for (Eigen::Index j = 0; j < cols; ++j) out(i, j) = *reinterpret_cast<const double*>(data + i * s0 + j * s1);
+    return true;
+  }
   {
     Buffer b(o.ptr());
     if (b.ok) return read_matrix_buffer(b, rows, cols, out);

@@ -108,7 +108,7 @@ static SensorReading parse_sensors(const Tick& tk, nb::handle sensors) {
 // is completed by the Python controller's failure policy (its completion callback).
 static nb::object step(Tick& tk, nb::handle q, nb::handle v, nb::handle sensors, nb::handle t) {
   TickData& d = *tk.core->data;
-  // the state straight into the tick's buffers (checked before anything else changes)
+  // the state straight into the tick's buffers (a bad shape raises before the tick starts)
   nb::object q_obj = state_array(q, tk.nq, d.q, "q", tk.robot_name);
   nb::object v_obj = state_array(v, tk.nv, d.v, "v", tk.robot_name);
   const double tt = t.is_none() ? tk.core->next_t : nb::cast<double>(t);

@@ -85,4 +85,16 @@ bool vector_view(PyObject* o, Py_ssize_t n, const char** data, Py_ssize_t* strid
   return true;
 }
 
+bool matrix_view(PyObject* o, Py_ssize_t rows, Py_ssize_t cols, const char** data, Py_ssize_t* s0, Py_ssize_t* s1) {
+  if (array_type == nullptr || !PyObject_TypeCheck(o, array_type)) return false;
+  const ArrayFields* a = reinterpret_cast<const ArrayFields*>(o);
+  if (a->nd != 2 || a->dimensions[0] != rows || a->dimensions[1] != cols) return false;
+  const DescrFields* d = reinterpret_cast<const DescrFields*>(a->descr);
+  if (d->type_num != kDouble || d->byteorder == '>') return false;
+  *data = a->data;
+  *s0 = a->strides[0];
+  *s1 = a->strides[1];
+  return true;
+}
+
 }  // namespace qposc::py::numpy

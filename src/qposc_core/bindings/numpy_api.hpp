@@ -17,5 +17,7 @@ PyObject* new_array(Py_ssize_t rows, Py_ssize_t cols, double** data);
 // whether o is a float64 numpy array of one dimension of length n (any strides; native byte order), and
 // its data and stride [bytes]
 bool vector_view(PyObject* o, Py_ssize_t n, const char** data, Py_ssize_t* stride);
+// whether o is a float64 numpy array of shape (rows, cols), and its data and strides [bytes]
+bool matrix_view(PyObject* o, Py_ssize_t rows, Py_ssize_t cols, const char** data, Py_ssize_t* s0, Py_ssize_t* s1);
 
 }  // namespace qposc::py::numpy
