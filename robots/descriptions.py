@@ -1,12 +1,12 @@
-"""The project's own small robot descriptions (URDF text), from seed 001.
+"""The project's own small robot descriptions (URDF text): the 1-DOF and 2-DOF robots of the textbook force-control examples.
 
 - ``slider1d``: a point mass ``m`` on a prismatic joint ``x`` along the world x axis
   (gravity is orthogonal to the joint and plays no role).
-- ``cartesian2d``: the 2-DOF Cartesian robot of seed 001. The vertical joint ``q2``
+- ``cartesian2d``: the 2-DOF Cartesian robot of the slanted-surface exercise. The vertical joint ``q2``
   (world z, against gravity) carries the carriage of mass ``m2`` and the horizontal stage;
   the horizontal joint ``q1`` (world x) carries the effector of mass ``m1``. Hence
   ``M = diag(m1 + m2, m1)`` in pinocchio's joint order ``[q2, q1]`` and the gravity load
-  is ``(m1 + m2) g`` on ``q2``, exactly the seed's ``diag(m1, m1 + m2)`` written in the
+  is ``(m1 + m2) g`` on ``q2``, exactly the exercise's ``diag(m1, m1 + m2)`` written in the
   order ``[q1, q2]``.
 
 Both end in a massless ``tool`` frame at the centre of the contact sphere that MuJoCo
@@ -56,7 +56,7 @@ def slider1d_urdf(mass: float = 1.0, effort: float = 1000.0, travel: float = 2.0
 
 
 def cartesian2d_urdf(m1: float = 1.0, m2: float = 1.0, effort: float = 1000.0, travel: float = 10.0) -> str:
-    """URDF of seed 001's Cartesian robot: ``q2`` vertical carries ``m2``, ``q1`` horizontal carries ``m1``."""
+    """URDF of the exercise's Cartesian robot: ``q2`` vertical carries ``m2``, ``q1`` horizontal carries ``m1``."""
     m1 = _check_mass("m1", m1)
     m2 = _check_mass("m2", m2)
     return f"""<?xml version="1.0"?>

@@ -4,7 +4,7 @@ A compliant surface is a rigid plate on a spring joint: the plate slides along t
 surface normal ``n`` with joint stiffness ``k_e`` [N/m] and damping ``d_e`` [N·s/m], and
 is gravity-compensated so that it rests exactly at its nominal position. The contact
 between the robot's tool sphere and the plate is made very stiff (penetration of
-micrometres), so the contact force obeys the environment model of the seeds
+micrometres), so the contact force obeys the environment model of the force control laws
 
     f = k_e · (x − x_e)        (static),  with  x − x_e = n · (p_e − p_tool) ≥ 0,
 
@@ -300,7 +300,7 @@ def wall(x: float, stiffness: float = 1e4, y: float = 0.0, z: float = 0.0, **kw)
 def slanted_plane(position, angle: float, stiffness: float = 1e3, **kw) -> CompliantSurface:
     """A plane whose outward normal lies in the world x–z plane, ``angle`` [rad] from −x towards +z.
 
-    ``angle = 0`` is a wall facing −x, ``angle = π/2`` a table; ``angle = π/4`` is seed 001's
+    ``angle = 0`` is a wall facing −x, ``angle = π/2`` a table; ``angle = π/4`` is the Cartesian-robot exercise's
     45° surface for the Cartesian robot (normal force along ``u = (x − z)/√2``).
     """
     normal = (-np.cos(angle), 0.0, np.sin(angle))

@@ -32,8 +32,8 @@ __all__ = ["PEER_SCENARIOS", "TARGETS", "find_peers", "format_peers", "peer_rati
 
 #: peers' scenario name → ours
 PEER_SCENARIOS = {"S1": "s1", "S2": "s2", "S3": "s3"}
-#: issue 5's targets: our median ≤ factor × TSID's median
-TARGETS = {"S1": 1.0, "S2": 1.0, "S3": 0.8}
+#: the targets: our median ≤ factor × TSID's median
+TARGETS = {"S1": 0.8, "S2": 0.8, "S3": 0.45}
 P99_OVER_MEDIAN = 2.0
 
 
@@ -182,7 +182,7 @@ def format_peers(res: dict) -> str:
             lines.append(f"{'':<9} {p['label']:<22} {_fmt_t(p['replay_timing'])}   {_fmt_t(p['timing'])}   "
                          f"{rr.get('median', float('nan')):16.2f} {rr.get('p99', float('nan')):6.2f}")
     lines.append("")
-    lines.append("targets (issue 5): median ≤ factor × TSID's (S1 1.0, S2 1.0, S3 0.8); p99 ≤ 2 × median")
+    lines.append("targets: median ≤ factor × TSID's (" + ", ".join(f"{k} {v:g}" for k, v in TARGETS.items()) + "); p99 ≤ 2 × median")
     for S, row in res["scenarios"].items():
         o = row["ours"]["tick_us"]
         ratio99 = o["p99"] / o["median"]

@@ -1,12 +1,12 @@
-"""``cartesian2d-slope``: seed 001's exercise, the 2-DOF Cartesian robot on a slanted surface.
+"""``cartesian2d-slope``: the 2-DOF Cartesian robot pressing on a slanted surface (a textbook exercise of stiffness and hybrid control).
 
 Task coordinates ``u`` (normal to the surface, into it) and ``v`` (along it), the surface at
-``u = u_e`` with stiffness ``k_e``, inclined by ``angle`` (45° in the seed: ``u = (q1 − q2)/√2``,
+``u = u_e`` with stiffness ``k_e``, inclined by ``angle`` (45° in the exercise: ``u = (q1 − q2)/√2``,
 ``v = (q1 + q2)/√2``). The robot starts at ``(u_0, v_0)`` touching the surface, must move to
 ``v_d`` and press with ``f_d1``.
 
-``mode=stiffness`` (the seed's exercise): :class:`~tasks.StiffnessTask` on ``(u, v)`` with
-``stiffness`` k_p [N/m], ``damping`` k_v [N·s/m]; ``u_d = u_e + f_d/k_p`` from the hint (the seed's
+``mode=stiffness`` (the exercise): :class:`~tasks.StiffnessTask` on ``(u, v)`` with
+``stiffness`` k_p [N/m], ``damping`` k_v [N·s/m]; ``u_d = u_e + f_d/k_p`` from the exercise's hint (its
 ``f_d1``). Predictions: ``v → v_d`` and ``f̄ = k_p k_e (u_d − u_e)/(k_p + k_e)`` (slightly below
 ``f_d`` because ``k_e`` is finite).
 
@@ -34,21 +34,21 @@ from .common import AVERAGE, DT, make_controller, make_simulation, tool_recorder
 @register
 class Cartesian2dSlope(Scenario):
     name = "cartesian2d-slope"
-    description = "seed 001: 2-DOF Cartesian robot pressing on a slanted surface (stiffness or hybrid control)"
+    description = "2-DOF Cartesian robot pressing on a slanted surface (stiffness or hybrid control)"
     default_duration = 8.0
     params = {
         "mode": Param("stiffness", "", "controller", ("stiffness", "hybrid")),
         "angle": Param(45.0, "deg", "surface inclination (normal from −x towards +z)"),
         "v_d": Param(3.0, "m", "desired position along the surface"),
-        "f_d": Param(2.0, "N", "desired normal force (the seed's f_d1)", aliases=("f_d1",)),
+        "f_d": Param(2.0, "N", "desired normal force (the exercise's f_d1)", aliases=("f_d1",)),
         "k_e": Param(1000.0, "N/m", "surface stiffness"),
         "u_e": Param(3.0 / math.sqrt(2.0), "m", "surface position along u"),
         "v_0": Param(5.0, "m", "start position along v"),
         "u_0": Param(3.0 / math.sqrt(2.0), "m", "start position along u"),
         "m1": Param(1.0, "kg", "mass moved by q1 (horizontal)"),
         "m2": Param(1.0, "kg", "mass of the vertical carriage"),
-        "stiffness": Param(10.0, "N/m", "stiffness mode: StiffnessTask.stiffness (the seed's k_p)", aliases=("k_p",)),
-        "damping": Param(10.0, "N·s/m", "stiffness mode: StiffnessTask.damping (the seed's k_v)", aliases=("k_v",)),
+        "stiffness": Param(10.0, "N/m", "stiffness mode: StiffnessTask.stiffness (the exercise's k_p)", aliases=("k_p",)),
+        "damping": Param(10.0, "N·s/m", "stiffness mode: StiffnessTask.damping (the exercise's k_v)", aliases=("k_v",)),
         "kp": Param(10.0, "1/s^2", "hybrid mode: HybridTask.kp, position gain along v"),
         "kd": Param(10.0, "1/s", "hybrid mode: HybridTask.kd, velocity gain along v"),
         "force_law": Param("explicit", "", "hybrid mode force law (ForceTask.law)", ("explicit", "fe", "fd")),

@@ -182,7 +182,7 @@ class PandaPushFree(Scenario):
 @register
 class PandaForcePI(Scenario):
     name = "panda-force-pi"
-    description = "explicit PI force control (seed 002) against a stiff surface, k_e = 20000 N/m"
+    description = "explicit PI force control (Lynch & Park, Modern Robotics §11.5) against a stiff surface, k_e = 20000 N/m"
     default_duration = 3.0
     params = dict(_COMMON, **{
         "k_e": Param(20000.0, "N/m", "surface stiffness"),

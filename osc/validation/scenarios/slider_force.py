@@ -1,4 +1,4 @@
-"""``slider-force``: seed 000's force control of a mass on an environment spring.
+"""``slider-force``: force control of a mass on an environment spring through the environment model f = k_e x.
 
 A slider of mass ``m`` touches a wall of stiffness ``k_e`` (``f_e = k_e x``) and must press
 with ``f_d``; an unknown constant disturbance ``f_dist`` also resists its motion (applied in
@@ -7,7 +7,7 @@ MuJoCo as a joint force ``−f_dist``, never told to the controller). The
 derivatives, unless ``derivative=force``), with the force-error gains k_pf, k_vf (the
 parameters ``kpf``, ``kvf``: ``ForceTask.kpf``, ``ForceTask.kvf``).
 
-Predictions (seed 000):
+Predictions (the closed forms of the two laws):
 
 * law ``fe``: ``ë_f + k_vf ė_f + k_pf e_f = (k_e/m) f_dist`` → ``e_ss = k_e f_dist / (k_pf m)``,
   ``ω_n = √k_pf``, ``ζ = k_vf / (2 ω_n)``;
@@ -50,7 +50,7 @@ def second_order_fit(y: np.ndarray, dt: float) -> tuple[float, float]:
 @register
 class SliderForce(Scenario):
     name = "slider-force"
-    description = "seed 000: force control of a mass on a spring environment, laws fe/fd under a disturbance"
+    description = "force control of a mass on a spring environment, laws fe/fd under a disturbance"
     default_duration = 2.0
     params = {
         "law": Param("fe", "", "control law", ("fe", "fd")),

@@ -1,4 +1,4 @@
-"""``slider-stiffness``: seed 001's stiffness control of a 1-DOF robot against a wall.
+"""``slider-stiffness``: stiffness control of a 1-DOF robot against a wall (compliance control: PD plus gravity compensation against an elastic environment).
 
 The slider (mass ``m``) runs a :class:`~tasks.StiffnessTask` (PD + gravity compensation;
 ``stiffness`` k_p, ``damping`` k_v) towards ``x_d`` inside a wall of stiffness ``k_e`` at ``x_e``.
@@ -24,7 +24,7 @@ from .common import AVERAGE, DT, make_controller, make_simulation, tool_recorder
 @register
 class SliderStiffness(Scenario):
     name = "slider-stiffness"
-    description = "seed 001: 1-DOF stiffness control against a wall, steady-state x and f vs closed form"
+    description = "1-DOF stiffness control against a wall, steady-state x and f vs closed form"
     default_duration = 4.0
     params = {
         "m": Param(1.0, "kg", "slider mass"),
