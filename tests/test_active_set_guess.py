@@ -154,14 +154,22 @@ def test_the_controller_reports_the_guesses():
     assert res.iterations == 0  # ProxSuite accepted the guess as it stands
 
 
-def test_large_stacks_do_not_use_the_guess():
+def test_whole_body_stacks_use_the_guess_and_large_qps_do_not():
     talos = robots.load("talos")
     feet = [tasks.SurfaceContact(f.frame, f.half_length, f.half_width, mu=0.3, f_min=5.0) for f in talos.feet]
     ctrl = osc.Controller(talos, [*feet, tasks.CoMTask(), tasks.PostureTask(), tasks.TorqueLimit()])
-    assert ctrl.qp_size["variables"] > ProxQPSolver.GUESS_AUTO_MAX_N
+    assert 20 < ctrl.qp_size["variables"] <= ProxQPSolver.GUESS_AUTO_MAX_N
     for k in range(3):
-        ctrl.step(talos.q_home, np.zeros(talos.nv), t=0.001 * k)
-    assert ctrl.active_set_guesses == (0, 0)
+        _, res = ctrl.step(talos.q_home, np.zeros(talos.nv), t=0.001 * k)
+    assert ctrl.active_set_guesses == (2, 2) and res.solver_status == "ACTIVE_SET_SOLVED"
+    # beyond GUESS_AUTO_MAX_N variables ProxSuite alone
+    rng = np.random.default_rng(1)
+    n = ProxQPSolver.GUESS_AUTO_MAX_N + 1
+    H, g, A, b, C, l, u = _random_qp(rng, n=n, neq=2, nin=n)
+    solver = ProxQPSolver()
+    for _ in range(3):
+        assert solver.solve(H, g, A, b, C, l, u).solved
+    assert solver.guess_tries == 0
 
 
 @pytest.mark.parametrize("seed", range(6))
