@@ -74,7 +74,13 @@ target_link_libraries(qposc_core_lib PUBLIC Eigen3::Eigen Boost::boost proxsuite
 target_compile_options(qposc_core_lib PRIVATE -Wall -Wno-deprecated-declarations)
 target_compile_definitions(qposc_core_lib PUBLIC NDEBUG)
 
-nanobind_add_module(_core NB_STATIC NOSTRIP
+# the release module is stripped; -DQPOSC_NOSTRIP=ON keeps its symbols (perf, gdb)
+option(QPOSC_NOSTRIP "keep the symbols of osc._core (profiling)" OFF)
+set(QPOSC_NB_OPTIONS NB_STATIC)
+if(QPOSC_NOSTRIP)
+  list(APPEND QPOSC_NB_OPTIONS NOSTRIP)
+endif()
+nanobind_add_module(_core ${QPOSC_NB_OPTIONS}
   ${CORE}/bindings/module.cpp
   ${CORE}/bindings/tasks.cpp
   ${CORE}/bindings/py_task.cpp

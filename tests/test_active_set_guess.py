@@ -1,5 +1,7 @@
 """The active-set guess that warm-starts ProxSuite (osc/active_set_guess.py, and its C++ twin)."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -188,3 +190,36 @@ def test_the_compiled_guess_is_the_numpy_oracle(seed):
                 np.testing.assert_allclose(c, a, atol=1e-10)
     with pytest.raises(ValueError, match="sizes differ"):
         cg.solve(H[:-1, :-1], g[:-1], A[:, :-1], b, C[:, :-1], l, u, z, 1e-7)
+
+
+def _recorded_s2_qps():
+    """Two QPs of the peers' S2 closed loop (tick 0 and tick 1467: the contact force at 11 N)."""
+    z = np.load(Path(__file__).parent / "data" / "s2_cold_start_qps.npz")
+    return [tuple(z[f"{k}{i}"] for k in "H g A b C l u".split()) for i in (0, 1)]
+
+
+def _reference(H, g, A, b, C, l, u):
+    """A fresh ProxSuite solve (init, not update) to 1e-11 with its duality-gap test."""
+    s = proxsuite.proxqp.dense.QP(H.shape[0], A.shape[0], C.shape[0])
+    s.settings.eps_abs, s.settings.eps_rel, s.settings.verbose = 1e-11, 0.0, False
+    s.settings.check_duality_gap, s.settings.eps_duality_gap_abs = True, 1e-11
+    s.init(H, g, A, b, C, l, u)
+    s.solve()
+    return np.array(s.results.x)
+
+
+@pytest.mark.parametrize("warm_start", [False, True])
+def test_a_solve_after_an_update_is_the_optimum_cold_or_warm(warm_start):
+    # ProxSuite's residual test alone accepts, cold after an update, a feasible non-optimal point at
+    # iteration 1 here (multipliers on rows away from their bound; the contact force 7e-4 N, not 11 N)
+    first, second = _recorded_s2_qps()
+    solver = ProxQPSolver(warm_start=warm_start, active_set_guess=False)
+    assert solver.solve(*first).solved
+    sol = solver.solve(*second)
+    assert sol.solved, sol.status
+    H, g = second[0], second[1]
+    x_ref = _reference(*second)
+    objective = lambda x: 0.5 * x @ H @ x + g @ x  # noqa: E731
+    assert x_ref[-1] == pytest.approx(11.03, abs=0.01)  # the normal force the stack asks for
+    assert objective(sol.x) - objective(x_ref) < 1e-8
+    np.testing.assert_allclose(sol.x, x_ref, atol=1e-4)

@@ -100,6 +100,13 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
     s.verbose = false;
     s.compute_timings = false;
     if (settings.eps_infeasible >= 0) s.eps_primal_inf = s.eps_dual_inf = settings.eps_infeasible;
+    // ProxSuite stops on the primal and dual residuals alone; after an update, a cold start can meet both
+    // at iteration 1 with multipliers on rows away from their bound (a primal-feasible point that is not the
+    // optimum: on the peers' S2, 116 of 2000 cold solves, the contact force 7e-4 N instead of 11 N). The
+    // duality gap test (within eps_abs) rejects those points; it costs a few dot products an iteration.
+    s.check_duality_gap = true;
+    s.eps_duality_gap_abs = settings.eps_abs;
+    s.eps_duality_gap_rel = 0.0;
     s.initial_guess = warm;
     k.guess.resize(n, m_eq, m_in);
     k.use_guess = uses_active_set_guess(n);

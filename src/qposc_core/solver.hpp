@@ -30,10 +30,12 @@ struct SolverSettings {
   bool confirm_with_proxsuite = false;  // hand an accepted guess to ProxSuite as its warm start (slower)
 };
 
-// the largest QP (number of variables) that uses the active-set guess by default. Measured (the guess kept
-// on ≥ 82 % of the ticks): go2-stand, 30 variables, 31.2 → 25.0 µs a tick; go2-lift-leg (contacts switching)
-// 32.3 → 26.0 µs, p99 69.6 → 63.9; g1-push (47) 60.5 → 54.1; s3 (50) 61.3 → 56.7. Its Cholesky factorisations
-// grow as n³ like ProxSuite's own; beyond the whole-body stacks measured here it is left to ProxSuite.
+// the largest QP (number of variables) that uses the active-set guess by default. Measured, `osc bench NAME
+// --repeat 2`, threshold 20 → 100 interleaved twice (median µs a tick): go2-stand (30 variables) 31.1 → 25.2;
+// go2-lift-leg (30, contacts switching) 36.8–52.9 → 30.5–31.0, its p90 44 → 57 (a tick where the active set
+// changes pays the guess and ProxSuite); g1-push (47) 59.0–59.9 → 54.0; s3 (50) 69.2–69.8 → 56.5–56.7. Its
+// Cholesky factorisations grow as n³ like ProxSuite's own; beyond the whole-body stacks measured here it is
+// left to ProxSuite.
 constexpr int kActiveSetGuessAutoMaxN = 100;
 
 class ProxQP {
