@@ -36,9 +36,9 @@ class ProxQPSolver:
     """ProxSuite ``proxqp.dense``, kept alive and warm-started.
 
     Args:
-        eps_abs: absolute tolerance of ProxSuite's stopping test: the primal and dual residuals and the
-            duality gap (``check_duality_gap``; the residuals alone accept, cold after an ``update``, a
-            feasible point that is not the optimum).
+        eps_abs: absolute tolerance of ProxSuite's stopping test: the primal and dual residuals, and for
+            a solve from a cold start the duality gap too (``check_duality_gap``: the residuals alone
+            accept, cold after an ``update``, a feasible point that is not the optimum).
         max_iter: iteration cap (the solve reports failure past it).
         warm_start: start each solve from the previous solution.
         eps_infeasible: ProxSuite's primal/dual infeasibility thresholds (``None``: its defaults); tiny
@@ -56,7 +56,7 @@ class ProxQPSolver:
             ``"ACTIVE_SET_SOLVED"``). ProxSuite solves whenever the active set changes (a contact starts
             to slide, a torque saturates). ``None`` (default): for QPs of at most :attr:`GUESS_AUTO_MAX_N`
             variables — every stack of the library's scenarios, where it costs less than ProxSuite's update and
-            solve (e.g. 25.2 instead of 31.1 µs a tick on go2-stand, 56.6 instead of 69.5 on s3). Needs
+            solve (e.g. 25.2 instead of 31.3 µs a tick on go2-stand, 56.5 instead of 60.3 on s3). Needs
             ``warm_start``.
         confirm_with_proxsuite: hand an accepted guess to ProxSuite as its warm start, which then returns
             it at iteration 0 (the same answer, slower: ProxSuite's update and solve run every tick).

@@ -230,7 +230,7 @@ def solve_proxsuite(qps, backend: str = "dense", warm: bool = True, eps: float =
     s.max_iter = int(max_iter)
     s.verbose = False
     s.default_rho = float(rho)
-    s.check_duality_gap = True  # as the controller's solver (solver.cpp): residuals alone accept non-optima
+    s.check_duality_gap = not warm  # as the controller's solver (solver.cpp): cold, residuals accept non-optima
     s.eps_duality_gap_abs = float(eps)
     s.eps_duality_gap_rel = 0.0
     s.initial_guess = px.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT if warm else px.InitialGuess.NO_INITIAL_GUESS

@@ -100,12 +100,7 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
     s.verbose = false;
     s.compute_timings = false;
     if (settings.eps_infeasible >= 0) s.eps_primal_inf = s.eps_dual_inf = settings.eps_infeasible;
-    // ProxSuite stops on the primal and dual residuals alone; after an update, a cold start can meet both
-    // at iteration 1 with multipliers on rows away from their bound (a primal-feasible point that is not the
-    // optimum: on the peers' S2, 116 of 2000 cold solves, the contact force 7e-4 N instead of 11 N). The
-    // duality gap test (within eps_abs) rejects those points; it costs a few dot products an iteration.
-    s.check_duality_gap = true;
-    s.eps_duality_gap_abs = settings.eps_abs;
+    s.eps_duality_gap_abs = settings.eps_abs;  // the duality gap test of cold solves (cold_solve below)
     s.eps_duality_gap_rel = 0.0;
     s.initial_guess = warm;
     k.guess.resize(n, m_eq, m_in);
@@ -149,6 +144,14 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
   }
   const double t2 = seconds();
   t_update = t2 - t1;
+  // ProxSuite stops on the primal and dual residuals alone. From a cold start after an update it can meet
+  // both at iteration 1 with multipliers of the wrong sign on rows away from their bound: a feasible point
+  // that is not the optimum (the peers' S2 with warm_start off: 116 of 2000 ticks, the contact force 7e-4 N
+  // instead of 11 N). Cold solves also test the duality gap (within eps_abs). Warm solves start from the
+  // previous optimum's multipliers, cleaned above, and do not need it: on s2 and s3 it changes their answers
+  // by < 3e-9 in the objective and on s3 doubles their iterations (1.0 → 2.0 a solve, +15 µs).
+  const bool cold = !settings.warm_start || !k.has_prev || !same_qp;
+  qp->settings.check_duality_gap = cold;
   qp->solve();
   bool ok = qp->results.info.status == pq::QPSolverOutput::PROXQP_SOLVED;
   if (guessed && ok && qp->results.info.iter == 0) ++guess_hits;
@@ -157,6 +160,7 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
     // a warm start far from the answer can end in a false "primal infeasible": retry once cold
     const std::string first = status_;
     qp->settings.initial_guess = Guess::NO_INITIAL_GUESS;
+    qp->settings.check_duality_gap = true;
     qp->solve();
     qp->settings.initial_guess = warm;
     ++cold_retries;

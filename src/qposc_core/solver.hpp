@@ -31,9 +31,9 @@ struct SolverSettings {
 };
 
 // the largest QP (number of variables) that uses the active-set guess by default. Measured, `osc bench NAME
-// --repeat 2`, threshold 20 → 100 interleaved twice (median µs a tick): go2-stand (30 variables) 31.1 → 25.2;
-// go2-lift-leg (30, contacts switching) 36.8–52.9 → 30.5–31.0, its p90 44 → 57 (a tick where the active set
-// changes pays the guess and ProxSuite); g1-push (47) 59.0–59.9 → 54.0; s3 (50) 69.2–69.8 → 56.5–56.7. Its
+// --repeat 2`, threshold 20 → 100 interleaved twice (median µs a tick): go2-stand (30 variables) 31.2–31.4 →
+// 25.2; go2-lift-leg (30, contacts switching) 37.4–37.5 → 30.6–30.7, its p90 45 → 58 (a tick where the active
+// set changes pays the guess and ProxSuite); g1-push (47) 59.5–59.6 → 53.9; s3 (50) 60.1–60.4 → 56.5. Its
 // Cholesky factorisations grow as n³ like ProxSuite's own; beyond the whole-body stacks measured here it is
 // left to ProxSuite.
 constexpr int kActiveSetGuessAutoMaxN = 100;
