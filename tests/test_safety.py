@@ -381,47 +381,17 @@ def test_the_relaxed_qp_is_the_documented_elastic_problem(panda, make, formulati
     np.testing.assert_allclose(tau, res.tau)
 
 
+_BUILD = Relaxation.build
+
+
 def _build_without_the_sign_rows(self, H, g, A, b, C, l, u):
-    """``Relaxation.build`` with the ``s_i ≥ 0`` block removed (a planted error of the elastic problem)."""
-    n = H.shape[0]
-    er, ir = self.eq_mask, self.in_mask
-    ke, ki = int(er.sum()), int(ir.sum())
-    k = ke + ki
-    N = n + k
-    Hz = np.zeros((N, N))
-    Hz[:n, :n] = H
-    Hz[n:, n:] = self.rho2 * np.eye(k)
-    gz = np.concatenate([g, np.full(k, self.rho)])
-    Ak, bk = A[~er], b[~er]
-    Az = np.zeros((Ak.shape[0], N))
-    Az[:, :n] = Ak
-    Ck, lk, uk = C[~ir], l[~ir], u[~ir]
-    Ar, br = A[er], b[er]
-    Cr, lr, ur = C[ir], l[ir], u[ir]
-    m = Ck.shape[0] + 2 * ke + 2 * ki
-    Cz = np.zeros((m, N))
-    lz = np.full(m, -np.inf)
-    uz = np.full(m, np.inf)
-    r = Ck.shape[0]
-    Cz[:r, :n] = Ck
-    lz[:r], uz[:r] = lk, uk
-    Ie, Ii = np.eye(ke), np.eye(ki)
-    Cz[r:r + ke, :n] = Ar
-    Cz[r:r + ke, n:n + ke] = -Ie
-    uz[r:r + ke] = br
-    r += ke
-    Cz[r:r + ke, :n] = Ar
-    Cz[r:r + ke, n:n + ke] = Ie
-    lz[r:r + ke] = br
-    r += ke
-    Cz[r:r + ki, :n] = Cr
-    Cz[r:r + ki, n + ke:] = -Ii
-    uz[r:r + ki] = ur
-    r += ki
-    Cz[r:r + ki, :n] = Cr
-    Cz[r:r + ki, n + ke:] = Ii
-    lz[r:r + ki] = lr
-    return Hz, gz, Az, bk, Cz, lz, uz
+    """``Relaxation.build`` with its last block, the ``s_i ≥ 0`` rows, removed (a planted error of the
+    elastic problem)."""
+    Hz, gz, Az, bz, Cz, lz, uz = _BUILD(self, H, g, A, b, C, l, u)
+    ki = int(self.in_mask.sum())
+    sign = Cz[-ki:, H.shape[0] + int(self.eq_mask.sum()):]
+    assert np.array_equal(sign, np.eye(ki)) and np.all(lz[-ki:] == 0.0)  # they are the last ki rows
+    return Hz, gz, Az, bz, Cz[:-ki], lz[:-ki], uz[:-ki]
 
 
 @pytest.mark.parametrize("formulation", ["reduced", "full"])
