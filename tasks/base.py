@@ -56,10 +56,6 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["Task", "Constraint", "Param", "check_gain", "check_gains", "check_vector", "check_rotation",
            "check_joint_reference"]
 
-#: a read-only zero 3-vector (default velocities and accelerations of references)
-ZERO3 = np.zeros(3)
-ZERO3.flags.writeable = False
-
 #: tolerance of the unit-norm test of a quaternion and of ``RᵀR = I`` for a rotation matrix
 ROTATION_TOL = 1e-6
 
@@ -75,6 +71,28 @@ def check_vector(name: str, value, size: int, *, finite: bool = True) -> np.ndar
     if finite and not math.isfinite(arr @ arr) and not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite, got {arr}")
     return arr
+
+
+def optional_vector(name: str, value, size: int) -> np.ndarray:
+    """:func:`check_vector`, with ``None`` read as zeros (a reference's velocity, acceleration)."""
+    return np.zeros(size) if value is None else check_vector(name, value, size)
+
+
+def write_reference(setter, name: str, x, v, a, labels=("position", "velocity", "acceleration"),
+                    size: int = 3) -> None:
+    """Write a reference ``x`` with its velocity ``v`` and acceleration ``a`` (``None``: zeros) through a
+    compiled setter.
+
+    ``setter(x, v, a)`` takes finite float64 ``(size,)`` arrays in one call and returns ``False``
+    (writing nothing) for anything else; then each value is checked here — converted, or a
+    ``ValueError`` naming ``name`` and the quantity — and written.
+    """
+    if setter(x, v, a):
+        return
+    x = check_vector(f"{name} {labels[0]}", x, size)
+    v = optional_vector(f"{name} {labels[1]}", v, size)
+    a = optional_vector(f"{name} {labels[2]}", a, size)
+    setter(x, v, a)
 
 
 def check_gain(name: str, value, size: int, *, positive: bool = False) -> np.ndarray:

@@ -13,11 +13,9 @@ the tick's one pinocchio pass; the rows are computed by the compiled core
 
 from __future__ import annotations
 
-import numpy as np
-
 from osc import _core
 
-from .base import Compiled, Task, check_gains, check_vector
+from .base import Compiled, Task, check_gains, write_reference
 
 __all__ = ["CoMTask"]
 
@@ -40,8 +38,9 @@ class CoMTask(Compiled, Task):
             raise ValueError(f"{name}: axes must be distinct letters of 'xyz', got {axes!r}")
         super().__init__(name, weight, hard, _impl=_core.CoMTask([_AXES[a] for a in axes]))
         self.set_gains(kp, kd)
-        self._ref_in = reference
         self._has_reference = False
+        if reference is not None:
+            self.set_reference(reference)
 
     axes = property(lambda self: list(self._impl.axes), doc="The kept world axes (0, 1, 2), set at construction.")
     kp = property(lambda self: self._impl.kp, doc="Stiffness ``K_P`` [1/s²] per kept axis.")
@@ -59,19 +58,11 @@ class CoMTask(Compiled, Task):
         import pinocchio as pin
 
         self._bind_sizes(robot)
-        if self._ref_in is not None:
-            self.set_reference(self._ref_in)
-            self._ref_in = None
-        elif not self._has_reference:
+        if not self._has_reference:
             self.set_reference(pin.centerOfMass(robot.model, robot.model.createData(), robot.q_home))
 
     def set_reference(self, c, v=None, a=None) -> None:
         """CoM position [m], velocity [m/s] and acceleration [m/s²] references (world, 3 each)."""
-        impl = self._impl
+        write_reference(self._impl.set_reference, self.name, c, v, a,
+                        ("reference", "reference velocity", "reference acceleration"))
         self._has_reference = True
-        if impl.set_reference(c, v, a):  # finite float64 (3,) arrays: one call
-            return
-        c = check_vector(f"{self.name} reference", c, 3)
-        v = np.zeros(3) if v is None else check_vector(f"{self.name} reference velocity", v, 3)
-        a = np.zeros(3) if a is None else check_vector(f"{self.name} reference acceleration", a, 3)
-        impl.set_reference(c, v, a)

@@ -31,6 +31,8 @@ from .base import (
     check_rotation,
     check_vector,
     construction_only,
+    optional_vector,
+    write_reference,
 )
 
 __all__ = ["FrameTask", "PositionTask", "OrientationTask"]
@@ -83,8 +85,8 @@ class _FrameMotionTask(Compiled, Task):
             raise TypeError(f"{self.name}: pose must be a pinocchio.SE3, got {type(pose).__name__}")
         p = check_vector(f"{self.name} reference position", np.array(pose.translation), 3)
         R = check_rotation(f"{self.name} reference rotation", pose.rotation)
-        vel = np.zeros(6) if velocity is None else check_vector(f"{self.name} velocity", velocity, 6)
-        acc = np.zeros(6) if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 6)
+        vel = optional_vector(f"{self.name} velocity", velocity, 6)
+        acc = optional_vector(f"{self.name} acceleration", acceleration, 6)
         impl = self._impl
         impl.p_ref, impl.R_ref, impl.v_ref, impl.a_ref = p, R, vel, acc
         self._has_reference = True
@@ -99,13 +101,7 @@ class _FrameMotionTask(Compiled, Task):
             raise RuntimeError(f"{self.name}: bind the task to a controller (or set a full reference) first")
         if self._rows[0] >= 3:
             raise TypeError(f"{self.name}: an orientation task has no position reference")
-        impl = self._impl
-        if impl.set_position_reference(position, velocity, acceleration):  # finite float64 (3,) arrays
-            return
-        p = check_vector(f"{self.name} position", position, 3)
-        v = np.zeros(3) if velocity is None else check_vector(f"{self.name} velocity", velocity, 3)
-        a = np.zeros(3) if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 3)
-        impl.set_position_reference(p, v, a)
+        write_reference(self._impl.set_position_reference, self.name, position, velocity, acceleration)
 
     def set_orientation_reference(self, rotation, angular_velocity=None, angular_acceleration=None) -> None:
         """Change only the rotational part of the reference: a 3×3 matrix or a unit
@@ -115,10 +111,8 @@ class _FrameMotionTask(Compiled, Task):
         if self._rows[0] + self._rows[1] <= 3:
             raise TypeError(f"{self.name}: a position task has no orientation reference")
         R = check_rotation(f"{self.name} orientation", rotation)
-        w = np.zeros(3) if angular_velocity is None else check_vector(f"{self.name} angular velocity",
-                                                                      angular_velocity, 3)
-        dw = np.zeros(3) if angular_acceleration is None else check_vector(f"{self.name} angular acceleration",
-                                                                           angular_acceleration, 3)
+        w = optional_vector(f"{self.name} angular velocity", angular_velocity, 3)
+        dw = optional_vector(f"{self.name} angular acceleration", angular_acceleration, 3)
         impl = self._impl
         vel, acc = impl.v_ref, impl.a_ref
         vel[3:], acc[3:] = w, dw

@@ -31,8 +31,8 @@ from .base import (
     Task,
     check_gains,
     check_rotation,
-    check_vector,
     construction_only,
+    write_reference,
 )
 from .force import ForceTask
 
@@ -125,14 +125,8 @@ class HybridTask(Compiled, Task):
     def set_reference(self, position, velocity=None, acceleration=None) -> None:
         """Position reference (world) with velocity and acceleration — only their free-axis components
         are used."""
-        impl = self._impl
+        write_reference(self._impl.set_position_reference, self.name, position, velocity, acceleration)
         self._has_position = True
-        if impl.set_position_reference(position, velocity, acceleration):  # finite float64 (3,) arrays
-            return
-        x = check_vector(f"{self.name} position", position, 3)
-        v = np.zeros(3) if velocity is None else check_vector(f"{self.name} velocity", velocity, 3)
-        a = np.zeros(3) if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 3)
-        impl.set_position_reference(x, v, a)
 
     set_position_reference = set_reference
 

@@ -50,6 +50,7 @@ from .base import (
     check_rotation,
     check_vector,
     construction_only,
+    optional_vector,
 )
 from .contact import PointContact
 
@@ -150,8 +151,8 @@ class ImpedanceTask(Compiled, Task):
         """Equilibrium ``x_r`` (world, [m]) with optional ``ẋ_r``, ``ẍ_r``."""
         impl = self._impl
         impl.p_ref = check_vector(f"{self.name} position", position, 3)
-        impl.v_ref = np.zeros(3) if velocity is None else check_vector(f"{self.name} velocity", velocity, 3)
-        impl.a_ref = np.zeros(3) if acceleration is None else check_vector(f"{self.name} acceleration", acceleration, 3)
+        impl.v_ref = optional_vector(f"{self.name} velocity", velocity, 3)
+        impl.a_ref = optional_vector(f"{self.name} acceleration", acceleration, 3)
         self._has_reference = True
 
     @property
@@ -237,5 +238,5 @@ class JointImpedanceTask(Compiled, Task):
         n = self._robot.nv
         impl = self._impl
         impl.q_ref = check_joint_reference(f"{self.name} q", self._robot, q)
-        impl.v_ref = np.zeros(n) if v is None else check_vector(f"{self.name} v", v, n)
-        impl.a_ref = np.zeros(n) if a is None else check_vector(f"{self.name} a", a, n)
+        impl.v_ref = optional_vector(f"{self.name} v", v, n)
+        impl.a_ref = optional_vector(f"{self.name} a", a, n)

@@ -60,10 +60,17 @@ class JointVelocityLimit(Compiled, Constraint):
 
     def __init__(self, horizon: float | None = None, scale: float = 1.0, name: str = "joint_velocity_limit") -> None:
         super().__init__(name, _impl=_core.JointVelocityLimit())
-        self._horizon_in = None if horizon is None else check_scalar(f"{name} horizon [s]", horizon, positive=True)
+        self._horizon_given = False  # else bind sets 10 dt
+        if horizon is not None:
+            self.horizon = horizon
         self._scale = check_scalar(f"{name} scale", scale, positive=True)
 
-    horizon = Param("``T_v`` [s]: the time to reach the velocity limit.", positive("horizon [s]"))
+    def _given_horizon(self, value) -> float:
+        value = positive("horizon [s]")(self, value)
+        self._horizon_given = True
+        return value
+
+    horizon = Param("``T_v`` [s]: the time to reach the velocity limit (default 10 dt).", _given_horizon)
 
     scale = construction_only("scale", "Fraction of the URDF velocity limits.")
     v_max = property(lambda self: self._impl.v_max, doc="Velocity bounds (``na``).")
@@ -73,7 +80,8 @@ class JointVelocityLimit(Compiled, Constraint):
     def bind(self, robot, dt: float) -> None:
         self._bind_sizes(robot)
         self._impl.v_max = self._scale * check_gain(f"{self.name} v_max", robot.velocity_limit, robot.na, positive=True)
-        self.horizon = self._horizon_in if self._horizon_in is not None else 10.0 * dt
+        if not self._horizon_given:
+            self._impl.horizon = 10.0 * dt
 
 
 class TorqueLimit(Compiled, Constraint):

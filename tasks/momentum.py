@@ -17,7 +17,14 @@ import numpy as np
 
 from osc import _core
 
-from .base import Compiled, Task, check_gain, check_vector, construction_only
+from .base import (
+    Compiled,
+    Task,
+    check_gain,
+    check_vector,
+    construction_only,
+    optional_vector,
+)
 
 __all__ = ["MomentumTask"]
 
@@ -53,7 +60,7 @@ class MomentumTask(Compiled, Task):
         """Momentum reference (``dim``) and its rate (default zero)."""
         n = self._impl.dim
         self._impl.h_ref = check_vector(f"{self.name} reference", h, n)
-        self._impl.dh_ref = np.zeros(n) if dh is None else check_vector(f"{self.name} reference rate", dh, n)
+        self._impl.dh_ref = optional_vector(f"{self.name} reference rate", dh, n)
 
     def bind(self, robot, dt: float) -> None:
         self._bind_sizes(robot)

@@ -760,6 +760,40 @@ def test_a_reference_set_before_the_controller_keeps_its_velocity_and_accelerati
     np.testing.assert_array_equal(early.a_ref, a)
 
 
+def test_a_com_reference_set_after_construction_wins_over_the_constructors():
+    """(The constructor's reference used to be written at bind, over a later set_reference.)"""
+    com = tasks.CoMTask(reference=[0.1, 0.0, 0.5])
+    com.set_reference([0.2, 0.0, 0.4])
+    osc.Controller(_panda(), [com, tasks.PostureTask()])
+    np.testing.assert_array_equal(com.c_ref, [0.2, 0.0, 0.4])
+
+
+@pytest.mark.parametrize("make,set_bad,read", [
+    (lambda: tasks.CoMTask(), lambda t: t.set_reference([np.nan, 0.0, 0.0]), lambda t: t.c_ref),
+    (lambda: tasks.HybridTask("panda_hand_tcp", rotation=_FLIP), lambda t: t.set_reference([np.nan, 0.0, 0.0]),
+     lambda t: t.reference),
+], ids=["CoMTask", "HybridTask"])
+def test_a_refused_reference_leaves_the_default_reference(make, set_bad, read):
+    """(A refused set_reference used to count as set: bind then skipped the default, the reference stayed 0.)"""
+    refused, fresh = make(), make()
+    with pytest.raises(ValueError, match="finite"):
+        set_bad(refused)
+    osc.Controller(_panda(), [refused, tasks.PostureTask()])
+    osc.Controller(_panda(), [fresh, tasks.PostureTask()])
+    assert np.linalg.norm(read(fresh)) > 0.1   # the default: measured at q_home, not the origin
+    np.testing.assert_array_equal(read(refused), read(fresh))
+
+
+def test_a_velocity_limit_horizon_set_before_the_controller_is_kept():
+    """(bind used to overwrite it with the constructor's value or 10 dt.)"""
+    given, default = tasks.JointVelocityLimit(), tasks.JointVelocityLimit()
+    given.horizon = 0.02
+    osc.Controller(_panda(), [tasks.PostureTask(), given], dt=1e-3)
+    osc.Controller(_panda(), [tasks.PostureTask(), default], dt=2e-3)
+    assert given.horizon == 0.02 and default.horizon == pytest.approx(0.02)
+    assert tasks.JointVelocityLimit(horizon=0.05).horizon == 0.05
+
+
 def test_the_check_catches_a_setter_that_does_not_write_through(monkeypatch):
     """Meta-test: a FrameTask.set_gains that works at construction but, once the task belongs to a controller,
     keeps the gains on the Python side only fails the check (the changed controller's QP stays the old one)."""
