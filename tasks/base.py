@@ -273,7 +273,7 @@ class _Rows:
 
     @name.setter
     def name(self, value: str) -> None:
-        if self._controller is not None and self._controller() is not None:
+        if self._owner() is not None:
             raise AttributeError(f"{self._impl.name!r}: a task's name cannot change once it belongs to a controller")
         self._impl.name = str(value)
 
@@ -326,10 +326,7 @@ class Task(_Rows):
     @weight.setter
     def weight(self, value: float) -> None:
         self._not_a_part("weight")
-        value = float(value)
-        if not (math.isfinite(value) and value > 0):
-            raise ValueError(f"task {self.name!r}: weight must be finite and > 0, got {value!r}")
-        self._impl.weight = value
+        self._impl.weight = check_scalar(f"task {self.name!r}: weight", value, positive=True)
 
     @property
     def hard(self) -> bool:

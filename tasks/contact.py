@@ -38,7 +38,6 @@ from .base import (
     Compiled,
     Constraint,
     Task,
-    check_gain,
     check_gains,
     check_scalar,
     check_vector,
@@ -137,8 +136,7 @@ class _ContactMotion(Compiled, Task):
     def __init__(self, contact: "PointContact", kp, kd) -> None:
         super().__init__(f"{contact.name}:motion", 1.0, True, _impl=_core.ContactMotion(contact._impl))
         self._contact = contact
-        self._gains_in = (kp, kd)
-        check_gain(f"{self.name} kp", kp, 1) if np.ndim(kp) == 0 else None
+        self.set_gains(kp, kd)
 
     contact = construction_only("contact", "The contact whose motion these rows hold.")
     kp = property(lambda self: self._impl.kp, doc="Stiffness ``K_P`` [1/s²] per row.")
@@ -151,13 +149,6 @@ class _ContactMotion(Compiled, Task):
 
     def bind(self, robot, dt: float) -> None:
         self._bind_sizes(robot)
-        if self._gains_in is not None:
-            self.set_gains(*self._gains_in)
-            self._gains_in = None
-
-    def reset_reference(self) -> None:
-        """Hold the placement of the next tick (instead of the one held since activation)."""
-        self.contact._impl.has_ref = False
 
 
 class PointContact(Contact):
@@ -188,8 +179,7 @@ class PointContact(Contact):
                  pinned: bool = False, radius: float = 0.0, name: str | None = None) -> None:
         name = name or f"{type(self).__name__}:{frame}"
         self._frame = frame
-        if not (np.isfinite(radius) and radius >= 0):
-            raise ValueError(f"{name}: radius must be finite and >= 0 [m], got {radius!r}")
+        radius = check_scalar(f"{name}: radius [m]", radius)
         normal = check_vector(f"{name} normal", normal, 3)
         friction_pyramid(normal, mu, facets)  # validates mu, facets and the normal
         if not (np.isfinite(f_min) and np.isfinite(f_max) and 0 <= f_min <= f_max):
@@ -272,9 +262,7 @@ class PointContact(Contact):
 
     @transition.setter
     def transition(self, value: float) -> None:
-        if not (np.isfinite(value) and value >= 0):
-            raise ValueError(f"{self.name}: transition must be finite and >= 0 [s], got {value!r}")
-        self._transition = float(value)
+        self._transition = check_scalar(f"{self.name}: transition [s]", value)
 
     @property
     def ramp_force(self) -> float:

@@ -104,8 +104,6 @@ class ForceTask(Compiled, Task):
         if nrm < 1e-9:
             raise ValueError(f"{self.name}: direction must be non-zero, got {direction!r}")
         self._impl.direction = d / nrm
-        if law not in FORCE_LAWS:
-            raise ValueError(f"{self.name}: law must be one of {FORCE_LAWS}, got {law!r}")
         if k_e is not None:
             self.k_e = k_e
         self.law = law

@@ -48,6 +48,7 @@ from .base import (
     check_gains,
     check_joint_reference,
     check_rotation,
+    check_scalar,
     check_vector,
     construction_only,
     optional_vector,
@@ -57,11 +58,12 @@ from .contact import PointContact
 __all__ = ["ImpedanceTask", "StiffnessTask", "JointImpedanceTask"]
 
 
-def _axes_matrix(rotation, axes) -> np.ndarray:
-    R = np.eye(3) if rotation is None else check_rotation("task frame rotation", rotation)
+def _axes_matrix(name: str, rotation, axes) -> np.ndarray:
+    R = np.eye(3) if rotation is None else check_rotation(f"{name} task frame rotation", rotation)
     axes = list(axes)
     if not axes or any(a not in (0, 1, 2) for a in axes) or len(set(axes)) != len(axes):
-        raise ValueError(f"axes must be distinct indices among 0, 1, 2 (x, y, z of the task frame), got {axes!r}")
+        raise ValueError(f"{name}: axes must be distinct indices among 0, 1, 2 (x, y, z of the task frame), "
+                         f"got {axes!r}")
     return R[:, axes].copy()
 
 
@@ -83,8 +85,7 @@ class ImpedanceTask(Compiled, Task):
         name = name or f"{type(self).__name__}:{frame}"
         if damping is not None and damping_ratio is not None:
             raise ValueError(f"{name}: give damping or damping_ratio, not both")
-        D = _axes_matrix(rotation if rotation is None else check_rotation(f"{name} task frame rotation", rotation),
-                         axes)
+        D = _axes_matrix(name, rotation, axes)
         self._frame = frame
         shaping = inertia is not None
         self._contacts = [PointContact(frame, pinned=True, rigid=False, name=f"{name}:wrench")] if shaping else []
@@ -130,10 +131,7 @@ class ImpedanceTask(Compiled, Task):
 
     @damping_ratio.setter
     def damping_ratio(self, value: float) -> None:
-        zeta = float(value)
-        if not (np.isfinite(zeta) and zeta >= 0):
-            raise ValueError(f"{self.name}: damping_ratio must be finite and >= 0, got {value!r}")
-        self._impl.damping_ratio = zeta
+        self._impl.damping_ratio = check_scalar(f"{self.name}: damping_ratio", value)
 
     @property
     def inertia(self) -> np.ndarray | None:
