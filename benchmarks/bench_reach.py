@@ -7,9 +7,8 @@ The states come from panda-reach's own MuJoCo closed loop; see osc/bench/tick.py
 Compare with the peers (../shared/peers/README.md, scenario S1: TSID ~30 µs median).
 """
 import argparse
-import json
 
-from osc.bench.tick import bench_scenario, format_report
+from osc.bench.tick import bench_scenario, dump_json, format_report
 
 
 def main() -> None:
@@ -26,8 +25,7 @@ def main() -> None:
         print()
         results.append(r)
     if args.json:
-        with open(args.json, "w") as f:
-            json.dump(results, f, indent=1, default=float)
+        dump_json(results, args.json)
 
 
 if __name__ == "__main__":

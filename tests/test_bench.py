@@ -201,3 +201,20 @@ def test_peers_without_environments(tmp_path):
     r = peer_ratios(ours, peer)
     assert r["replay_timing"] == pytest.approx({"median": 1.5, "p99": 1.5})
     assert r["timing"] == pytest.approx({"median": 0.5, "p99": 0.5})
+
+
+def test_the_bench_records_the_scenarios_own_closed_loop_actuation_delay_included():
+    """What `osc bench` and `--solvers` time is the loop `osc validate` runs: fault-delay with its delay."""
+    from osc.validation.scenarios import get
+
+    sc = get("fault-delay")
+    params = sc.resolve({"delay": 2})
+    duration = 0.2
+    validated = sc.run(params, duration).log
+    _, recorded, _ = bench.record_closed_loop(sc, params, duration)
+    np.testing.assert_array_equal(recorded.q, validated.q)
+    undelayed = sc.run(sc.resolve({"delay": 0}), duration).log
+    assert np.abs(undelayed.q - validated.q).max() > 1e-9   # the delay changes the motion
+    delayed = record_qps("fault-delay", ticks=150, warmup=50, overrides={"delay": 2})[0]
+    prompt = record_qps("fault-delay", ticks=150, warmup=50, overrides={"delay": 0})[0]
+    assert np.abs(delayed[-1].g - prompt[-1].g).max() > 1e-9   # --solvers records the delayed loop's QPs

@@ -6,7 +6,7 @@ The peers' benchmark scripts and scenario definitions live in ``../shared/peers`
 ``venv-tsid110``, ``venv-placo``). :func:`run_peers`:
 
 1. pins this process to one core (the peers' scripts started from here inherit it);
-2. for each round: times our ``s1``, ``s2``, ``s3`` (those registered; :func:`osc.bench.bench_scenario`),
+2. for each round: times our ``s1``, ``s2``, ``s3`` (those registered; :func:`osc.bench.tick.bench_scenario`),
    then runs each peer script found with ``--only`` the same scenarios, writing its JSON into a
    private results folder (``PEERS_WORK`` pointed at a temporary directory; the shared
    ``/tmp/peers/results`` is left alone);
@@ -182,7 +182,8 @@ def format_peers(res: dict) -> str:
             lines.append(f"{'':<9} {p['label']:<22} {_fmt_t(p['replay_timing'])}   {_fmt_t(p['timing'])}   "
                          f"{rr.get('median', float('nan')):16.2f} {rr.get('p99', float('nan')):6.2f}")
     lines.append("")
-    lines.append("targets: median ≤ factor × TSID's (" + ", ".join(f"{k} {v:g}" for k, v in TARGETS.items()) + "); p99 ≤ 2 × median")
+    factors = ", ".join(f"{k} {v:g}" for k, v in TARGETS.items())
+    lines.append(f"targets: median ≤ factor × TSID's ({factors}); p99 ≤ {P99_OVER_MEDIAN:g} × median")
     for S, row in res["scenarios"].items():
         o = row["ours"]["tick_us"]
         ratio99 = o["p99"] / o["median"]

@@ -1,6 +1,6 @@
 """How the per-tick time grows with the degrees of freedom and the number of tasks and contacts.
 
-Every point is an :func:`osc.bench.bench_scenario` run (states from the stack's own MuJoCo
+Every point is an :func:`osc.bench.tick.bench_scenario` run (states from the stack's own MuJoCo
 closed loop, replayed back to back on one pinned core). Three sweeps, all built from what the
 registries hold when it runs, so new robots and scenarios join without editing this file:
 
@@ -68,8 +68,12 @@ class GenericStack(Scenario):
 
         import robots
         import tasks
-        from osc.controller import Controller
-        from osc.validation.harness import Simulation
+        from osc.validation.scenarios.common import (
+            make_controller,
+            make_simulation,
+            reference_hook,
+        )
+        from osc.validation.scenarios.panda_reach import circle_reference
 
         robot = robots.load(p["robot"])
         if robot.nv != robot.na:
@@ -93,23 +97,14 @@ class GenericStack(Scenario):
             c = tasks.PointContact(fr, mu=0.5, f_max=100.0, rigid=False, name=f"contact{i}:{fr}")
             stack += [c, tasks.ContactForceTask(c, weight=1e-3, name=f"force{i}:{fr}")]
         stack += [tasks.PostureTask(kp=10.0, weight=1e-3, reference=q0), tasks.TorqueLimit()]
-        ctrl = Controller(robot, stack, dt=p["dt"])
+        ctrl = make_controller(robot, stack, p)
         for t, pose in frame_tasks:
             t.set_reference(pose)
         tool, start = frame_tasks[0]
         p0 = start.translation.copy()
-        r, w = p["radius"], math.pi
-        dt = p["dt"]
-        n = round(duration / dt) + 1
-        table = [(p0 + r * np.array([0.0, math.sin(w * k * dt), math.cos(w * k * dt) - 1.0]),
-                  r * w * np.array([0.0, math.cos(w * k * dt), -math.sin(w * k * dt)]),
-                  -r * w * w * np.array([0.0, math.sin(w * k * dt), math.cos(w * k * dt)])) for k in range(n)]
-        set_ref = tool.set_position_reference
-
-        def hook(t, _ctrl):
-            set_ref(*table[min(int(t / dt + 0.5), n - 1)])
-
-        sim = Simulation(robot, [robots.Ground()], dt=dt, substeps=p["substeps"], q0=q0)
+        hook, _ = reference_hook(lambda t: circle_reference(t, p0, p["radius"], math.pi), duration, p["dt"],
+                                 tool.set_position_reference)
+        sim = make_simulation(robot, [robots.Ground()], p, q0=q0)
         return Setup(robot, ctrl, sim, hook, None)
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:

@@ -90,7 +90,6 @@ class RecordedQP(NamedTuple):
 def record_qps(name: str, ticks: int = 500, warmup: int = 100, overrides: dict | None = None):
     """The QPs (and the controller's own answers) of ``warmup + ticks`` closed-loop ticks of scenario
     ``name`` (MuJoCo)."""
-    from ..validation.harness import run_closed_loop
     from ..validation.scenarios import get
 
     sc = get(name)
@@ -106,7 +105,7 @@ def record_qps(name: str, ticks: int = 500, warmup: int = 100, overrides: dict |
         qps.append(RecordedQP(H, g, A, b, C, l, u, x, int(res.iterations)))
         return {}
 
-    run_closed_loop(st.sim, ctrl, (warmup + ticks) * dt, hook=st.hook, sensors=st.sensors, record=record)
+    st.run((warmup + ticks) * dt, record=record)
     return qps, ctrl, params
 
 

@@ -163,8 +163,6 @@ def _steal_fraction(before, after) -> float | None:
 def record_closed_loop(sc, params: dict, duration: float):
     """Run scenario ``sc`` in MuJoCo; return ``(setup, log, readings)`` (readings: the sensor
     values handed to every tick, or ``[]`` if the controller reads none)."""
-    from ..validation.harness import run_closed_loop
-
     st = sc.setup(params, duration)
     readings: list = []
     read = st.sensors
@@ -176,8 +174,7 @@ def record_closed_loop(sc, params: dict, duration: float):
         readings.append(r)
         return r
 
-    log = run_closed_loop(st.sim, st.controller, duration, hook=st.hook, record=st.record,
-                          sensors=sensors if read is not None else None)
+    log = st.run(duration, sensors=sensors if read is not None else None)
     return st, log, readings
 
 

@@ -12,8 +12,6 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
-from ..metrics import rms  # noqa: F401  (re-exported: scenarios and users import it from here)
-
 __all__ = ["Param", "Params", "Metric", "Scenario", "ScenarioResult", "Setup", "register", "get", "names",
            "parse_overrides"]
 
@@ -152,6 +150,17 @@ class Setup:
     #: actuation delay [ticks] (see :func:`osc.validation.harness.run_closed_loop`)
     delay: int = 0
 
+    def run(self, duration: float, *, sensors: Callable | None = None, record: Callable | None = None,
+            progress: bool = False):
+        """The closed loop of this setup for ``duration`` [s] (its hook, sensors, record and delay; ``sensors``
+        and ``record`` replace the setup's own when given); the :class:`~osc.validation.harness.Log`."""
+        from osc.validation.harness import run_closed_loop
+
+        return run_closed_loop(self.sim, self.controller, duration, hook=self.hook,
+                               sensors=self.sensors if sensors is None else sensors,
+                               record=self.record if record is None else record, progress=progress,
+                               delay=self.delay)
+
 
 @dataclass
 class ScenarioResult:
@@ -218,13 +227,10 @@ class Scenario:
         raise NotImplementedError
 
     def run(self, params: dict, duration: float, progress: bool = False) -> ScenarioResult:
-        from osc.validation.harness import run_closed_loop
-
         from .common import timing_info
 
         st = self.setup(params, duration)
-        log = run_closed_loop(st.sim, st.controller, duration, hook=st.hook, sensors=st.sensors,
-                              record=st.record, progress=progress, delay=st.delay)
+        log = st.run(duration, progress=progress)
         metrics = self.evaluate(st, log, params)
         return ScenarioResult(self.name, params, metrics, log, timing_info(log, st.controller))
 

@@ -26,7 +26,14 @@ import numpy as np
 
 import robots
 import tasks
-from osc.validation.metrics import contact_lost_ticks, max_torque_ratio, rms, runaway_metrics, steady_force_metrics
+from osc.validation.metrics import (
+    contact_lost_ticks,
+    max_torque_ratio,
+    reference_at,
+    rms,
+    runaway_metrics,
+    steady_force_metrics,
+)
 
 from .base import Metric, Param, Scenario, Setup, register
 from .common import (
@@ -147,13 +154,13 @@ class PandaWipe(Scenario):
             acc = r * thdd * np.array([-sn, co, 0.0]) - r * thd * thd * np.array([co, sn, 0.0])
             return pos, vel, acc
 
-        hook, _ = reference_hook(ref, duration, p["dt"], task.set_reference)
-        return x.setup(hook, context={"ref": ref, "task": task})
+        hook, P = reference_hook(ref, duration, p["dt"], task.set_reference)
+        return x.setup(hook, context={"P": P, "task": task})
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
         mask = log.after(p["settle"])
         f = log.surface_force[mask, 0]
-        ref = np.array([st.context["ref"](t)[0] for t in log.t[mask]])
+        ref = reference_at(st.context["P"], log, p["dt"])[mask]
         err = (ref - log.extra["tool_pos"][mask])[:, :2]
         return {
             "force_rms": Metric(rms(f - p["f_d"]), 0.0, 0.5, "abs", "N"),

@@ -25,7 +25,6 @@ import numpy as np
 import pinocchio as pin
 
 import tasks
-from osc.validation.metrics import slip, supported_from  # noqa: F401  (re-exported, their former home)
 
 __all__ = [
     "balance_stack",
@@ -34,8 +33,6 @@ __all__ = [
     "foot_contacts",
     "foot_geoms",
     "resting_start",
-    "slip",
-    "supported_from",
 ]
 
 

@@ -251,7 +251,7 @@ class G1WallPush(Scenario):
         "gap": Param(0.01, "m", "wall rest surface ahead of the hand sphere centre at the start"),
         "hand_kp": Param(400.0, "1/s^2", "hybrid task position gain (y, z)", aliases=("kp_hand",)),
         "hand_orientation_kp": Param(100.0, "1/s^2", "hybrid task orientation gain",
-                                     aliases=("kp_hand_rot", "hand_kp_rot")),
+                                     aliases=("kp_hand_rot",)),
         "hand_weight": Param(1.0, "", "hybrid task weight", aliases=("w_hand",)),
         **explicit_force_params(speed_limit=0.05, search_distance=0.05),
     }
