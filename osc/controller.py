@@ -203,8 +203,8 @@ class Controller:
         # the QP's rows in stack order: the tasks, then the constraints (inequalities)
         items = self._tasks + self._constraints
         old = getattr(self, "_tick", None)
-        self._tick = _core.Tick(self.rd, [t._impl for t in items], [t.name for t in self._tasks],
-                                [c._impl for c in self.contacts], tau_max, cfg, wrist)
+        self._tick = _core.Tick(self.rd, [t._impl for t in items], [c._impl for c in self.contacts], tau_max, cfg,
+                                wrist)
         if old is not None:
             self._tick.next_t = old.next_t
         # a tick the compiled step cannot finish (another solver's answer, the failure policy) comes back here;

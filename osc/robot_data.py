@@ -61,24 +61,11 @@ class RobotData(_core.RobotData):
         """World placement ``oMf`` of frame ``frame_id`` (a ``pinocchio.SE3``)."""
         import pinocchio as pin
 
-        self._check_frame(frame_id)
         R, p = self._placement(frame_id)
         return pin.SE3(R, p)
 
-    def frame_jacobian(self, frame_id: int) -> np.ndarray:
-        """6 × nv ``J`` with ``[v; ω] = J v`` in world axes at the frame origin."""
-        self._check_frame(frame_id)
-        return self._jacobian(frame_id)
-
-    def frame_drift(self, frame_id: int) -> np.ndarray:
-        """``J̇ v`` (6): the classical acceleration of the frame origin at ``q̈ = 0``, world axes."""
-        self._check_frame(frame_id)
-        return self._drift(frame_id)
-
-    def frame_velocity(self, frame_id: int) -> np.ndarray:
-        """Twist ``[v; ω]`` of the frame, world axes at its origin."""
-        self._check_frame(frame_id)
-        return self._velocity(frame_id)
+    # frame_jacobian(fid) (6 × nv, [v; ω] = J v, world axes at the frame origin), frame_drift(fid) (J̇ v),
+    # frame_velocity(fid) ([v; ω]): the compiled RobotData's
 
     def pinocchio_data(self):
         """A Python pinocchio ``Data`` after ``computeAllTerms`` at this tick's ``(q, v)`` (made once per tick)."""

@@ -103,10 +103,8 @@ class ProxQPSolver:
         return s
 
     def uses_active_set_guess(self, n: int) -> bool:
-        """Whether a QP of ``n`` variables is warm-started from the active-set guess."""
-        if not self.warm_start or self.active_set_guess is False:
-            return False
-        return self.active_set_guess is True or n <= self.GUESS_AUTO_MAX_N
+        """Whether a QP of ``n`` variables is solved from the active-set guess first (the compiled solver's rule)."""
+        return _core.uses_active_set_guess(self.settings(), int(n))
 
     def reset(self) -> None:
         """Forget the QP object (the next solve initialises)."""

@@ -27,7 +27,7 @@ namespace qposc {
 
 class ActiveSetGuess {
  public:
-  // osc/active_set_guess.py DEPENDENT_ROWS_RATIO, REFINE_RATIO
+  // tests/oracles/active_set_guess.py DEPENDENT_ROWS_RATIO, REFINE_RATIO
   static constexpr double kDependentRowsRatio = 1e-7;  // smallest diag ratio of S's Cholesky factor
   static constexpr double kRefineRatio = 1e-3;         // refine when A_W x − b_W exceeds this × tol
 
@@ -95,6 +95,7 @@ class ActiveSetGuess {
     auto yw = y_.head(m);
     h_ = g;
     Lh.solveInPlace(h_);  // h = L⁻¹ g
+    double r2max = 0.0;   // max |b_W − A_W x| of the answer
     if (m > 0) {
       G = Aw.transpose();
       Lh.solveInPlace(G);  // G = L⁻¹ A_Wᵀ
@@ -116,7 +117,8 @@ class ActiveSetGuess {
       // conditioned: force regularisations of 1e-5 on whole-body stacks)
       r2_.head(m) = bW_.head(m);
       r2_.head(m).noalias() -= Aw * x;
-      if (r2_.head(m).cwiseAbs().maxCoeff() > kRefineRatio * tol) {
+      r2max = r2_.head(m).cwiseAbs().maxCoeff();
+      if (r2max > kRefineRatio * tol) {
         r1_ = -g;
         r1_.noalias() -= H * x;
         r1_.noalias() -= Aw.transpose() * yw;
@@ -129,6 +131,9 @@ class ActiveSetGuess {
         Lh.transpose().solveInPlace(r1_);
         x += r1_;
         yw += dy;
+        r2_.head(m) = bW_.head(m);  // the refined answer's
+        r2_.head(m).noalias() -= Aw * x;
+        r2max = r2_.head(m).cwiseAbs().maxCoeff();
       }
     } else {
       x = -h_;
@@ -139,9 +144,7 @@ class ActiveSetGuess {
     r1_ = g;
     r1_.noalias() += H * x;
     if (m > 0) {
-      r2_.head(m) = bW_.head(m);
-      r2_.head(m).noalias() -= Aw * x;
-      if (!(r2_.head(m).cwiseAbs().maxCoeff() <= tol)) return false;
+      if (!(r2max <= tol)) return false;
       r1_.noalias() += Aw.transpose() * yw;
     }
     if (!(r1_.cwiseAbs().maxCoeff() <= tol)) return false;

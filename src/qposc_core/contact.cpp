@@ -10,12 +10,6 @@
 
 namespace qposc {
 
-void Task::size_rows(int nv, int error_dim) {
-  A.setZero(dim, nv);
-  b.setZero(dim);
-  error.setZero(error_dim < 0 ? dim : error_dim);
-}
-
 void Contact::update_jacobian(Kinematics& kin) {
   kin.jacobian(fid, J6);
   if (dim == 6) {
@@ -34,7 +28,7 @@ double Contact::activation(double t) const {
 
 Matrix3d Contact::rNx() const { return radius * skew(normal()); }
 
-VectorXd Contact::point_drift(Kinematics& kin) const {
+VectorUpTo6d Contact::point_drift(Kinematics& kin) const {
   const Vector6d d6 = kin.drift(fid);
   if (dim == 6) return d6;
   if (radius == 0.0) return d6.head<3>();
@@ -150,7 +144,8 @@ void ContactMotion::update(TickData& d) {
   }
   if (c.activation(d.t) > 0.0) {
     A = c.J;
-    b = kp.cwiseProduct(error) - kd.cwiseProduct(c.J * d.v) - c.point_drift(k);
+    const VectorUpTo6d Jv = c.J * d.v;
+    b = kp.cwiseProduct(error) - kd.cwiseProduct(Jv) - c.point_drift(k);
   } else {  // released: the rows become 0 = 0 (the QP keeps its size)
     A.setZero();
     b.setZero();

@@ -42,7 +42,7 @@ class Contact {
   Vector3d normal() const { return basis.col(2); }
   Matrix3d rNx() const;  // r [n]×
   // J̇ v of the contact point's rows (the frame's drift, plus r n × ω̇ at q̈ = 0 for a sphere foot)
-  VectorXd point_drift(Kinematics& kin) const;
+  VectorUpTo6d point_drift(Kinematics& kin) const;
   // world position of the contact point (the frame origin, or c − r n for a sphere foot)
   Vector3d point(Kinematics& kin) const;
   // rows G with G λ ≤ (0 …, −f_min, f_max): friction pyramid, normal bounds (and CoP / yaw bounds)

@@ -9,7 +9,7 @@
 
 namespace qposc {
 
-double steady_seconds() {
+static double steady_seconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
@@ -73,7 +73,6 @@ bool Controller::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<cons
   if (v.data() != d.v.data()) d.v = v;
   d.t = t;
   next_t = t + cfg.dt;
-  ++ticks;
   kin->compute(q, v, needs_com);
   // NaN/inf anywhere in q or v reaches h = C(q, v) v + g(q) (IEEE: NaN·0 = NaN): one test of h, and the
   // entries named only on failure
@@ -224,10 +223,9 @@ void Controller::read_sensors(const SensorReading& s) {
       ++w.stale;
       return;
     }
-    VectorXd qdd_est;
-    if (has_prev_v_) qdd_est = (data->v - prev_v_) / cfg.dt;  // q̈ ≈ (v_k − v_{k−1}) / Δt
+    if (has_prev_v_) qdd_est_ = (data->v - prev_v_) / cfg.dt;  // q̈ ≈ (v_k − v_{k−1}) / Δt
     w.value = kin->payload_compensated_wrench(wrist.sensor_fid, wrist.tool_fid, wrist.payload, s.force, s.torque,
-                                              has_prev_v_ ? &qdd_est : nullptr);
+                                              has_prev_v_ ? &qdd_est_ : nullptr);
     w.valid = true;
     w.stale = 0;
   } else if (s.kind == SensorReading::WRENCH) {

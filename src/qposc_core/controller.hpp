@@ -95,19 +95,16 @@ class Controller {
   WristSensor wrist;
   bool needs_wrench = false, needs_com = false;
   double next_t = 0.0;
-  int ticks = 0;
 
  private:
   void read_sensors(const SensorReading& s);
   bool refuse(const std::string& reason, StepOutput& out);
   void use(const VectorXd& x, StepOutput& out);
   void finish(StepOutput& out);
-  VectorXd prev_v_;
+  VectorXd prev_v_, qdd_est_;
   bool has_prev_v_ = false;
   VectorXd rows_buf_;
   double t_start_ = 0.0;
 };
-
-double steady_seconds();
 
 }  // namespace qposc

@@ -99,14 +99,7 @@ void Formulation::blocks(Item& it, Kinematics* kin, std::vector<Block>& out) {
     if (nlam) out.push_back({lam_off, &it.Alam});
   } else {
     if (t.A.size()) out.push_back({0, &t.A});
-    if (it.tau_rows) {  // full: the τ columns
-      if (t.tau_identity) {
-        it.Aq.setIdentity(na, na);
-        out.push_back({nv, &it.Aq});
-      } else {
-        out.push_back({nv, &t.A_tau});
-      }
-    }
+    if (it.tau_rows) out.push_back({nv, &t.A_tau});  // full: the τ columns (A_tau = I for tau_identity rows)
   }
   for (const LambdaBlock& L : t.lam) out.push_back({lam_off + L.contact->lam0, &L.B});
   if (t.A_lam.size()) out.push_back({lam_off, &t.A_lam});
@@ -118,15 +111,9 @@ void Formulation::stack_constants() {
     if (!it.constant || it.role != ROLE_SOFT) continue;
     const double w = it.task->weight;
     blocks(it, nullptr, scratch_);
-    it.G.clear();
-    for (size_t i = 0; i < scratch_.size(); ++i) {
-      const Block& bi = scratch_[i];
-      for (size_t j = 0; j < scratch_.size(); ++j) {
-        const Block& bj = scratch_[j];
+    for (const Block& bi : scratch_)
+      for (const Block& bj : scratch_)
         H_const_.block(bi.col, bj.col, bi.B->cols(), bj.B->cols()).noalias() += w * bi.B->transpose() * *bj.B;
-      }
-      it.G.push_back(-w * bi.B->transpose());
-    }
     it.weight_seen = w;
   }
 }
@@ -156,10 +143,10 @@ void Formulation::assemble(Kinematics& kin) {
                                       "re-layouts when task.hard is set)");
     const bool corr = it.tau_rows && reduced;  // the rhs loses A_τ h_a
     if (it.role == ROLE_SOFT) {
-      if (it.constant) {
+      if (it.constant) {  // w AᵀA is in H_const
         blocks(it, nullptr, scratch_);
-        for (size_t i = 0; i < scratch_.size(); ++i)
-          g.segment(scratch_[i].col, scratch_[i].B->cols()).noalias() += it.G[i] * t.b;
+        for (const Block& bl : scratch_)
+          g.segment(bl.col, bl.B->cols()).noalias() -= t.weight * bl.B->transpose() * t.b;
         continue;
       }
       blocks(it, &kin, scratch_);

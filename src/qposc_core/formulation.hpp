@@ -60,7 +60,6 @@ class Formulation {
     // scratch of the mapped rows
     MatrixXd Aq, Alam;
     VectorXd rhs;
-    std::vector<MatrixXd> G;  // constant soft rows: −w Bᵢᵀ per column block
   };
   std::vector<Item> items;
   std::vector<std::shared_ptr<Contact>> contacts;

@@ -90,7 +90,6 @@ Kinematics::~Kinematics() = default;
 int Kinematics::nq() const { return impl_->model.nq; }
 int Kinematics::nv() const { return impl_->model.nv; }
 int Kinematics::nframes() const { return static_cast<int>(impl_->model.nframes); }
-const std::string& Kinematics::frame_name(int fid) const { return impl_->model.frames.at(fid).name; }
 
 void Kinematics::compute(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v, bool com_terms) {
   Impl& k = *impl_;

@@ -58,7 +58,6 @@ class Kinematics {
   int nq() const;
   int nv() const;
   int nframes() const;
-  const std::string& frame_name(int fid) const;
 
   // The pinocchio pass of a tick: placements, velocities, zero-q̈ accelerations, joint Jacobians, M (made
   // symmetric) and h = nle + damping ∘ v; with com_terms also the CoM, its Jacobian and the centroidal

@@ -4,7 +4,6 @@
 
 #include "active_set_guess.hpp"
 
-#include <chrono>
 
 namespace qposc {
 
@@ -16,7 +15,7 @@ struct ProxQP::Impl {
   ActiveSetGuess guess;
   bool use_guess = false;
   bool has_prev = false;  // the last solve succeeded: its multipliers define the next guess
-  VectorXd z_prev, gx, gy, gz, cx;
+  VectorXd gx, gy, gz, cx;
   VectorXd x, y, z;
 };
 
@@ -26,11 +25,6 @@ ProxQP::~ProxQP() = default;
 void ProxQP::reset() {
   impl_->qp.reset();
   impl_->has_prev = false;
-}
-
-bool ProxQP::uses_active_set_guess(int n) const {
-  if (!settings.warm_start || settings.active_set_guess == 0) return false;
-  return settings.active_set_guess == 1 || n <= kActiveSetGuessAutoMaxN;
 }
 
 const VectorXd& ProxQP::x() const { return impl_->x; }
@@ -47,16 +41,11 @@ static std::string status_name(pq::QPSolverOutput s) {
   }
 }
 
-static double seconds() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
 bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<const VectorXd>& g,
                    const Eigen::Ref<const RowMatrixXd>& A, const Eigen::Ref<const VectorXd>& b,
                    const Eigen::Ref<const RowMatrixXd>& C, const Eigen::Ref<const VectorXd>& l,
                    const Eigen::Ref<const VectorXd>& u) {
   Impl& k = *impl_;
-  const double t0 = seconds();
   const int n = static_cast<int>(H.rows()), m_eq = static_cast<int>(A.rows()), m_in = static_cast<int>(C.rows());
   const bool has_eq = m_eq > 0, has_in = m_in > 0;
   using Guess = pq::InitialGuessStatus;
@@ -65,29 +54,26 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
   const bool same_qp = qp && n == k.n && m_eq == k.m_eq && m_in == k.m_in;
   // the previous solve's active set, solved exactly: the answer when it is this QP's optimum
   bool guessed = false;
-  t_update = 0.0;
+  // ProxSuite's (warm) start at the guess
+  auto start_at_guess = [&] {
+    qp->results.x = k.gx;
+    if (has_eq) qp->results.y = k.gy;
+    if (has_in) qp->results.z.head(m_in) = k.gz;
+  };
   if (same_qp && k.has_prev && k.use_guess) {
     ++guess_tries;
-    guessed = k.guess.solve(H, g, A, b, C, l, u, k.z_prev, settings.eps_abs, k.gx, k.gy, k.gz);
+    guessed = k.guess.solve(H, g, A, b, C, l, u, k.z, settings.eps_abs, k.gx, k.gy, k.gz);
     if (guessed && !settings.confirm_with_proxsuite) {
       ++guess_hits;
       k.x = k.gx;
       k.y = k.gy;
       k.z = k.gz;
-      k.z_prev = k.gz;
-      // ProxSuite's next warm start (when the active set changes) begins here
-      qp->results.x = k.gx;
-      if (has_eq) qp->results.y = k.gy;
-      if (has_in) qp->results.z.head(m_in) = k.gz;
+      start_at_guess();  // ProxSuite's next warm start (when the active set changes) begins here
       status_ = "ACTIVE_SET_SOLVED";
       iterations_ = 0;
-      t_guess = seconds() - t0;
-      t_proxsuite = 0.0;
       return true;
     }
   }
-  const double t1 = seconds();
-  t_guess = t1 - t0;
   if (!same_qp) {
     k.n = n, k.m_eq = m_eq, k.m_in = m_in;
     qp.reset(new pq::dense::QP<double>(n, m_eq, m_in));
@@ -100,11 +86,11 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
     s.verbose = false;
     s.compute_timings = false;
     if (settings.eps_infeasible >= 0) s.eps_primal_inf = s.eps_dual_inf = settings.eps_infeasible;
-    s.eps_duality_gap_abs = settings.eps_abs;  // the duality gap test of cold solves (cold_solve below)
+    s.eps_duality_gap_abs = settings.eps_abs;  // the duality gap test of cold solves (below)
     s.eps_duality_gap_rel = 0.0;
     s.initial_guess = warm;
     k.guess.resize(n, m_eq, m_in);
-    k.use_guess = uses_active_set_guess(n);
+    k.use_guess = uses_active_set_guess(settings, n);
     k.has_prev = false;
     if (has_eq && has_in)
       qp->init(H, g, A, b, C, l, u);
@@ -128,9 +114,7 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
                  proxsuite::nullopt, pre);
   }
   if (guessed) {  // confirm_with_proxsuite: ProxSuite starts from the guess (and accepts it at iteration 0)
-    qp->results.x = k.gx;
-    if (has_eq) qp->results.y = k.gy;
-    if (has_in) qp->results.z.head(m_in) = k.gz;
+    start_at_guess();
   } else if (settings.warm_start && k.has_prev && has_in) {
     // ProxSuite's stopping test reads the primal and dual residuals, not complementarity: from the previous
     // solution, a row whose bound was loosened since (a contact activated, f_max raised) keeps a multiplier
@@ -142,15 +126,13 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
     for (int i = 0; i < m_in; ++i)
       if ((z[i] > 0.0 && k.cx[i] < u[i] - tol) || (z[i] < 0.0 && k.cx[i] > l[i] + tol)) z[i] = 0.0;
   }
-  const double t2 = seconds();
-  t_update = t2 - t1;
   // ProxSuite stops on the primal and dual residuals alone. From a cold start after an update it can meet
   // both at iteration 1 with multipliers of the wrong sign on rows away from their bound: a feasible point
   // that is not the optimum (the peers' S2 with warm_start off: 116 of 2000 ticks, the contact force 7e-4 N
   // instead of 11 N). Cold solves also test the duality gap (within eps_abs). Warm solves start from the
   // previous optimum's multipliers, cleaned above, and do not need it: on s2 and s3 it changes their answers
   // by < 3e-9 in the objective and on s3 doubles their iterations (1.0 → 2.0 a solve, +15 µs).
-  const bool cold = !settings.warm_start || !k.has_prev || !same_qp;
+  const bool cold = !settings.warm_start || !k.has_prev;  // (a new QP object has no previous solution)
   qp->settings.check_duality_gap = cold;
   qp->solve();
   bool ok = qp->results.info.status == pq::QPSolverOutput::PROXQP_SOLVED;
@@ -171,9 +153,7 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
   k.has_prev = ok;
   k.x = qp->results.x;
   k.y = qp->results.y;
-  k.z = qp->results.z.head(m_in);
-  if (ok && has_in) k.z_prev = k.z;
-  t_proxsuite = seconds() - t2;
+  k.z = qp->results.z.head(m_in);  // with has_prev: the multipliers the next guess holds
   return ok;
 }
 

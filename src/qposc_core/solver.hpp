@@ -38,6 +38,12 @@ struct SolverSettings {
 // left to ProxSuite.
 constexpr int kActiveSetGuessAutoMaxN = 100;
 
+// whether a QP of n variables is solved from the active-set guess first under settings s
+inline bool uses_active_set_guess(const SolverSettings& s, int n) {
+  if (!s.warm_start || s.active_set_guess == 0) return false;
+  return s.active_set_guess == 1 || n <= kActiveSetGuessAutoMaxN;
+}
+
 class ProxQP {
  public:
   explicit ProxQP(const SolverSettings& s = SolverSettings());
@@ -52,7 +58,6 @@ class ProxQP {
              const Eigen::Ref<const RowMatrixXd>& C, const Eigen::Ref<const VectorXd>& l,
              const Eigen::Ref<const VectorXd>& u);
   void reset();  // forget the QP object: the next solve initialises
-  bool uses_active_set_guess(int n) const;
 
   const VectorXd& x() const;
   const VectorXd& y() const;
@@ -62,8 +67,6 @@ class ProxQP {
   int cold_retries = 0;  // solves that failed warm-started and were retried from scratch
   int guess_tries = 0;   // solves that tried the previous active set
   int guess_hits = 0;    // … where it was the optimum (ProxSuite not needed, or accepting it at iteration 0)
-  // the last solve's split [s]: ProxSuite's init / update (the matrices in), the active-set guess, its solve
-  double t_update = 0.0, t_guess = 0.0, t_proxsuite = 0.0;
 
  private:
   struct Impl;

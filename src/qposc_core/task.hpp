@@ -95,7 +95,17 @@ class Task {
 
  protected:
   // A (dim × nv) and b / error sized and zeroed
-  void size_rows(int nv, int error_dim = -1);
+  void size_rows(int nv, int error_dim = -1) {
+    A.setZero(dim, nv);
+    b.setZero(dim);
+    error.setZero(error_dim < 0 ? dim : error_dim);
+  }
+  // dim = na rows A = [0 I] on the joints' accelerations (the joints below a floating base)
+  void select_joints(const ModelSizes& m) {
+    dim = m.na;
+    A.setZero(m.na, m.nv);
+    for (int j = 0; j < m.na; ++j) A(j, m.nu + j) = 1.0;
+  }
 };
 
 // Thrown by a task whose rows are not finite at this tick (a user's Python task): the controller then

@@ -83,6 +83,12 @@ bool read_tail(PyObject* o, Eigen::Index n, Eigen::Index n2, Eigen::Ref<Eigen::V
   return true;
 }
 
+nb::object read_converted(nb::handle o, Eigen::Index n, Eigen::Ref<Eigen::VectorXd> out) {
+  if (read_vector(o.ptr(), n, out)) return nb::borrow(o);
+  nb::object arr = as_float_array(o);
+  return read_vector(arr.ptr(), n, out) ? arr : nb::object();
+}
+
 bool read_any_vector(nb::handle o, Eigen::VectorXd& out) {
   {
     Buffer b(o.ptr());

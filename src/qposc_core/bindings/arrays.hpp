@@ -40,6 +40,9 @@ std::string shape_text(nb::handle array);
 bool read_vector(PyObject* o, Eigen::Index n, Eigen::Ref<Eigen::VectorXd> out);
 // the last out.size() entries of a float64 buffer of shape (n,) or (n2,) (a joint vector from a whole q)
 bool read_tail(PyObject* o, Eigen::Index n, Eigen::Index n2, Eigen::Ref<Eigen::VectorXd> out);
+// o read into out if it is a vector of shape (n,), converted with numpy.asarray(o, dtype=float) when it is not
+// a float64 buffer: the array read (o itself or its conversion), or an invalid object for another shape
+nb::object read_converted(nb::handle o, Eigen::Index n, Eigen::Ref<Eigen::VectorXd> out);
 // o as a float64 vector of any length (converted if needed); false if it is not one-dimensional
 bool read_any_vector(nb::handle o, Eigen::VectorXd& out);
 // o as a float64 (rows × cols) matrix; a (cols,) vector is accepted for rows == 1. false: wrong shape

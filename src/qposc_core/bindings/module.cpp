@@ -38,45 +38,35 @@ struct Tick {
   std::unique_ptr<Controller> core;
   nb::object rd_obj;
   RobotData* rd = nullptr;
-  nb::list names;
+  nb::list names;          // the tasks' (not constraints') names: the keys of StepResult.task_errors
   nb::object completion;  // a weak method of the Python controller: completes FAILED / UNSOLVED ticks
-  std::string robot_name;
-  int nq = 0, nv = 0;
 };
 
 // q or v as given (a float64 array of shape (n,)), or converted: read into out; the array rd keeps
 static nb::object state_array(nb::handle x, Eigen::Index n, VectorXd& out, const char* label, const std::string& robot) {
-  if (read_vector(x.ptr(), n, out)) return nb::borrow(x);
-  nb::object arr = as_float_array(x);
-  if (!read_vector(arr.ptr(), n, out))
+  nb::object arr = read_converted(x, n, out);
+  if (!arr.is_valid())
     throw nb::value_error((std::string(label) + " must have shape (" + std::to_string(n) + ",) for robot '" + robot +
-                           "', got " + shape_text(arr))
+                           "', got " + shape_text(as_float_array(x)))
                               .c_str());
   return arr;
-}
-
-static bool read_sensor3(nb::handle o, Vector3d& out) {
-  VectorXd x;
-  if (!read_any_vector(o, x) || x.size() != 3) return false;
-  out = x;
-  return true;
 }
 
 // the sensors mapping of Controller.step: {"ft_force", "ft_torque"} (raw wrist reading) or {"wrench"}
 static SensorReading parse_sensors(const Tick& tk, nb::handle sensors) {
   SensorReading s;
-  auto get = [&](const char* key) -> nb::object {
+  auto get = [&](PyObject* key) -> nb::object {  // key: an interned name
     if (PyDict_Check(sensors.ptr())) {
-      PyObject* v = PyDict_GetItemString(sensors.ptr(), key);  // borrowed
+      PyObject* v = PyDict_GetItem(sensors.ptr(), key);  // borrowed
       return v == nullptr ? nb::object() : nb::borrow(v);
     }
-    if (!PySequence_Contains(sensors.ptr(), nb::str(key).ptr())) return nb::object();
-    return sensors[key];
+    if (!PySequence_Contains(sensors.ptr(), key)) return nb::object();
+    return sensors[nb::handle(key)];
   };
-  if (nb::object f = get("ft_force"); f.is_valid()) {
-    nb::object m = get("ft_torque");
-    const bool ok_f = read_sensor3(f, s.force);
-    const bool ok_m = !m.is_valid() || read_sensor3(m, s.torque);
+  if (nb::object f = get(QPOSC_NAME("ft_force")); f.is_valid()) {
+    nb::object m = get(QPOSC_NAME("ft_torque"));
+    const bool ok_f = read_converted(f, 3, s.force).is_valid();
+    const bool ok_m = !m.is_valid() || read_converted(m, 3, s.torque).is_valid();
     if (!ok_f || !ok_m)
       throw nb::value_error(("sensors['ft_force'] and ['ft_torque'] must have shape (3,), got " +
                              shape_text(as_float_array(f)) + ", " +
@@ -85,11 +75,9 @@ static SensorReading parse_sensors(const Tick& tk, nb::handle sensors) {
     s.kind = SensorReading::FT;
     return s;
   }
-  if (nb::object w = get("wrench"); w.is_valid()) {
-    VectorXd x;
-    if (!read_any_vector(w, x) || x.size() != 6)
+  if (nb::object w = get(QPOSC_NAME("wrench")); w.is_valid()) {
+    if (!read_converted(w, 6, s.wrench).is_valid())
       throw nb::value_error(("sensors['wrench'] must have shape (6,), got " + shape_text(as_float_array(w))).c_str());
-    s.wrench = x;
     s.kind = SensorReading::WRENCH;
     return s;
   }
@@ -109,8 +97,9 @@ static SensorReading parse_sensors(const Tick& tk, nb::handle sensors) {
 static nb::object step(Tick& tk, nb::handle q, nb::handle v, nb::handle sensors, nb::handle t) {
   TickData& d = *tk.core->data;
   // the state straight into the tick's buffers (a bad shape raises before the tick starts)
-  nb::object q_obj = state_array(q, tk.nq, d.q, "q", tk.robot_name);
-  nb::object v_obj = state_array(v, tk.nv, d.v, "v", tk.robot_name);
+  const std::string& robot = tk.core->cfg.robot_name;
+  nb::object q_obj = state_array(q, d.sizes.nq, d.q, "q", robot);
+  nb::object v_obj = state_array(v, d.sizes.nv, d.v, "v", robot);
   const double tt = t.is_none() ? tk.core->next_t : nb::cast<double>(t);
   SensorReading reading;
   const bool has_sensors = !sensors.is_none();
@@ -128,6 +117,14 @@ static nb::object step(Tick& tk, nb::handle q, nb::handle v, nb::handle sensors,
   nb::object complete = tk.completion.is_valid() ? tk.completion() : nb::none();
   if (complete.is_none()) throw std::runtime_error("this tick's controller is gone");
   return complete(res_obj);
+}
+
+// a frame id of rd's model, or an IndexError
+static int checked_frame(const RobotData& r, int fid) {
+  if (fid < 0 || fid >= r.kin->nframes())
+    throw nb::index_error(
+        ("frame id " + std::to_string(fid) + " is not in [0, " + std::to_string(r.kin->nframes()) + ")").c_str());
+  return fid;
 }
 
 // ---------------------------------------------------------------------------------------------- module
@@ -221,28 +218,27 @@ NB_MODULE(_core, m) {
                      return r.data->wrench.valid ? copy_vec(VectorXd(r.data->wrench.value)) : nb::none();
                    })
       .def_prop_ro("wrench_stale", [](RobotData& r) { return r.data->wrench.stale; })
-      .def("_check_frame",
-           [](RobotData& r, int fid) {
-             if (fid < 0 || fid >= r.kin->nframes())
-               throw nb::index_error(("frame id " + std::to_string(fid) + " is not in [0, " +
-                                      std::to_string(r.kin->nframes()) + ")")
-                                         .c_str());
-           })
       .def("_placement",
            [](RobotData& r, int fid) {
              Matrix3d R;
              Vector3d p;
-             r.kin->placement(fid, R, p);
+             r.kin->placement(checked_frame(r, fid), R, p);
              return nb::make_tuple(R, p);
            })
-      .def("_jacobian",
-           [](RobotData& r, int fid) {
-             Matrix6Xd J;
-             r.kin->jacobian(fid, J);
-             return copy_mat(MatrixXd(J));
-           })
-      .def("_drift", [](RobotData& r, int fid) { return copy_vec(VectorXd(r.kin->drift(fid))); })
-      .def("_velocity", [](RobotData& r, int fid) { return copy_vec(VectorXd(r.kin->velocity(fid))); })
+      .def(
+          "frame_jacobian",
+          [](RobotData& r, int fid) {
+            Matrix6Xd J;
+            r.kin->jacobian(checked_frame(r, fid), J);
+            return copy_mat(J);
+          },
+          nb::arg("frame_id"), "6 × nv J with [v; ω] = J v in world axes at the frame origin.")
+      .def(
+          "frame_drift", [](RobotData& r, int fid) { return copy_vec(r.kin->drift(checked_frame(r, fid))); },
+          nb::arg("frame_id"), "J̇ v (6): the classical acceleration of the frame origin at q̈ = 0, world axes.")
+      .def(
+          "frame_velocity", [](RobotData& r, int fid) { return copy_vec(r.kin->velocity(checked_frame(r, fid))); },
+          nb::arg("frame_id"), "Twist [v; ω] of the frame, world axes at its origin.")
       .def("com", [](RobotData& r) { return copy_vec(VectorXd(r.kin->com())); }, "Centre of mass c [m], world.")
       .def("com_velocity", [](RobotData& r) { return copy_vec(VectorXd(r.kin->com_velocity())); }, "ċ = J_com v.")
       .def("com_jacobian", [](RobotData& r) { return copy_mat(MatrixXd(r.kin->com_jacobian())); },
@@ -274,6 +270,8 @@ NB_MODULE(_core, m) {
       .def_rw("active_set_guess", &SolverSettings::active_set_guess)
       .def_rw("confirm_with_proxsuite", &SolverSettings::confirm_with_proxsuite);
   m.attr("ACTIVE_SET_GUESS_AUTO_MAX_N") = kActiveSetGuessAutoMaxN;
+  m.def("uses_active_set_guess", &uses_active_set_guess, nb::arg("settings"), nb::arg("n"),
+        "Whether a QP of n variables is solved from the active-set guess first under these settings.");
 
   using CRef = const Eigen::Ref<const RowMatrixXd>&;
   using VRef = const Eigen::Ref<const VectorXd>&;
@@ -285,18 +283,12 @@ NB_MODULE(_core, m) {
           [](ProxQP& s, CRef H, VRef g, CRef A, VRef b, CRef C, VRef l, VRef u) { return s.solve(H, g, A, b, C, l, u); },
           nb::arg("H"), nb::arg("g"), nb::arg("A"), nb::arg("b"), nb::arg("C"), nb::arg("l"), nb::arg("u"))
       .def("reset", &ProxQP::reset)
-      .def("uses_active_set_guess", &ProxQP::uses_active_set_guess, nb::arg("n"))
       .def_prop_ro("x", [](ProxQP& s) { return VectorXd(s.x()); })
-      .def_prop_ro("y", [](ProxQP& s) { return VectorXd(s.y()); })
-      .def_prop_ro("z", [](ProxQP& s) { return VectorXd(s.z()); })
       .def_prop_ro("status", &ProxQP::status)
       .def_prop_ro("iterations", &ProxQP::iterations)
       .def_ro("cold_retries", &ProxQP::cold_retries)
       .def_ro("guess_tries", &ProxQP::guess_tries)
-      .def_ro("guess_hits", &ProxQP::guess_hits)
-      .def_ro("t_update", &ProxQP::t_update, "the last solve's ProxSuite init / update [s] (the matrices in)")
-      .def_ro("t_guess", &ProxQP::t_guess, "the last solve's active-set guess [s]")
-      .def_ro("t_proxsuite", &ProxQP::t_proxsuite, "the last solve's ProxSuite solve [s]");
+      .def_ro("guess_hits", &ProxQP::guess_hits);
 
   nb::class_<ActiveSetGuess>(m, "ActiveSetGuess", "The exact KKT solution on a working set (active_set_guess.hpp).")
       .def(
@@ -411,7 +403,7 @@ Attributes:
   nb::class_<Tick>(m, "Tick", "A controller's compiled tick (osc.Controller builds and calls it).")
       .def(
           "__init__",
-          [](Tick* self, nb::object rd_obj, std::vector<std::shared_ptr<Task>> tasks, nb::list names,
+          [](Tick* self, nb::object rd_obj, std::vector<std::shared_ptr<Task>> tasks,
              std::vector<std::shared_ptr<Contact>> contacts, const VectorXd& tau_max, const ControllerConfig& cfg,
              std::optional<WristSensor> wrist) {
             new (self) Tick();
@@ -422,15 +414,10 @@ Attributes:
                                                       cfg, wrist ? &*wrist : nullptr);
             self->rd_obj = rd_obj;
             self->rd = rd;
-            self->names = names;
-            self->robot_name = cfg.robot_name;
-            self->nq = rd->data->sizes.nq;
-            self->nv = rd->data->sizes.nv;
-            size_t n_err = 0;
-            for (auto& t : self->core->tasks) n_err += !t->is_constraint();
-            if (nb::len(names) != n_err) throw nb::value_error("Tick: one name per task (not constraint) is needed");
+            for (auto& t : self->core->tasks)  // in the order of StepOutput::errors
+              if (!t->is_constraint()) self->names.append(nb::str(t->name.c_str()));
           },
-          nb::arg("rd"), nb::arg("tasks"), nb::arg("error_names"), nb::arg("contacts"), nb::arg("tau_max"),
+          nb::arg("rd"), nb::arg("tasks"), nb::arg("contacts"), nb::arg("tau_max"),
           nb::arg("config"), nb::arg("wrist").none())
       .def("step", &step, nb::arg("q"), nb::arg("v"), nb::arg("sensors").none() = nb::none(),
            nb::arg("t").none() = nb::none(),
@@ -494,12 +481,7 @@ Attributes:
                    })
       .def_prop_rw("next_t", [](Tick& tk) { return tk.core->next_t; }, [](Tick& tk, double t) { tk.core->next_t = t; })
       .def_prop_ro("needs_wrench", [](Tick& tk) { return tk.core->needs_wrench; })
-      .def_prop_ro("reduced", [](Tick& tk) { return tk.core->form.reduced; })
-      .def_prop_ro("n", [](Tick& tk) { return tk.core->form.n; })
-      .def_prop_ro("nlam", [](Tick& tk) { return tk.core->form.nlam; })
-      .def_prop_ro("tau_max", [](Tick& tk) { return VectorXd(tk.core->tau_max); })
-      .def_prop_ro("solver", [](Tick& tk) -> ProxQP& { return tk.core->solver; }, nb::rv_policy::reference_internal)
-      .def("reset_solver", [](Tick& tk) { tk.core->solver.reset(); });
+      .def_prop_ro("solver", [](Tick& tk) -> ProxQP& { return tk.core->solver; }, nb::rv_policy::reference_internal);
 }
 
 }  // namespace qposc::py

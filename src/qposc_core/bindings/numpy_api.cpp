@@ -7,7 +7,6 @@ namespace {
 // indices into NumPy's C-API table (numpy/__multiarray_api.h; unchanged from NumPy 1.7 to 2.x)
 constexpr int kArrayType = 2, kDescrFromType = 45, kNewFromDescr = 94;
 constexpr int kDouble = 12;            // NPY_DOUBLE
-constexpr int kWriteable = 0x0400;     // NPY_ARRAY_WRITEABLE
 
 // the leading fields of a PyArrayObject (numpy/ndarraytypes.h, stable ABI)
 struct ArrayFields {

@@ -122,21 +122,13 @@ void PyTask::read_rows(nb::handle obj, bool first) {
   }
   if (!constraint_) {
     nb::object v = attr_or_none(obj, QPOSC_NAME("b"));
-    if (v.is_none() || !read_vector(v.ptr(), dim, b)) {
-      VectorXd x;
-      if (v.is_none() || !read_any_vector(v, x) || x.size() != dim) shape_error("b", v, dim, -1);
-      b = x;
-    }
+    if (v.is_none() || !read_converted(v, dim, b).is_valid()) shape_error("b", v, dim, -1);
     if (!std::isfinite(b.squaredNorm())) bad = "b";
   } else {
     for (const char* which : {"lower", "upper"}) {
       nb::object v = attr_or_none(obj, which[0] == 'l' ? QPOSC_NAME("lower") : QPOSC_NAME("upper"));
       VectorXd& out = which[0] == 'l' ? lower : upper;
-      if (v.is_none() || !read_vector(v.ptr(), dim, out)) {
-        VectorXd x;
-        if (v.is_none() || !read_any_vector(v, x) || x.size() != dim) shape_error(which, v, dim, -1);
-        out = x;
-      }
+      if (v.is_none() || !read_converted(v, dim, out).is_valid()) shape_error(which, v, dim, -1);
       if (out.hasNaN()) bad = which;
     }
   }

@@ -48,7 +48,6 @@ void bind_tasks(nb::module_& m) {
       .def_ro("dim", &Task::dim)
       .def_ro("constant", &Task::constant)
       .def_ro("tau_identity", &Task::tau_identity)
-      .def_prop_ro("is_constraint", &Task::is_constraint)
       .def_prop_ro("uses_wrench", [](Task& t) { return (t.needs() & NEEDS_WRENCH) != 0; })
       .def("bind", &Task::bind, "Size the rows for a robot.")
       .def(
@@ -74,7 +73,6 @@ void bind_tasks(nb::module_& m) {
       .def(nb::init<nb::handle, bool>(), nb::arg("owner"), nb::arg("constraint"));
 
   // ------------------------------------------------------------------ contacts
-  m.def("skew", &skew);
   m.def("tangent_basis", &tangent_basis, nb::arg("normal"));
   m.def("friction_pyramid", &friction_pyramid, nb::arg("normal"), nb::arg("mu"), nb::arg("facets") = 4);
 
@@ -241,9 +239,6 @@ void bind_tasks(nb::module_& m) {
       .def_rw("limited", &ForceTask::limited)
       .def_rw("command", &ForceTask::command)
       .def_rw("force", &ForceTask::force)
-      .def_prop_ro("hold", [](ForceTask& t) -> nb::object { return t.has_hold ? copy_vec(t.hold) : nb::none(); })
-      .def_prop_ro("search_start",
-                   [](ForceTask& t) -> nb::object { return t.has_search_start ? nb::object(nb::float_(t.search_start)) : nb::none(); })
       .def("reset", &ForceTask::reset, "Clear the integrator and the contact-search state.");
   rw_copy(force, "direction", &ForceTask::direction);
 

@@ -24,8 +24,9 @@ void FrameTask::update(TickData& d) {
   error = e.segment(r0, dim);
   A = J6_.middleRows(r0, dim);
   const Vector6d drift = k.drift(fid);
+  const VectorUpTo6d Jv = A * d.v;
   // b = a_r + K_P e + K_D (v_r − J v) − J̇ v
-  b = a_ref.segment(r0, dim) + kp.cwiseProduct(error) + kd.cwiseProduct(v_ref.segment(r0, dim) - A * d.v) -
+  b = a_ref.segment(r0, dim) + kp.cwiseProduct(error) + kd.cwiseProduct(v_ref.segment(r0, dim) - Jv) -
       drift.segment(r0, dim);
 }
 

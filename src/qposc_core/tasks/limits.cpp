@@ -2,26 +2,19 @@
 
 namespace qposc {
 
-// rows on the joints' accelerations: A = [0 I] (the joints below a floating base)
-static void joint_rows(Task& t, const ModelSizes& m) {
-  t.dim = m.na;
-  t.A.setZero(m.na, m.nv);
-  for (int j = 0; j < m.na; ++j) t.A(j, m.nu + j) = 1.0;
-  t.lower.setZero(m.na);
-  t.upper.setZero(m.na);
-  t.error.resize(0);
+void JointLimitRows::bind(const ModelSizes& m) {
+  select_joints(m);
+  lower.setZero(m.na);
+  upper.setZero(m.na);
+  error.resize(0);
 }
-
-void JointPositionLimit::bind(const ModelSizes& m) { joint_rows(*this, m); }
 
 void JointPositionLimit::update(TickData& d) {
   const double k = 2.0 / (horizon * horizon);
-  const VectorXd drift = d.qj() + d.vj() * horizon;
-  lower = k * (q_min - drift);
-  upper = k * (q_max - drift);
+  // q + v T: the position in `horizon` at the current velocity (per entry, no temporary vector)
+  lower = k * (q_min - (d.qj() + d.vj() * horizon));
+  upper = k * (q_max - (d.qj() + d.vj() * horizon));
 }
-
-void JointVelocityLimit::bind(const ModelSizes& m) { joint_rows(*this, m); }
 
 void JointVelocityLimit::update(TickData& d) {
   const double inv = 1.0 / horizon;

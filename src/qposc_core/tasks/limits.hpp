@@ -10,21 +10,24 @@
 
 namespace qposc {
 
-class JointPositionLimit : public Constraint {
+// bounds on the joints' accelerations: A = [0 I], constant
+class JointLimitRows : public Constraint {
  public:
-  JointPositionLimit() { constant = true; }
+  JointLimitRows() { constant = true; }
+  void bind(const ModelSizes& m) override;
+};
+
+class JointPositionLimit : public JointLimitRows {
+ public:
   VectorXd q_min, q_max;  // na
   double horizon = 0.05;
-  void bind(const ModelSizes& m) override;
   void update(TickData& d) override;
 };
 
-class JointVelocityLimit : public Constraint {
+class JointVelocityLimit : public JointLimitRows {
  public:
-  JointVelocityLimit() { constant = true; }
   VectorXd v_max;  // na
   double horizon = 0.01;
-  void bind(const ModelSizes& m) override;
   void update(TickData& d) override;
 };
 

@@ -3,14 +3,14 @@
 namespace qposc {
 
 void PostureTask::bind(const ModelSizes& m) {
-  dim = m.na;
+  select_joints(m);
+  b.setZero(dim);
+  error.setZero(dim);
   nq = m.nq;
   nv = m.nv;
   q_new.setZero(dim);
   v_new.setZero(dim);
   a_new.setZero(dim);
-  size_rows(m.nv);
-  for (int j = 0; j < m.na; ++j) A(j, m.nu + j) = 1.0;
   auto fit = [&](VectorXd& x) {
     if (x.size() != dim) x.setZero(dim);
   };
