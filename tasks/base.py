@@ -78,21 +78,12 @@ def optional_vector(name: str, value, size: int) -> np.ndarray:
     return np.zeros(size) if value is None else check_vector(name, value, size)
 
 
-def write_reference(setter, name: str, x, v, a, labels=("position", "velocity", "acceleration"),
-                    size: int = 3) -> None:
-    """Write a reference ``x`` with its velocity ``v`` and acceleration ``a`` (``None``: zeros) through a
-    compiled setter.
-
-    ``setter(x, v, a)`` takes finite float64 ``(size,)`` arrays in one call and returns ``False``
-    (writing nothing) for anything else; then each value is checked here — converted, or a
-    ``ValueError`` naming ``name`` and the quantity — and written.
-    """
-    if setter(x, v, a):
-        return
-    x = check_vector(f"{name} {labels[0]}", x, size)
-    v = optional_vector(f"{name} {labels[1]}", v, size)
-    a = optional_vector(f"{name} {labels[2]}", a, size)
-    setter(x, v, a)
+def checked_reference(name: str, x, v, a, labels=("position", "velocity", "acceleration"), size: int = 3):
+    """A reference ``x`` with its velocity ``v`` and acceleration ``a`` (``None``: zeros), each converted to
+    a float ``(size,)`` array or a ``ValueError`` naming ``name`` and the quantity: the checked path of a
+    compiled setter's fast call (which takes finite float64 arrays and refuses anything else)."""
+    return (check_vector(f"{name} {labels[0]}", x, size), optional_vector(f"{name} {labels[1]}", v, size),
+            optional_vector(f"{name} {labels[2]}", a, size))
 
 
 def check_gain(name: str, value, size: int, *, positive: bool = False) -> np.ndarray:

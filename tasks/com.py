@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from osc import _core
 
-from .base import Compiled, Task, check_gains, write_reference
+from .base import Compiled, Task, check_gains, checked_reference
 
 __all__ = ["CoMTask"]
 
@@ -63,6 +63,8 @@ class CoMTask(Compiled, Task):
 
     def set_reference(self, c, v=None, a=None) -> None:
         """CoM position [m], velocity [m/s] and acceleration [m/s²] references (world, 3 each)."""
-        write_reference(self._impl.set_reference, self.name, c, v, a,
-                        ("reference", "reference velocity", "reference acceleration"))
+        impl = self._impl
+        if not impl.set_reference(c, v, a):  # fast: finite float64 (3,) arrays
+            impl.set_reference(*checked_reference(self.name, c, v, a,
+                                                  ("reference", "reference velocity", "reference acceleration")))
         self._has_reference = True

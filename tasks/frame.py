@@ -30,9 +30,9 @@ from .base import (
     check_gains,
     check_rotation,
     check_vector,
+    checked_reference,
     construction_only,
     optional_vector,
-    write_reference,
 )
 
 __all__ = ["FrameTask", "PositionTask", "OrientationTask"]
@@ -101,7 +101,9 @@ class _FrameMotionTask(Compiled, Task):
             raise RuntimeError(f"{self.name}: bind the task to a controller (or set a full reference) first")
         if self._rows[0] >= 3:
             raise TypeError(f"{self.name}: an orientation task has no position reference")
-        write_reference(self._impl.set_position_reference, self.name, position, velocity, acceleration)
+        impl = self._impl
+        if not impl.set_position_reference(position, velocity, acceleration):  # fast: finite float64 (3,) arrays
+            impl.set_position_reference(*checked_reference(self.name, position, velocity, acceleration))
 
     def set_orientation_reference(self, rotation, angular_velocity=None, angular_acceleration=None) -> None:
         """Change only the rotational part of the reference: a 3×3 matrix or a unit

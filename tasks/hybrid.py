@@ -31,8 +31,8 @@ from .base import (
     Task,
     check_gains,
     check_rotation,
+    checked_reference,
     construction_only,
-    write_reference,
 )
 from .force import ForceTask
 
@@ -125,7 +125,9 @@ class HybridTask(Compiled, Task):
     def set_reference(self, position, velocity=None, acceleration=None) -> None:
         """Position reference (world) with velocity and acceleration — only their free-axis components
         are used."""
-        write_reference(self._impl.set_position_reference, self.name, position, velocity, acceleration)
+        impl = self._impl
+        if not impl.set_position_reference(position, velocity, acceleration):  # fast: finite float64 (3,) arrays
+            impl.set_position_reference(*checked_reference(self.name, position, velocity, acceleration))
         self._has_position = True
 
     set_position_reference = set_reference
