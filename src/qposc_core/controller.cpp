@@ -175,17 +175,22 @@ void Controller::use(const VectorXd& x, StepOutput& out) {
     hold("hold: torque is not finite", out);
     return;
   }
-  double clip = 0.0, ratio = 0.0;  // clamp to ±τ_max
-  for (int k = 0; k < s.na; ++k) {
+  out.clipped = clamp_torque(out) > cfg.residual_tol;
+  for (auto& c : contacts) c->last_lambda = out.lam.segment(c->lam0, c->dim);
+  finish(out);
+}
+
+// τ clamped to ±τ_max; out.torque_ratio = max |τ_k| / τ_max,k before the clamp; returns the largest change
+double Controller::clamp_torque(StepOutput& out) const {
+  double clip = 0.0, ratio = 0.0;
+  for (int k = 0; k < tau_max.size(); ++k) {
     ratio = std::max(ratio, std::abs(out.tau[k]) / tau_max[k]);
     const double c = std::min(tau_max[k], std::max(-tau_max[k], out.tau[k]));
     clip = std::max(clip, std::abs(c - out.tau[k]));
     out.tau[k] = c;
   }
-  out.clipped = clip > cfg.residual_tol;
   out.torque_ratio = ratio;
-  for (auto& c : contacts) c->last_lambda = out.lam.segment(c->lam0, c->dim);
-  finish(out);
+  return clip;
 }
 
 void Controller::hold(const std::string& reason, StepOutput& out) {
@@ -194,8 +199,7 @@ void Controller::hold(const std::string& reason, StepOutput& out) {
   const VectorXd Kv = cfg.hold_damping * data->v;
   out.tau = kin->h().tail(s.na);
   out.tau.noalias() -= kin->M().bottomRows(s.na) * Kv;
-  out.torque_ratio = out.tau.cwiseAbs().cwiseQuotient(tau_max).maxCoeff();
-  out.tau = out.tau.cwiseMin(tau_max).cwiseMax(-tau_max);
+  clamp_torque(out);
   out.qdd.setZero(s.nv);
   out.lam.setZero(form.nlam);
   out.status = Status::HOLD;

@@ -101,6 +101,7 @@ class Controller {
   bool refuse(const std::string& reason, StepOutput& out);
   void use(const VectorXd& x, StepOutput& out);
   void finish(StepOutput& out);
+  double clamp_torque(StepOutput& out) const;
   VectorXd prev_v_, qdd_est_;
   bool has_prev_v_ = false;
   VectorXd rows_buf_;
