@@ -318,7 +318,7 @@ class PointContact(Contact):
 
     def normal_force(self, lam: np.ndarray) -> float:
         """``f_n = n · λ``: the normal force the robot pushes with [N]."""
-        return float(self.normal @ np.asarray(lam)[:3])
+        return self._impl.normal_force(np.asarray(lam, dtype=float))
 
 
 class SurfaceContact(PointContact):
