@@ -303,9 +303,7 @@ class Controller:
             t0 = _perf()
             sol = self._solver.solve(*tick.qp())
             tick.set_solve_info(res, sol.status, sol.iterations, _perf() - t0)
-            if not sol.solved:
-                pass  # the reason below
-            elif tick.accept(res, np.asarray(sol.x, dtype=float)):
+            if sol.solved and tick.accept(res, np.asarray(sol.x, dtype=float)):
                 return res.tau, res
             reason = res.fallback if sol.solved else f"QP not solved (status {sol.status})"
         else:
