@@ -9,8 +9,9 @@ Two user classes beside the library's tasks, each a few lines of numpy:
   ``z̈ = J_z q̈ + (J̇ v)_z ≥ 2 (z_min − z − ż T) / T²``.
 
 The controller calls their ``compute(rd)`` from its compiled tick for their rows only: the rest
-of the stack stays compiled (the median tick it prints: a 1-row user task adds about 1 µs, 1.2× the
-README reach stack alone on one pinned core of a 2-core Xeon VM).
+of the stack stays compiled: a 1-row user task adds about 1 µs to the README reach stack (5.8 against
+4.7 µs, ``ctrl.step`` timed back to back on one pinned core). The median tick printed at the end is
+this closed loop's, with both user tasks and the reference hook.
 """
 import numpy as np
 
