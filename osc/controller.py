@@ -25,7 +25,10 @@ K_hold v, −τ_max, τ_max)`` (gravity and Coriolis compensation plus joint dam
 a user task whose rows are not finite, go to the hold directly. ``result.fallback`` says which
 level fired and why (``"relaxed: …"`` / ``"hold: …"``). Every returned τ is clamped to the
 torque limits ``τ_max`` (URDF effort limits, tightened by any :class:`~tasks.TorqueLimit` of
-the stack); ``result.clipped`` says when that changed it by more than ``residual_tol``.
+the stack) and, with a :class:`~tasks.TorqueRateLimit` in the stack, to ``τ_prev ± τ̇_max dt``;
+``result.clipped`` says when that changed it by more than ``residual_tol``. Every tick returns
+within ``time_budget`` (default 5 ms): the solve and its cold retry get 70 % of it as an
+iteration cap, the relaxed QP runs only in what is left, then the hold answers.
 
 The controller needs numpy, pinocchio and ProxSuite only (no MuJoCo, plotting or IK package).
 """
@@ -74,7 +77,12 @@ class Controller:
             solution may have to be used (units of the rows: m/s², rad/s², N·m, N).
         relax: on a failed tick, try the relaxed QP before the safe hold.
         wrench_timeout: longest F/T dropout [s] a task using the measured wrench rides
-            through on the last valid reading; beyond it the controller holds.
+            through on the last valid reading (a NaN reading or ``sensors=None`` after valid
+            readings both count as missing); beyond it the controller holds.
+        time_budget: the longest one :meth:`step` may take [s] (default 5 ms). The QP solve gets half
+            of it (as an iteration cap: ProxSuite cannot be interrupted); the cold retry and the relaxed
+            QP run only in what is left, then the safe hold answers. Set it to the control period for a
+            hard real-time loop (the relaxed QP of a whole-body stack needs ~4 ms, see the README).
 
     Changing a task between hard and soft (``task.hard = …``, ``task.configure(…)``) rebuilds the
     QP's layout at once; every other setter and attribute takes effect at the next tick.
@@ -94,6 +102,7 @@ class Controller:
         residual_tol: float = 1e-5,
         relax: bool = True,
         wrench_timeout: float = 0.1,
+        time_budget: float = 5e-3,
     ) -> None:
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be finite and > 0 [s], got {dt!r}")
@@ -105,7 +114,15 @@ class Controller:
             raise ValueError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
         if not (math.isfinite(regularization) and regularization >= 0):
             raise ValueError(f"regularization must be finite and >= 0, got {regularization!r}")
+        if not (math.isfinite(time_budget) and time_budget > 0):
+            raise ValueError(f"time_budget must be finite and > 0 [s], got {time_budget!r}")
         if not hasattr(robot, "frame_id"):  # a plain pinocchio model
+            import pinocchio as pin
+
+            if not isinstance(robot, pin.Model):
+                hint = f" (robots.load({robot!r}) gives the catalogue's robot)" if isinstance(robot, str) else ""
+                raise TypeError(f"Controller robot must be a robots.Robot or a pinocchio.Model, "
+                                f"got {type(robot).__name__} {robot!r:.60}{hint}")
             from robots.robot import Robot
 
             robot = Robot.from_pinocchio(robot)
@@ -114,6 +131,7 @@ class Controller:
         self.residual_tol = float(residual_tol)
         self.relax = bool(relax)
         self.wrench_timeout = float(wrench_timeout)
+        self.time_budget = float(time_budget)
         self.formulation = formulation
         self.regularization = float(regularization)
         self._solver = make_solver(solver)
@@ -178,6 +196,11 @@ class Controller:
         for con in self._constraints:  # τ_max: the URDF effort limits, tightened by every TorqueLimit
             if hasattr(con, "tau_max"):
                 tau_max = np.minimum(tau_max, con.tau_max)
+        # the rate every returned τ keeps: the tightest TorqueRateLimit of the stack (none: no rate limit)
+        rate = np.full(robot.na, np.inf)
+        for con in self._constraints:
+            if hasattr(con, "rate"):
+                rate = np.minimum(rate, con.rate)
         cfg = _core.ControllerConfig()
         cfg.reduced = self.formulation == "reduced"
         cfg.regularization = self.regularization
@@ -187,6 +210,11 @@ class Controller:
         cfg.wrench_timeout = self.wrench_timeout
         cfg.stale_ticks = round(self.wrench_timeout / self.dt)
         cfg.robot_name = robot.name
+        cfg.time_budget = self.time_budget
+        if np.all(np.isfinite(rate)):
+            cfg.torque_rate = rate
+        elif np.any(np.isfinite(rate)):  # a limit on some joints only: the others unlimited
+            cfg.torque_rate = np.where(np.isfinite(rate), rate, 1e300)
         proxsuite = isinstance(self._solver, ProxQPSolver)
         cfg.external_solver = not proxsuite
         if proxsuite:
@@ -207,6 +235,7 @@ class Controller:
                                 wrist)
         if old is not None:
             self._tick.next_t = old.next_t
+        self._torque_rate = rate
         # a tick the compiled step cannot finish (another solver's answer, the failure policy) comes back here;
         # a weak method: the tick must not keep its controller alive
         self._tick.set_completion(weakref.WeakMethod(self._complete))
@@ -217,6 +246,8 @@ class Controller:
         eq, ineq = self._tick.relaxable_rows()
         #: the relaxed QP of a failed tick (:mod:`osc.safety`); ``relaxation.slack`` holds its violations
         self.relaxation = Relaxation(eq, ineq)
+        if self.relax and self.relaxation.possible:
+            self.relaxation.prepare(self._tick.qp_size["variables"])
 
     @property
     def solver(self):
@@ -268,6 +299,17 @@ class Controller:
         return self._tau_max.copy()
 
     @property
+    def torque_rate(self) -> np.ndarray:
+        """Torque-rate limits every returned τ respects [N·m/s or N/s] (``inf``: none; a copy): those of
+        the stack's :class:`~tasks.TorqueRateLimit` (whose default is ``robot.torque_rate_limit``)."""
+        return self._torque_rate.copy()
+
+    def reset(self) -> None:
+        """Start a new run: the controller forgets the previous tick's time, torque (for the rate limit),
+        velocity and F/T reading. (The tasks keep their own state: integrators, contact ramps.)"""
+        self._tick.reset()
+
+    @property
     def needs_wrench(self) -> bool:
         """Whether a task uses the measured wrench (``sensors`` must then carry the F/T reading)."""
         return self._tick.needs_wrench
@@ -292,7 +334,13 @@ class Controller:
                 already compensated ``{"wrench": [f; m]}`` (robot on environment, world axes at the
                 tool frame origin); ``None`` if there are none.
             t: controller time [s] (contact ramps, integrators); default: the previous tick's time
-                plus ``dt`` (0 at the first tick).
+                plus ``dt`` (0 at the first tick). It must be finite and must not decrease
+                (:meth:`reset` starts a new run).
+
+        Refused with a ``ValueError`` naming the entry: a ``q`` or ``v`` entry that is not finite, a
+        state that overflows the dynamics, a base quaternion ``q[3:7]`` whose norm is not 1 within
+        1e-3, a ``t`` that is not finite or goes back. Every returned τ is finite, within ``±τ_max``
+        and, when the robot or the stack has a torque-rate limit, within ``τ_prev ± τ̇_max dt``.
         """
         return self._tick.step(q, v, sensors, t)  # (replaced per instance by the tick's entry point itself)
 
@@ -309,7 +357,9 @@ class Controller:
         else:
             reason = res.fallback
         if self.relax:
-            x, rsol, residual = self.relaxation.solve(*tick.qp(), self.residual_tol)
+            # the relaxed QP in what is left of the tick's budget (less a margin for the hold)
+            left = tick.time_left() - 1e-4
+            x, rsol, residual = self.relaxation.solve(*tick.qp(), self.residual_tol, time_limit=left)
             if x is not None:
                 tick.accept_relaxed(res, x, residual, f"relaxed: {reason}")
                 return res.tau, res

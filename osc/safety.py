@@ -22,6 +22,7 @@ controller applies, in order:
    relaxed rows are violated as little as possible in the L1 sense while the physics
    (dynamics, unilateral and friction-cone contacts, torque limits) still holds exactly.
    The result is accepted under the same checks (on the kept rows).
+   It runs in what is left of the tick's time budget (``Controller(time_budget=…)``), or not at all.
 2. **hold** — the safe hold ``τ = clip(h(q, v) − M(q) K_hold v, −τ_max, τ_max)``: gravity,
    Coriolis and joint-damping compensation plus joint damping ``K_hold``, inside the
    torque limits (computed by the compiled tick, ``Tick.hold``).
@@ -33,6 +34,8 @@ a second time.
 """
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 
@@ -75,8 +78,23 @@ class Relaxation:
         self.in_mask = np.asarray(in_mask, dtype=bool)
         self.n_slack = int(self.eq_mask.sum() + self.in_mask.sum())
         # its own solver: other sizes than the nominal QP, whose warm start must survive
-        self.solver = ProxQPSolver(eps_abs=1e-6, max_iter=5000, warm_start=False, eps_infeasible=1e-12)
+        # (its Ruiz equilibration recomputed at each solve: the relaxed QPs of one stack are far apart)
+        self.solver = ProxQPSolver(eps_abs=1e-6, max_iter=1000, warm_start=False, eps_infeasible=1e-12,
+                                   update_preconditioner=True)
         self.slack: np.ndarray = np.zeros(self.n_slack)  # the last relaxed solve's slacks [s_e; s_i]
+        self._build_time = 0.0  # [s] the last build's duration (a solve is not started without the time for one)
+
+    def prepare(self, n: int) -> None:
+        """Allocate and initialise the solver for the relaxed QP of an ``n``-variable problem (the
+        controller calls it when it lays out its QP), so that a failing tick does not pay ProxSuite's
+        ``init`` (a millisecond on a whole-body stack) inside its time budget."""
+        me, mi = self.eq_mask.size, self.in_mask.size
+        qp = (np.eye(n), np.zeros(n), np.zeros((me, n)), np.zeros(me), np.zeros((mi, n)),
+              np.full(mi, -1.0), np.full(mi, 1.0))
+        self.solve(*qp, tol=1.0)
+        # the trivial QP's one iteration is all fixed cost: until a real relaxed QP is solved, the solver's
+        # prior from the QP's size estimates an iteration (ProxQP::solve)
+        self.solver._qp.sec_per_iter = 0.0
 
     @property
     def possible(self) -> bool:
@@ -131,10 +149,20 @@ class Relaxation:
         lz[r:r + ki] = 0.0
         return Hz, gz, Az, bk, Cz, lz, uz
 
-    def solve(self, H, g, A, b, C, l, u, tol: float) -> tuple[np.ndarray | None, QPSolution, float]:
-        """``(x or None, solver output, residual of the kept rows)``; ``x`` only if it passes the checks."""
+    def solve(self, H, g, A, b, C, l, u, tol: float,
+              time_limit: float = float("inf")) -> tuple[np.ndarray | None, QPSolution, float]:
+        """``(x or None, solver output, residual of the kept rows)``; ``x`` only if it passes the checks.
+
+        ``time_limit`` [s]: the longest the build and the solve may take. The build is skipped (status
+        ``"TIME_BUDGET_EXCEEDED"``) when its own last duration does not fit; the solve gets what is
+        left, as an iteration cap (:meth:`osc.solvers.ProxQPSolver.solve`)."""
+        t0 = time.perf_counter()
+        if not self._build_time < time_limit:
+            return None, QPSolution(None, False, "TIME_BUDGET_EXCEEDED", 0), float("nan")
         Hz, gz, Az, bz, Cz, lz, uz = self.build(H, g, A, b, C, l, u)
-        sol = self.solver.solve(Hz, gz, Az, bz, Cz, lz, uz)
+        built = time.perf_counter()
+        self._build_time = built - t0
+        sol = self.solver.solve(Hz, gz, Az, bz, Cz, lz, uz, time_limit - (built - t0))
         if not sol.solved or not np.all(np.isfinite(sol.x)):
             return None, sol, float("nan")
         n = H.shape[0]

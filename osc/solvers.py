@@ -112,6 +112,11 @@ class ProxQPSolver:
             self._qp.reset()
 
     @property
+    def sec_per_iter(self) -> float:
+        """The measured time of one ProxSuite iteration [s] (0 before the first solve)."""
+        return 0.0 if self._qp is None else self._qp.sec_per_iter
+
+    @property
     def cold_retries(self) -> int:
         """Solves that failed warm-started and were retried from scratch."""
         return 0 if self._qp is None else self._qp.cold_retries
@@ -124,13 +129,16 @@ class ProxQPSolver:
     def guess_hits(self) -> int:
         return 0 if self._qp is None else self._qp.guess_hits
 
-    def solve(self, H, g, A, b, C, l, u) -> QPSolution:
-        """Solve one QP (the solver is kept between calls: warm start, active-set guess)."""
+    def solve(self, H, g, A, b, C, l, u, time_limit: float = math.inf) -> QPSolution:
+        """Solve one QP (the solver is kept between calls: warm start, active-set guess).
+
+        ``time_limit`` [s]: the longest this call may take; it becomes an iteration cap from the
+        measured time of one iteration (:attr:`sec_per_iter`), and a solve stopped by it fails."""
         if self._qp is None:
             self._qp = _core.ProxQP(self.settings())
         qp = self._qp
         n = H.shape[0]
-        ok = qp.solve(H, g, A.reshape(-1, n), b, C.reshape(-1, n), l, u)
+        ok = qp.solve(H, g, A.reshape(-1, n), b, C.reshape(-1, n), l, u, float(time_limit))
         return QPSolution(qp.x if ok else None, ok, qp.status, qp.iterations)
 
 

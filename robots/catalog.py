@@ -28,7 +28,8 @@ def _panda(**kw) -> Robot:
 
     Tool frame ``panda_hand_tcp`` (between the fingertips, z along the fingers) is the
     centre of a 1 cm contact sphere; the wrist F/T sensor sits at the flange ``panda_link8``
-    (the hand, 0.76 kg, is beyond it and is compensated).
+    (the hand, 0.76 kg, is beyond it and is compensated). Torque-rate limit 1000 N·m/s per
+    joint (libfranka's ``kMaxTorqueRate``).
     """
     _no_kwargs("panda", kw)
     urdf = read_example_robot_urdf("panda_description/urdf/panda.urdf")
@@ -40,6 +41,8 @@ def _panda(**kw) -> Robot:
         q_home=[0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398],
         contact_spheres=[ContactSphere("panda_hand_tcp", TOOL_RADIUS)],
         ft_sensor_link="panda_link8",
+        # libfranka's kMaxTorqueRate: the interface rejects a commanded torque changing faster
+        torque_rate_limit=1000.0,
         description="Franka Emika Panda (example-robot-data), fingers fixed",
     )
 
@@ -57,6 +60,17 @@ def _ur5(**kw) -> Robot:
         ft_sensor_link="tool0",
         description="Universal Robots UR5 (example-robot-data)",
     )
+
+
+def _xarm7(**kw) -> Robot:
+    """UFactory xArm7 from example-robot-data (7 joints, no gripper): tool frame and wrist F/T sensor at the
+    flange ``link_eef`` (massless, fixed to ``link7``), a 1 cm contact sphere there; the URDF's Coulomb joint
+    friction (1 N·m, which the controller's model lacks) removed, its viscous damping kept."""
+    _no_kwargs("xarm7", kw)
+    urdf = strip_joint_friction(strip_geometry(read_example_robot_urdf("xarm_description/urdf/xarm7.urdf")))
+    return Robot("xarm7", urdf, tool_frame="link_eef", q_home=[0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0],
+                 contact_spheres=[ContactSphere("link_eef", TOOL_RADIUS)], ft_sensor_link="link_eef",
+                 description="UFactory xArm7 (example-robot-data)")
 
 
 def _slider1d(mass: float = 1.0, **kw) -> Robot:
@@ -211,6 +225,7 @@ def _go2(**kw) -> Robot:
 _CATALOG: dict[str, Callable[..., Robot]] = {
     "panda": _panda,
     "ur5": _ur5,
+    "xarm7": _xarm7,
     "slider1d": _slider1d,
     "cartesian2d": _cartesian2d,
     "talos": _talos,

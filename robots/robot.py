@@ -98,6 +98,8 @@ class Robot:
         q_home: a default configuration.
         tool_frame: the frame name scenarios use as end effector.
         contact_spheres: collision spheres added to the MuJoCo model.
+        torque_rate_limit: the robot interface's torque-rate limit [N·m/s or N/s] (scalar or per
+            joint), or ``None`` if not known.
     """
 
     def __init__(
@@ -113,6 +115,7 @@ class Robot:
         floating_base: bool = False,
         feet: Sequence[Foot] = (),
         model: pin.Model | None = None,
+        torque_rate_limit: float | Sequence[float] | None = None,
     ) -> None:
         self.name = name
         self.description = description
@@ -152,6 +155,14 @@ class Robot:
         self.q_upper = np.array(model.upperPositionLimit, dtype=float)[self.q_joints].copy()
         if np.any(self.effort_limit <= 0):
             raise ValueError(f"robot {name!r}: every actuated joint needs a positive URDF effort limit, got {self.effort_limit}")
+        #: the robot interface's torque-rate limit [N·m/s or N/s] per actuated joint (``None``: not known):
+        #: every τ a controller returns for this robot changes by at most ``torque_rate_limit · dt`` a tick
+        self.torque_rate_limit: np.ndarray | None = None
+        if torque_rate_limit is not None:
+            rate = np.broadcast_to(np.asarray(torque_rate_limit, dtype=float), (self.na,)).copy()
+            if not np.all(np.isfinite(rate) & (rate > 0)):
+                raise ValueError(f"robot {name!r}: torque_rate_limit must be finite and > 0, got {torque_rate_limit!r}")
+            self.torque_rate_limit = rate
         self.q_home = np.asarray(q_home, dtype=float).copy()
         if self.q_home.shape != (self.nq,):
             raise ValueError(f"robot {name!r}: q_home has shape {self.q_home.shape}, expected ({self.nq},)")

@@ -7,7 +7,7 @@ from .force import ContactForceTask, ForceTask
 from .frame import FrameTask, OrientationTask, PositionTask
 from .hybrid import HybridTask
 from .impedance import ImpedanceTask, JointImpedanceTask, StiffnessTask
-from .limits import JointPositionLimit, JointVelocityLimit, TorqueLimit
+from .limits import JointPositionLimit, JointVelocityLimit, TorqueLimit, TorqueRateLimit
 from .momentum import MomentumTask
 from .posture import PostureTask
 
@@ -32,4 +32,5 @@ __all__ = [
     "JointPositionLimit",
     "JointVelocityLimit",
     "TorqueLimit",
+    "TorqueRateLimit",
 ]

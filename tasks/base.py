@@ -43,6 +43,7 @@ value ``2 √kp``. Both may be scalars or one value per row and may change at an
 from __future__ import annotations
 
 import math
+import numbers
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -54,20 +55,53 @@ if TYPE_CHECKING:  # pragma: no cover
     from robots import Robot
 
 __all__ = ["Task", "Constraint", "Param", "check_gain", "check_gains", "check_vector", "check_rotation",
-           "check_joint_reference"]
+           "check_joint_reference", "check_scalar", "check_real", "check_bool", "check_name", "as_float_array"]
 
 #: tolerance of the unit-norm test of a quaternion and of ``RᵀR = I`` for a rotation matrix
 ROTATION_TOL = 1e-6
 
 
+def given(value) -> str:
+    """What a caller passed, for an error message: its type and a short repr (an array: its shape too)."""
+    if isinstance(value, np.ndarray):
+        text = " ".join(np.array2string(value, threshold=12, max_line_width=10_000).split())
+        return f"ndarray of shape {value.shape} and dtype {value.dtype}: {text}"
+    text = repr(value)
+    if len(text) > 120:
+        text = text[:117] + "..."
+    return f"{type(value).__name__} {text}"
+
+
+def as_float_array(name: str, value, expected: str) -> np.ndarray:
+    """``value`` as a **new** float64 array (never a view of the caller's), or an error naming ``name``,
+    ``expected`` and what was given.
+
+    Refused with ``TypeError``: ``None``, a ``str`` / ``bytes``, a ``dict`` / ``set``, a ``bool`` and anything
+    numpy does not read as real numbers (bool, complex, object or string entries: a silent cast would drop
+    or invent data). A ragged nesting is a ``ValueError``.
+    """
+    if value is None or isinstance(value, (str, bytes, dict, set, frozenset, bool, np.bool_)):
+        raise TypeError(f"{name} must be {expected}, got {given(value)}")
+    try:
+        arr = np.array(value)  # a copy: later changes of the caller's array never reach the controller
+    except ValueError as exc:  # a ragged sequence
+        raise ValueError(f"{name} must be {expected}, got {given(value)} ({exc})") from None
+    except TypeError as exc:
+        raise TypeError(f"{name} must be {expected}, got {given(value)} ({exc})") from None
+    if arr.dtype.kind not in "iuf":  # b: bool, c: complex, O: objects (None, dicts, …), U/S: strings
+        raise TypeError(f"{name} must be {expected} of real numbers, got {given(value)}")
+    return arr if arr.dtype == np.float64 else arr.astype(np.float64)
+
+
 def check_vector(name: str, value, size: int, *, finite: bool = True) -> np.ndarray:
-    """``value`` as a new float array of shape ``(size,)``, or a ``ValueError`` that names it."""
+    """``value`` as a new float array of shape ``(size,)`` (a copy, never the caller's array), or a
+    ``TypeError`` / ``ValueError`` that names it, the shape expected and what was given."""
     if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
         arr = value.copy()
     else:
-        arr = np.array(value, dtype=float)
+        arr = as_float_array(name, value, f"a vector of shape ({size},)")
         if arr.shape != (size,):
-            raise ValueError(f"{name} must have shape ({size},), got {arr.shape}")
+            raise ValueError(f"{name} must have shape ({size},), got {arr.shape}: {given(value)}")
     if finite and not math.isfinite(arr @ arr) and not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite, got {arr}")
     return arr
@@ -87,12 +121,14 @@ def checked_reference(name: str, x, v, a, labels=("position", "velocity", "accel
 
 
 def check_gain(name: str, value, size: int, *, positive: bool = False) -> np.ndarray:
-    """A gain given as a scalar or per-row vector, broadcast to ``(size,)``; finite and ≥ 0 (or > 0)."""
-    arr = np.asarray(value, dtype=float)
+    """A gain given as a scalar or per-row vector, broadcast to a new ``(size,)`` array (a copy, never the
+    caller's); finite and ≥ 0 (or > 0). Errors name ``name``, what is accepted and what was given."""
+    sign = "> 0" if positive else ">= 0"
+    arr = as_float_array(name, value, f"a scalar or a vector of shape ({size},) (finite, {sign})")
     if arr.ndim == 0:
         arr = np.full(size, float(arr))
     if arr.shape != (size,):
-        raise ValueError(f"{name} must be a scalar or have shape ({size},), got shape {arr.shape}")
+        raise ValueError(f"{name} must be a scalar or have shape ({size},), got shape {arr.shape}: {given(value)}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite, got {arr}")
     if positive and np.any(arr <= 0):
@@ -110,12 +146,55 @@ def check_gains(name: str, kp, kd, size: int, kp_label: str = "kp", kd_label: st
     return kp, kd
 
 
-def check_scalar(name: str, value, *, positive: bool = False) -> float:
-    """A finite float ≥ 0 (or > 0), or a ``ValueError`` that names it."""
-    x = float(value)
-    if not math.isfinite(x) or (x <= 0 if positive else x < 0):
-        raise ValueError(f"{name} must be finite and {'> 0' if positive else '>= 0'}, got {value!r}")
+def real_number(name: str, value, expected: str = "a real number") -> float:
+    """``value`` as a float if it is one real number (a Python or numpy int / float, or a 0-d array of one),
+    else a ``TypeError`` naming ``name``, ``expected`` and what was given: ``None``, a string, a bool, an
+    array of any shape ``(n,)`` (even ``(1,)``), a complex number."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.ndarray)):
+        raise TypeError(f"{name} must be {expected}, got {given(value)}")
+    if isinstance(value, np.ndarray) and (value.ndim != 0 or value.dtype.kind not in "iuf"):
+        raise TypeError(f"{name} must be {expected}, not an array, got {given(value)}")
+    try:
+        return float(value)
+    except OverflowError:  # an int beyond the float range
+        return math.inf if value > 0 else -math.inf
+
+
+def check_real(name: str, value) -> float:
+    """A finite float of any sign (a time, a signed force, a joint position), or an error that names it."""
+    x = real_number(name, value, "a finite real number")
+    if not math.isfinite(x):
+        raise ValueError(f"{name} must be finite, got {value!r}")
     return x
+
+
+def check_scalar(name: str, value, *, positive: bool = False) -> float:
+    """A finite float ≥ 0 (or > 0), or an error that names it: ``TypeError`` for what is not one real number
+    (``None``, a string, a bool, an array), ``ValueError`` for a value out of range."""
+    sign = "> 0" if positive else ">= 0"
+    x = real_number(name, value, f"a real number (finite and {sign})")
+    if not math.isfinite(x) or (x <= 0 if positive else x < 0):
+        raise ValueError(f"{name} must be finite and {sign}, got {value!r}")
+    return x
+
+
+def check_bool(name: str, value) -> bool:
+    """A flag: ``True`` / ``False`` (or a numpy bool, or the integers 0 / 1); anything else — a string such
+    as ``"no"``, ``None``, a number, an array — is a ``TypeError`` naming it (``bool()`` of it would guess)."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)) and value in (0, 1):
+        return bool(value)
+    raise TypeError(f"{name} must be True or False, got {given(value)}")
+
+
+def check_name(what: str, value) -> str:
+    """A non-empty ``str`` (a task's or a frame's name), or a ``TypeError`` / ``ValueError`` naming ``what``."""
+    if not isinstance(value, str):
+        raise TypeError(f"{what} must be a str, got {given(value)}")
+    if not value:
+        raise ValueError(f"{what} must be a non-empty str")
+    return str(value)
 
 
 def check_rotation(name: str, value) -> np.ndarray:
@@ -138,7 +217,7 @@ def check_rotation(name: str, value) -> np.ndarray:
             raise ValueError(f"{name}: quaternion is not unit: norm {norm:.9g} (x, y, z, w = {c}); "
                              f"expected 1 within {ROTATION_TOL:g}")
         return np.array(value.toRotationMatrix())
-    R = np.array(value, dtype=float)
+    R = as_float_array(name, value, "a 3×3 rotation matrix or a pinocchio.Quaternion")
     if R.shape == (4,):
         raise ValueError(f"{name}: got a 4-vector; pass a pinocchio.Quaternion(w, x, y, z) or a 3×3 rotation matrix "
                          "(the component order of a bare 4-vector is ambiguous)")
@@ -161,17 +240,45 @@ def check_joint_reference(name: str, robot, q) -> np.ndarray:
     joint positions alone.
     """
     n_joints = robot.nq - robot.nq_base
-    arr = np.asarray(q, dtype=float)
+    shapes = f"({n_joints},)" + ("" if robot.nq == n_joints else f" (the joints) or ({robot.nq},) (a whole q)")
+    arr = as_float_array(name, q, f"a vector of shape {shapes}")
     if arr.shape == (robot.nq,):
-        q = check_vector(name, q, robot.nq)[robot.q_joints].copy()
+        q = check_vector(name, arr, robot.nq)[robot.q_joints].copy()
+    elif arr.shape == (n_joints,):
+        q = check_vector(name, arr, n_joints)
     else:
-        q = check_vector(name, q, n_joints)
+        raise ValueError(f"{name} must have shape {shapes}, got {arr.shape}: {given(q)}")
     out = (q < robot.q_lower - 1e-9) | (q > robot.q_upper + 1e-9)
     if np.any(out):
         bad = [f"{robot.joint_names[i]}={q[i]:.4g} not in [{robot.q_lower[i]:.4g}, {robot.q_upper[i]:.4g}]"
                for i in np.flatnonzero(out)]
         raise ValueError(f"{name}: outside the joint limits: {'; '.join(bad)}")
     return q
+
+
+def pending_gain(name: str, value) -> np.ndarray | None:
+    """A gain given before the robot (and so its size) is known: checked as far as it can be now — one number
+    or a 1-D array, finite and ≥ 0 — and copied (the size is checked at bind). ``None`` stays ``None``."""
+    if value is None:
+        return None
+    arr = as_float_array(name, value, "a scalar or a vector of one value per joint (finite, >= 0)")
+    if arr.ndim > 1:
+        raise ValueError(f"{name} must be a scalar or a vector of one value per joint, got shape {arr.shape}: "
+                         f"{given(value)}")
+    check_gain(name, arr, arr.size if arr.ndim else 1)
+    return arr
+
+
+def pending_vector(name: str, value) -> np.ndarray | None:
+    """A joint vector given before the robot is known: a finite 1-D float array (a copy; its size and the
+    joint limits are checked at bind). ``None`` stays ``None``."""
+    if value is None:
+        return None
+    arr = as_float_array(name, value, "a vector of one value per joint (or a whole configuration)")
+    if arr.ndim != 1:
+        raise ValueError(f"{name} must be a vector (one value per joint, or a whole q), got shape {arr.shape}: "
+                         f"{given(value)}")
+    return check_vector(name, arr, arr.size)
 
 
 def model_sizes(robot) -> "_core.ModelSizes":
@@ -266,7 +373,7 @@ class _Rows:
     def name(self, value: str) -> None:
         if self._owner() is not None:
             raise AttributeError(f"{self._impl.name!r}: a task's name cannot change once it belongs to a controller")
-        self._impl.name = str(value)
+        self._impl.name = check_name(f"{type(self).__name__}: name", value)
 
     def bind(self, robot: "Robot", dt: float) -> None:
         """Resolve names against ``robot`` and allocate arrays; called once by the controller."""
@@ -307,7 +414,7 @@ class Task(_Rows):
         self._impl = _impl
         self.name = name
         self.weight = weight
-        self._impl.hard = bool(hard)
+        self._impl.hard = check_bool(f"task {self.name!r}: hard", hard)
 
     @property
     def weight(self) -> float:
@@ -327,7 +434,7 @@ class Task(_Rows):
     @hard.setter
     def hard(self, value: bool) -> None:
         self._not_a_part("mode")
-        value = bool(value)
+        value = check_bool(f"task {self.name!r}: hard", value)
         if value == self._impl.hard:
             return
         self._impl.hard = value

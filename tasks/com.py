@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from osc import _core
 
-from .base import Compiled, Task, check_gains, checked_reference
+from .base import Compiled, Task, check_gains, checked_reference, given
 
 __all__ = ["CoMTask"]
 
@@ -34,6 +34,8 @@ class CoMTask(Compiled, Task):
 
     def __init__(self, *, kp=10.0, kd=None, weight: float = 1.0, hard: bool = False, reference=None,
                  axes: str = "xyz", name: str = "com") -> None:
+        if not isinstance(axes, str):
+            raise TypeError(f"{name}: axes must be a str of distinct letters of 'xyz' (e.g. 'xy'), got {given(axes)}")
         if not axes or any(a not in _AXES for a in axes) or len(set(axes)) != len(axes):
             raise ValueError(f"{name}: axes must be distinct letters of 'xyz', got {axes!r}")
         super().__init__(name, weight, hard, _impl=_core.CoMTask([_AXES[a] for a in axes]))
@@ -64,7 +66,7 @@ class CoMTask(Compiled, Task):
     def set_reference(self, c, v=None, a=None) -> None:
         """CoM position [m], velocity [m/s] and acceleration [m/s²] references (world, 3 each)."""
         impl = self._impl
-        if not impl.set_reference(c, v, a):  # fast: finite float64 (3,) arrays
+        if c is None or not impl.set_reference(c, v, a):  # fast: finite float64 (3,) arrays
             impl.set_reference(*checked_reference(self.name, c, v, a,
                                                   ("reference", "reference velocity", "reference acceleration")))
         self._has_reference = True

@@ -29,6 +29,8 @@ A contact can instead be *pinned*: its λ is set every tick by the task that own
 
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 import pinocchio as pin
 
@@ -38,10 +40,14 @@ from .base import (
     Compiled,
     Constraint,
     Task,
+    check_bool,
     check_gains,
+    check_name,
+    check_real,
     check_scalar,
     check_vector,
     construction_only,
+    given,
 )
 
 __all__ = ["Contact", "PointContact", "SurfaceContact", "friction_pyramid", "tangent_basis"]
@@ -49,10 +55,7 @@ __all__ = ["Contact", "PointContact", "SurfaceContact", "friction_pyramid", "tan
 
 def tangent_basis(normal) -> np.ndarray:
     """3 × 3 rotation whose columns are ``(t1, t2, n)`` for a unit normal ``n``."""
-    n = np.asarray(normal, dtype=float)
-    if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) <= 1e-12:
-        raise ValueError(f"contact normal must be a non-zero finite 3-vector, got {normal!r}")
-    return _core.tangent_basis(n)
+    return _core.tangent_basis(_checked_normal("tangent_basis: contact", normal))
 
 
 def friction_pyramid(normal, mu: float, facets: int = 4) -> np.ndarray:
@@ -62,12 +65,30 @@ def friction_pyramid(normal, mu: float, facets: int = 4) -> np.ndarray:
     row ``d_k − μ cos(π/m) n``; the polygon of the ``m`` half-planes is inscribed in the circle
     of radius ``μ f_n``, so every force it admits is inside the true cone.
     """
-    if not (np.isfinite(mu) and mu >= 0):
-        raise ValueError(f"friction coefficient mu must be finite and >= 0, got {mu!r}")
-    if int(facets) != facets or facets < 3:
-        raise ValueError(f"a friction pyramid needs at least 3 facets, got {facets!r}")
-    tangent_basis(normal)  # validates the normal
-    return _core.friction_pyramid(np.asarray(normal, dtype=float), float(mu), int(facets))
+    mu = check_scalar("friction_pyramid: friction coefficient mu", mu)
+    facets = _checked_facets("friction_pyramid", facets)
+    return _core.friction_pyramid(_checked_normal("friction_pyramid", normal), mu, facets)
+
+
+def _checked_normal(name: str, normal) -> np.ndarray:
+    n = check_vector(f"{name}: normal", normal, 3)
+    if np.linalg.norm(n) <= 1e-12:
+        raise ValueError(f"{name}: normal must be a non-zero finite 3-vector, got {n}")
+    return n
+
+
+def _checked_mu(name: str, mu) -> float:
+    """μ finite and > 0: μ = 0 would forbid any tangential force, which a rigid contact holding its placement
+    (or a standing robot) needs."""
+    return check_scalar(f"{name}: friction coefficient mu", mu, positive=True)
+
+
+def _checked_facets(name: str, facets) -> int:
+    if isinstance(facets, (bool, np.bool_)) or not isinstance(facets, numbers.Real):
+        raise TypeError(f"{name}: friction pyramid facets must be a whole number >= 3, got {given(facets)}")
+    if not (float(facets).is_integer() and facets >= 3):
+        raise ValueError(f"{name}: friction pyramid facets must be a whole number >= 3, got {facets!r}")
+    return int(facets)
 
 
 class Contact:
@@ -177,22 +198,30 @@ class PointContact(Contact):
                  f_min: float = 0.0, f_max: float = 1000.0, rigid: bool = True, kp: float = 0.0,
                  kd: float | None = None, transition: float = 0.1, active: bool = True,
                  pinned: bool = False, radius: float = 0.0, name: str | None = None) -> None:
-        name = name or f"{type(self).__name__}:{frame}"
+        kind = type(self).__name__
+        check_name(f"{kind}: frame", frame)
+        name = f"{kind}:{frame}" if name is None else check_name(f"{kind} on {frame!r}: name", name)
         self._frame = frame
         radius = check_scalar(f"{name}: radius [m]", radius)
-        normal = check_vector(f"{name} normal", normal, 3)
-        friction_pyramid(normal, mu, facets)  # validates mu, facets and the normal
-        if not (np.isfinite(f_min) and np.isfinite(f_max) and 0 <= f_min <= f_max):
-            raise ValueError(f"{name}: need 0 <= f_min <= f_max (finite) [N], got f_min={f_min}, f_max={f_max}")
+        normal = _checked_normal(name, normal)
+        mu = _checked_mu(name, mu)
+        facets = _checked_facets(name, facets)
+        f_min = check_scalar(f"{name}: f_min [N]", f_min)
+        f_max = check_scalar(f"{name}: f_max [N]", f_max, positive=True)
+        if f_min > f_max:
+            raise ValueError(f"{name}: need 0 <= f_min <= f_max [N], got f_min={f_min!r} > f_max={f_max!r}")
+        pinned = check_bool(f"{name}: pinned", pinned)
+        active = check_bool(f"{name}: active", active)
+        rigid = check_bool(f"{name}: rigid", rigid)
         c = self._impl = _core.Contact()
-        c.name, c.dim, c.radius, c.pinned = name, self._dim, float(radius), bool(pinned)
+        c.name, c.dim, c.radius, c.pinned = name, self._dim, radius, pinned
         c.basis = tangent_basis(normal)
-        c.mu, c.facets, c.f_min, c.f_max = float(mu), int(facets), float(f_min), float(f_max)
+        c.mu, c.facets, c.f_min, c.f_max = mu, facets, f_min, f_max
         c.last_lambda = np.zeros(self._dim)
         # activation ramp α(t) = clip(a0 + slope (t − t0), 0, 1) scaling the normal force bound
-        c.t0, c.a0, c.slope, c.ramp_force = 0.0, 1.0 if active else 0.0, 0.0, float(f_max)
+        c.t0, c.a0, c.slope, c.ramp_force = 0.0, 1.0 if active else 0.0, 0.0, f_max
         self.transition = transition
-        self._rigid = bool(rigid)
+        self._rigid = rigid
         self._rows = _ContactRows(self)
         self._motion = _ContactMotion(self, kp, kd) if rigid else None
 
@@ -228,8 +257,7 @@ class PointContact(Contact):
 
     @mu.setter
     def mu(self, value: float) -> None:
-        friction_pyramid(self.normal, value, self.facets)  # validates
-        self._impl.mu = float(value)
+        self._impl.mu = _checked_mu(self.name, value)
 
     @property
     def f_min(self) -> float:
@@ -238,9 +266,9 @@ class PointContact(Contact):
 
     @f_min.setter
     def f_min(self, value: float) -> None:
-        value = check_scalar(f"{self.name} f_min", value)
+        value = check_scalar(f"{self.name}: f_min [N]", value)
         if value > self._impl.f_max:
-            raise ValueError(f"{self.name}: need f_min <= f_max = {self._impl.f_max}, got f_min={value}")
+            raise ValueError(f"{self.name}: f_min [N] must be <= f_max = {self._impl.f_max!r}, got f_min={value!r}")
         self._impl.f_min = value
 
     @property
@@ -250,9 +278,9 @@ class PointContact(Contact):
 
     @f_max.setter
     def f_max(self, value: float) -> None:
-        value = check_scalar(f"{self.name} f_max", value)
+        value = check_scalar(f"{self.name}: f_max [N]", value, positive=True)
         if value < self._impl.f_min:
-            raise ValueError(f"{self.name}: need f_max >= f_min = {self._impl.f_min}, got f_max={value}")
+            raise ValueError(f"{self.name}: f_max [N] must be >= f_min = {self._impl.f_min!r}, got f_max={value!r}")
         self._impl.f_max = value
 
     @property
@@ -293,8 +321,8 @@ class PointContact(Contact):
 
     # --------------------------------------------------------------- switching
     def activation(self, t: float) -> float:
-        """Ramp factor α(t) ∈ [0, 1] scaling the admissible normal force."""
-        return self._impl.activation(float(t))
+        """Ramp factor α(t) ∈ [0, 1] scaling the admissible normal force (``t`` [s] finite)."""
+        return self._impl.activation(check_real(f"{self.name}: activation time t [s]", t))
 
     def motion_active(self, t: float) -> bool:
         """The rigid motion constraint holds while α > 0 (until the force has ramped to zero)."""
@@ -305,20 +333,36 @@ class PointContact(Contact):
 
         The bound grows from 0 to ``force`` (default ``f_max``), so the normal force changes by at
         most ``force · Δt / duration`` per tick; once fully active the bound is ``f_max``.
+
+        ``t`` must be finite, ``duration`` finite and ≥ 0 [s], ``force`` finite with
+        ``f_min ≤ force ≤ f_max`` [N] (below ``f_min`` the ramp's upper bound would be under its lower one:
+        an infeasible QP for the whole ramp); anything else is an error naming the contact and the argument,
+        and changes nothing.
         """
-        T = self.transition if duration is None else check_scalar(f"{self.name} duration", duration)
-        self._impl.activate(float(t), T, self.f_max if force is None else float(force))
+        t = check_real(f"{self.name}: activate time t [s]", t)
+        T = self.transition if duration is None else check_scalar(f"{self.name}: activate duration [s]", duration)
+        if force is None:
+            force = self._impl.f_max
+        else:
+            force = check_scalar(f"{self.name}: activate force [N]", force)
+            f_min, f_max = self._impl.f_min, self._impl.f_max
+            if not f_min <= force <= f_max:
+                raise ValueError(f"{self.name}: activate force [N] must be in [f_min, f_max] = [{f_min!r}, {f_max!r}] "
+                                 f"(the ramp's bound grows from 0 to it), got {force!r}")
+        self._impl.activate(t, T, force)
 
     def deactivate(self, t: float, duration: float | None = None) -> None:
         """Ramp the force bound down to zero from time ``t``, starting at the normal force of the
         last solved tick (so the force decreases linearly, no jump); the motion rows are released
-        when it reaches zero."""
-        T = self.transition if duration is None else check_scalar(f"{self.name} duration", duration)
-        self._impl.deactivate(float(t), T)
+        when it reaches zero. ``t`` must be finite and ``duration`` finite and ≥ 0 [s] (else an error
+        naming the contact and the argument, and nothing changes)."""
+        t = check_real(f"{self.name}: deactivate time t [s]", t)
+        T = self.transition if duration is None else check_scalar(f"{self.name}: deactivate duration [s]", duration)
+        self._impl.deactivate(t, T)
 
     def normal_force(self, lam: np.ndarray) -> float:
         """``f_n = n · λ``: the normal force the robot pushes with [N]."""
-        return self._impl.normal_force(np.asarray(lam, dtype=float))
+        return self._impl.normal_force(check_vector(f"{self.name}: normal_force lam", lam, self.dim, finite=False))
 
 
 class SurfaceContact(PointContact):
@@ -341,11 +385,9 @@ class SurfaceContact(PointContact):
     def __init__(self, frame: str, half_length: float, half_width: float, normal=(0.0, 0.0, 1.0), *,
                  sole_x=None, **kw) -> None:
         super().__init__(frame, normal, **kw)
-        for label, val in (("half_length", half_length), ("half_width", half_width)):
-            if not (np.isfinite(val) and val > 0):
-                raise ValueError(f"{self.name}: half_length and half_width must be finite and > 0 [m], "
-                                 f"got {label}={val!r}")
-        self._impl.half_length, self._impl.half_width = float(half_length), float(half_width)
+        half_length = check_scalar(f"{self.name}: half_length [m]", half_length, positive=True)
+        half_width = check_scalar(f"{self.name}: half_width [m]", half_width, positive=True)
+        self._impl.half_length, self._impl.half_width = half_length, half_width
         self._sole_x_in = None if sole_x is None else check_vector(f"{self.name} sole_x", sole_x, 3)
         if sole_x is not None:
             self._set_sole_axes(self._sole_x_in)

@@ -10,16 +10,26 @@ environment exerts, and one motion row states the acceleration along ``d``.
 Laws (``law=``):
 
 ``"explicit"`` (explicit force control on the measured wrench)
-    ``F_cmd = f_d + K_P (f_d − f) + K_I ∫(f_d − f) dt``; ``λ·d = −F_cmd`` and ``d·ẍ = −k_damp d·ẋ``,
-    so ``τ = Jᵀ F_cmd d + h − (motion damping)``: the classical ``τ = g + Jᵀ(F_d + K_P e + K_I ∫e)``
-    with the rest of the dynamics compensated. The integral is clamped to ``±integral_limit``
-    (anti-windup), frozen while the speed limit acts, and runs only while the force is felt
-    (≥ ``contact_threshold``) and the reading is fresh (``rd.wrench_stale == 0``).
-    *Runaway protection* (with nothing to push against the robot would accelerate): when the
-    speed along ``d`` expected two ticks ahead (measured speed plus twice its last change)
-    exceeds 90 % of ``speed_limit``, the row becomes a velocity regulator
+    ``F_cmd = max(0, f_r + K_P (f_r − f) + K_I ∫(f_r − f) dt)``; ``λ·d = −F_cmd`` and
+    ``d·ẍ = −k_damp d·ẋ``, so ``τ = Jᵀ F_cmd d + h − (motion damping)``: the classical
+    ``τ = g + Jᵀ(F_d + K_P e + K_I ∫e)`` with the rest of the dynamics compensated. The reference
+    ``f_r`` is ``f_d``, except at a contact transition: from the first tick a force is felt it ramps
+    linearly from that force to ``f_d`` in ``ramp_time`` (a step would overshoot the impact). The
+    integral is clamped to ``±integral_limit`` (anti-windup), reset whenever no force is felt, and
+    runs only while the force is felt (≥ ``contact_threshold``), the reading is fresh
+    (``rd.wrench_stale == 0``) and the ramp is over — and, until the force first reaches ``f_d``
+    (for at most ``ramp_time`` after the ramp), only within ``integral_band · |f_d|`` of the
+    reference (conditional integration: the rise of the force would wind it up).
+    Contact — "a force is felt" — is the force low-passed over 3 ms reaching ``contact_threshold``; it
+    ends after 10 ticks below half of it (a noisy reading around the threshold would switch the law
+    every tick). While searching (no force felt) the command rises from 0 over ``ramp_time``
+    (stepped, it would accelerate the tool at once); at the first contact it drops to the ramp.
+    *Runaway protection* (with nothing to push against the robot would accelerate): while no force
+    is felt, when the speed along ``d`` expected two ticks ahead (measured speed plus twice its last
+    change) exceeds 90 % of ``speed_limit``, the row becomes a velocity regulator
     ``d·ẍ = k_speed (0.9 v_max − d·ẋ)`` with ``λ·d = −f`` (only the force really measured), until
-    the speed drops below 70 % of the limit; if the tool then travels ``search_distance`` along
+    the speed drops below 70 % of the limit or a force is felt (``status == "limited"``; latched in
+    contact it would drive the tool into the surface at constant speed); if the tool travels ``search_distance`` along
     ``d`` without feeling ``contact_threshold`` of force, the task stops (holds its position,
     commands no force) and reports ``status == "no_contact"`` until :meth:`ForceTask.reset`.
 ``"fe"`` / ``"fd"`` (force control through the environment model ``f = k_e x``)
@@ -33,7 +43,8 @@ Laws (``law=``):
     difference of the measured force (``derivative="force"``).
 
 The tangential part of λ is pinned to the measured tangential force (``compensate_tangential``,
-default on), so friction the sensor feels is fed forward instead of fought by the motion rows.
+default on), low-passed (``tangential_filter``, 20 ms), so friction the sensor feels is fed forward
+instead of fought by the motion rows.
 The rows and the law's state are in the compiled core (``src/qposc_core/tasks/force.cpp``).
 """
 
@@ -49,7 +60,9 @@ from .base import (
     Compiled,
     Param,
     Task,
+    check_bool,
     check_gain,
+    check_real,
     check_vector,
     construction_only,
     nonnegative,
@@ -60,7 +73,7 @@ __all__ = ["ForceTask", "ContactForceTask", "FORCE_LAWS"]
 
 FORCE_LAWS = ("explicit", "fe", "fd")
 _DERIVATIVES = ("velocity", "force")
-_STATUS = ("contact", "searching", "no_contact")
+_STATUS = ("contact", "searching", "no_contact", "limited")
 
 
 def _positive_k_e(task, value) -> float:
@@ -86,7 +99,13 @@ class ForceTask(Compiled, Task):
         k_e: environment stiffness [N/m] of the ``fe`` / ``fd`` laws; ``kpf`` [1/s²], ``kvf`` [1/s]
             their force-error gains.
         derivative: ``"velocity"`` (ḟ = k_e d·ẋ) or ``"force"`` (differenced measured force).
-        compensate_tangential: pin λ's tangential part to the measured tangential force.
+        compensate_tangential: pin λ's tangential part to the measured tangential force,
+        tangential_filter: low-passed with this time constant [s] (0: the raw reading, which makes
+            a regularised Coulomb friction chatter at standstill: it cancels its own damping one tick late).
+        ramp_time: explicit law: at the first contact the reference ramps from the force then felt to
+            ``f_d`` in this time [s] (0: a step, which overshoots).
+        integral_band: explicit law: until the force first reaches ``f_d``, the integrator runs only
+            within ``integral_band · |f_d|`` of the reference (1: always; the rise winds it up).
     """
 
     def __init__(self, frame: str, direction=(0.0, 0.0, -1.0), f_d: float = 10.0, *, law: str = "explicit",
@@ -94,7 +113,7 @@ class ForceTask(Compiled, Task):
                  speed_limit: float = 0.1, k_speed: float = 50.0, search_distance: float = 0.1,
                  contact_threshold: float = 0.5, k_e: float | None = None, kpf: float = 400.0,
                  kvf: float = 30.0, derivative: str = "velocity", compensate_tangential: bool = True,
-                 weight: float = 1.0, hard: bool = False, name: str | None = None) -> None:
+                 tangential_filter: float = 0.02, ramp_time: float = 0.2, integral_band: float = 0.2, weight: float = 1.0, hard: bool = False, name: str | None = None) -> None:
         name = name or f"ForceTask:{frame}"
         self._frame = frame
         self._contact = PointContact(frame, pinned=True, rigid=False, name=f"{name}:wrench")
@@ -113,6 +132,9 @@ class ForceTask(Compiled, Task):
                            ("contact_threshold", contact_threshold), ("kpf", kpf), ("kvf", kvf)):
             setattr(self, key, value)
         self.compensate_tangential = compensate_tangential
+        self.tangential_filter = tangential_filter
+        self.ramp_time = ramp_time
+        self.integral_band = integral_band
         self.set_force_reference(f_d)
 
     frame = construction_only("frame", "The frame whose origin pushes.")
@@ -132,7 +154,14 @@ class ForceTask(Compiled, Task):
     kpf = Param("Force-error stiffness k_pf of the fe / fd laws [1/s²].", nonnegative("kpf"))
     kvf = Param("Force-error damping k_vf of the fe / fd laws [1/s].", nonnegative("kvf"))
     compensate_tangential = Param("Pin λ's tangential part to the measured tangential force.",
-                                  lambda task, value: bool(value))
+                                  lambda task, value: check_bool(f"{task.name} compensate_tangential", value))
+    tangential_filter = Param("Time constant [s] of the low-pass on the tangential force fed forward (0: raw).",
+                              nonnegative("tangential_filter"))
+    ramp_time = Param("Explicit law: the reference ramps from the force felt at first contact to f_d in this "
+                      "time [s] (0: a step).", nonnegative("ramp_time"))
+    integral_band = Param("Explicit law: before the force first reaches f_d (at most ramp_time after the ramp), "
+                          "the integrator runs only within this fraction of |f_d| of the reference (1: always).",
+                          nonnegative("integral_band"))
     f_d = Param("Desired force along d [N] (set_force_reference).")
     fdot_d = Param("Its first time derivative [N/s].")
     fddot_d = Param("Its second time derivative [N/s²].")
@@ -173,22 +202,23 @@ class ForceTask(Compiled, Task):
         """Desired force [N] along ``d`` and its first two time derivatives."""
         values = []
         for label, val in (("f_d", f_d), ("fdot", fdot), ("fddot", fddot)):
-            val = float(val)
-            if not math.isfinite(val):
-                raise ValueError(f"{self.name}: {label} must be finite, got {val!r}")
-            values.append(val)
+            values.append(check_real(f"{self.name}: {label}", val))
         impl = self._impl
         impl.f_d, impl.fdot_d, impl.fddot_d = values
 
     # ---------------------------------------------------------------- state
     @property
     def status(self) -> str:
-        """``"contact"``, ``"searching"`` (explicit law, no force felt yet) or ``"no_contact"`` (the search
-        stopped)."""
+        """``"contact"`` (a force felt: the force law acts), ``"searching"`` (explicit law, no force felt
+        yet: moving along ``d``), ``"limited"`` (no force felt and the runaway protection regulates the
+        speed) or ``"no_contact"`` (the search stopped: holding)."""
         return _STATUS[self._impl.state]
 
-    integral = Param("∫(f_d − f) dt of the explicit law [N·s] (anti-windup clamped).", lambda t, v: float(v))
+    integral = Param("∫(f_d − f) dt of the explicit law [N·s] (anti-windup clamped).",
+                     lambda t, v: check_real(f"{t.name} integral", v))
     command = Param("Force fed forward as λ at the last tick [N].")
+    limited = property(lambda self: bool(self._impl.limited), doc="Whether the runaway protection acts (no force felt).")
+    f_ref = property(lambda self: float(self._impl.f_ref), doc="The ramped force reference at the last tick [N].")
     force = Param("Measured force along d at the last tick [N].")
 
     def reset(self) -> None:

@@ -28,6 +28,7 @@ from .base import (
     Compiled,
     Task,
     check_gains,
+    check_name,
     check_rotation,
     check_vector,
     checked_reference,
@@ -52,7 +53,9 @@ class _FrameMotionTask(Compiled, Task):
         hard: bool = False,
         name: str | None = None,
     ) -> None:
-        super().__init__(name or f"{type(self).__name__}:{frame}", weight, hard, _impl=_core.FrameTask(*self._rows))
+        check_name(f"{type(self).__name__}: frame", frame)
+        super().__init__(f"{type(self).__name__}:{frame}" if name is None else name, weight, hard,
+                         _impl=_core.FrameTask(*self._rows))
         self._frame = frame
         self._has_reference = False
         self.set_gains(kp, kd)
@@ -102,7 +105,8 @@ class _FrameMotionTask(Compiled, Task):
         if self._rows[0] >= 3:
             raise TypeError(f"{self.name}: an orientation task has no position reference")
         impl = self._impl
-        if not impl.set_position_reference(position, velocity, acceleration):  # fast: finite float64 (3,) arrays
+        # fast: finite float64 (3,) arrays (the compiled call takes no None position: the checked path names it)
+        if position is None or not impl.set_position_reference(position, velocity, acceleration):
             impl.set_position_reference(*checked_reference(self.name, position, velocity, acceleration))
 
     def set_orientation_reference(self, rotation, angular_velocity=None, angular_acceleration=None) -> None:

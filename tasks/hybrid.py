@@ -126,7 +126,8 @@ class HybridTask(Compiled, Task):
         """Position reference (world) with velocity and acceleration — only their free-axis components
         are used."""
         impl = self._impl
-        if not impl.set_position_reference(position, velocity, acceleration):  # fast: finite float64 (3,) arrays
+        # fast: finite float64 (3,) arrays; anything else (None included) checked and named
+        if position is None or not impl.set_position_reference(position, velocity, acceleration):
             impl.set_position_reference(*checked_reference(self.name, position, velocity, acceleration))
         self._has_position = True
 

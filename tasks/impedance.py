@@ -47,11 +47,15 @@ from .base import (
     check_gain,
     check_gains,
     check_joint_reference,
+    check_name,
     check_rotation,
     check_scalar,
     check_vector,
     construction_only,
+    given,
     optional_vector,
+    pending_gain,
+    pending_vector,
 )
 from .contact import PointContact
 
@@ -60,11 +64,15 @@ __all__ = ["ImpedanceTask", "StiffnessTask", "JointImpedanceTask"]
 
 def _axes_matrix(name: str, rotation, axes) -> np.ndarray:
     R = np.eye(3) if rotation is None else check_rotation(f"{name} task frame rotation", rotation)
+    expected = "distinct indices among 0, 1, 2 (x, y, z of the task frame)"
+    if isinstance(axes, (str, bytes, dict)) or not np.iterable(axes):
+        raise TypeError(f"{name}: axes must be a sequence of {expected}, got {given(axes)}")
     axes = list(axes)
+    if any(isinstance(a, (bool, np.bool_)) or not isinstance(a, (int, np.integer)) for a in axes):
+        raise TypeError(f"{name}: axes must be {expected} (ints), got {axes!r}")
     if not axes or any(a not in (0, 1, 2) for a in axes) or len(set(axes)) != len(axes):
-        raise ValueError(f"{name}: axes must be distinct indices among 0, 1, 2 (x, y, z of the task frame), "
-                         f"got {axes!r}")
-    return R[:, axes].copy()
+        raise ValueError(f"{name}: axes must be {expected}, got {axes!r}")
+    return R[:, [int(a) for a in axes]].copy()
 
 
 class ImpedanceTask(Compiled, Task):
@@ -82,7 +90,8 @@ class ImpedanceTask(Compiled, Task):
     def __init__(self, frame: str, stiffness, *, damping=None, damping_ratio: float | None = None,
                  inertia=None, rotation=None, axes=(0, 1, 2), weight: float = 1.0, hard: bool = False,
                  name: str | None = None) -> None:
-        name = name or f"{type(self).__name__}:{frame}"
+        check_name(f"{type(self).__name__}: frame", frame)
+        name = f"{type(self).__name__}:{frame}" if name is None else check_name(f"{type(self).__name__}: name", name)
         if damping is not None and damping_ratio is not None:
             raise ValueError(f"{name}: give damping or damping_ratio, not both")
         D = _axes_matrix(name, rotation, axes)
@@ -147,10 +156,11 @@ class ImpedanceTask(Compiled, Task):
     # ---------------------------------------------------------------- reference
     def set_reference(self, position, velocity=None, acceleration=None) -> None:
         """Equilibrium ``x_r`` (world, [m]) with optional ``ẋ_r``, ``ẍ_r``."""
-        impl = self._impl
-        impl.p_ref = check_vector(f"{self.name} position", position, 3)
-        impl.v_ref = optional_vector(f"{self.name} velocity", velocity, 3)
-        impl.a_ref = optional_vector(f"{self.name} acceleration", acceleration, 3)
+        p = check_vector(f"{self.name} position", position, 3)
+        v = optional_vector(f"{self.name} velocity", velocity, 3)
+        a = optional_vector(f"{self.name} acceleration", acceleration, 3)
+        impl = self._impl  # all checked first: a refused value changes nothing
+        impl.p_ref, impl.v_ref, impl.a_ref = p, v, a
         self._has_reference = True
 
     @property
@@ -194,9 +204,12 @@ class JointImpedanceTask(Compiled, Task):
     def __init__(self, *, stiffness=50.0, damping=None, weight: float = 1.0, hard: bool = False,
                  reference=None, name: str = "joint_impedance") -> None:
         super().__init__(name, weight, hard, _impl=_core.JointImpedanceTask())
-        self._gains_in = (stiffness, damping)
-        self._ref_in = None if reference is None else (reference, None, None)  # (q, v, a) given before bind
         self._robot = None
+        self._gains_in = self._ref_in = None
+        # checked now as far as they can be without the robot, and copied (sizes, joint limits: at bind)
+        self.set_gains(stiffness, damping)
+        if reference is not None:
+            self.set_reference(reference)
 
     stiffness = property(lambda self: self._impl.stiffness, doc="``K_P`` [N·m/rad] per joint.")
     damping = property(lambda self: self._impl.damping, doc="``K_D`` [N·m·s/rad] per joint.")
@@ -206,8 +219,9 @@ class JointImpedanceTask(Compiled, Task):
 
     def set_gains(self, stiffness, damping=None) -> None:
         """``K_P`` and ``K_D`` (scalar or per joint; ``K_D`` defaults to ``2 √K_P``)."""
-        if self._robot is None:
-            self._gains_in = (stiffness, damping)
+        if self._robot is None:  # not bound yet: check what can be checked, remember a copy
+            self._gains_in = (pending_gain(f"{self.name} stiffness", stiffness),
+                              pending_gain(f"{self.name} damping", damping))
             return
         n = self._robot.nv
         kp, kd = check_gains(self.name, stiffness, damping, n, "stiffness", "damping")
@@ -230,11 +244,13 @@ class JointImpedanceTask(Compiled, Task):
 
     def set_reference(self, q, v=None, a=None) -> None:
         """Reference joint positions (inside the joint limits), velocities and accelerations."""
-        if self._robot is None:
-            self._ref_in = (q, v, a)
+        if self._robot is None:  # not bound yet: check what can be checked, remember a copy
+            self._ref_in = (pending_vector(f"{self.name} q", q), pending_vector(f"{self.name} v", v),
+                            pending_vector(f"{self.name} a", a))
             return
         n = self._robot.nv
-        impl = self._impl
-        impl.q_ref = check_joint_reference(f"{self.name} q", self._robot, q)
-        impl.v_ref = optional_vector(f"{self.name} v", v, n)
-        impl.a_ref = optional_vector(f"{self.name} a", a, n)
+        q = check_joint_reference(f"{self.name} q", self._robot, q)
+        v = optional_vector(f"{self.name} v", v, n)
+        a = optional_vector(f"{self.name} a", a, n)
+        impl = self._impl  # all checked first: a refused value changes nothing
+        impl.q_ref, impl.v_ref, impl.a_ref = q, v, a

@@ -8,7 +8,10 @@ Position and velocity limits become bounds on q̈ for the coming tick:
   ``2 (q_min − q − v T_p)/T_p² ≤ q̈ ≤ 2 (q_max − q − v T_p)/T_p²``.
 
 Each bound is a non-empty interval (``q_min < q_max``, ``v_max > 0``); outside the position
-range both of its ends push back towards the range. Torque limits bound τ directly. The
+range both of its ends push back towards the range. Torque limits bound τ directly, and so
+does the torque-rate limit, around the previous tick's returned torque:
+``τ_prev − τ̇_max Δt ≤ τ ≤ τ_prev + τ̇_max Δt`` (a robot interface rejects faster changes:
+libfranka's ``kMaxTorqueRate`` is 1000 N·m/s, i.e. 1 N·m per 1 ms tick). The
 intersection with the torque limits may be empty (a joint too fast to stop in time): the
 QP is then infeasible and the controller's documented fallback applies. The rows are computed
 by the compiled core (``src/qposc_core/tasks/limits.cpp``).
@@ -27,10 +30,11 @@ from .base import (
     check_gain,
     check_scalar,
     construction_only,
+    pending_gain,
     positive,
 )
 
-__all__ = ["JointPositionLimit", "JointVelocityLimit", "TorqueLimit"]
+__all__ = ["JointPositionLimit", "JointVelocityLimit", "TorqueLimit", "TorqueRateLimit"]
 
 
 class JointPositionLimit(Compiled, Constraint):
@@ -39,7 +43,7 @@ class JointPositionLimit(Compiled, Constraint):
     def __init__(self, horizon: float = 0.05, margin: float = 0.0, name: str = "joint_position_limit") -> None:
         super().__init__(name, _impl=_core.JointPositionLimit())
         self.horizon = horizon
-        self._margin = float(margin)
+        self._margin = check_scalar(f"{name} margin", margin)
 
     horizon = Param("``T_p`` [s]: the time a constant q̈ must not carry q past its limit.", positive("horizon [s]"))
 
@@ -92,7 +96,7 @@ class TorqueLimit(Compiled, Constraint):
 
     def __init__(self, limits: np.ndarray | None = None, scale: float = 1.0, name: str = "torque_limit") -> None:
         super().__init__(name, _impl=_core.TorqueLimit())
-        self._limits_in = limits
+        self._limits_in = pending_gain(f"{name} limits", limits)
         self._scale = check_scalar(f"{name} scale", scale, positive=True)
 
     scale = construction_only("scale", "Fraction of the limits.")
@@ -101,4 +105,42 @@ class TorqueLimit(Compiled, Constraint):
     def bind(self, robot, dt: float) -> None:
         lim = robot.effort_limit if self._limits_in is None else self._limits_in
         self._impl.tau_max = self._scale * check_gain(f"{self.name} limits", lim, robot.na, positive=True)
+        self._bind_sizes(robot)
+
+
+class TorqueRateLimit(Compiled, Constraint):
+    """``|τ − τ_prev| ≤ τ̇_max Δt`` per actuated joint, as rows on τ of the QP (τ is a variable: the limit
+    is part of the optimisation, not a clip after it).
+
+    ``τ_prev`` is the torque the controller returned at the previous tick and ``Δt`` its period; the
+    first tick (or the first after :meth:`osc.Controller.reset`) has no rows. Hardware: kept hard by
+    the relaxed QP of a failed tick, and the safe hold's torque is clamped to the same band (its
+    ``fallback`` text says when that changed it); the final clamp of every returned τ keeps the band
+    too. Add it to the stack of a robot whose interface limits the rate (the Panda's does).
+
+    Args:
+        rate: ``τ̇_max`` [N·m/s or N/s], a scalar or one per actuated joint; default: the robot's
+            ``torque_rate_limit`` (the catalogue knows the Panda's 1000 N·m/s; a robot without one
+            needs ``rate``).
+        scale: fraction of ``rate`` (a margin below the interface's limit), in (0, 1].
+    """
+
+    def __init__(self, rate=None, scale: float = 1.0, name: str = "torque_rate_limit") -> None:
+        super().__init__(name, _impl=_core.TorqueRateLimit())
+        self._rate_in = pending_gain(f"{name} rate", rate)
+        self._scale = check_scalar(f"{name} scale", scale, positive=True)
+        if self._scale > 1.0:
+            raise ValueError(f"{name} scale must be in (0, 1], got {scale!r}")
+
+    scale = construction_only("scale", "Fraction of the rate.")
+    rate = property(lambda self: self._impl.rate, doc="Torque-rate limits ``τ̇_max`` (``na``) [N·m/s or N/s].")
+
+    def bind(self, robot, dt: float) -> None:
+        rate = self._rate_in
+        if rate is None:
+            rate = getattr(robot, "torque_rate_limit", None)
+            if rate is None:
+                raise ValueError(f"{self.name}: robot {robot.name!r} has no torque_rate_limit; "
+                                 "give TorqueRateLimit(rate=…) [N·m/s]")
+        self._impl.rate = self._scale * check_gain(f"{self.name} rate", rate, robot.na, positive=True)
         self._bind_sizes(robot)

@@ -23,6 +23,7 @@ from .base import (
     check_gain,
     check_vector,
     construction_only,
+    given,
     optional_vector,
 )
 
@@ -36,6 +37,8 @@ class MomentumTask(Compiled, Task):
 
     def __init__(self, *, kd=10.0, weight: float = 1e-2, hard: bool = False, components: str = "angular",
                  name: str = "momentum") -> None:
+        if not isinstance(components, str):
+            raise TypeError(f"{name}: components must be one of {sorted(_ROWS)}, got {given(components)}")
         if components not in _ROWS:
             raise ValueError(f"{name}: components must be one of {sorted(_ROWS)}, got {components!r}")
         super().__init__(name, weight, hard, _impl=_core.MomentumTask(*_ROWS[components]))
@@ -59,8 +62,9 @@ class MomentumTask(Compiled, Task):
     def set_reference(self, h, dh=None) -> None:
         """Momentum reference (``dim``) and its rate (default zero)."""
         n = self._impl.dim
-        self._impl.h_ref = check_vector(f"{self.name} reference", h, n)
-        self._impl.dh_ref = optional_vector(f"{self.name} reference rate", dh, n)
+        h = check_vector(f"{self.name} reference", h, n)
+        dh = optional_vector(f"{self.name} reference rate", dh, n)
+        self._impl.h_ref, self._impl.dh_ref = h, dh  # both checked first: a refused value changes nothing
 
     def bind(self, robot, dt: float) -> None:
         self._bind_sizes(robot)

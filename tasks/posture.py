@@ -19,13 +19,26 @@ from osc import _core
 from .base import (
     Compiled,
     Task,
-    check_gain,
+    as_float_array,
     check_gains,
     check_joint_reference,
+    check_name,
+    check_real,
     check_vector,
+    given,
+    pending_gain,
+    pending_vector,
 )
 
 __all__ = ["PostureTask"]
+
+
+def _pending_joints(name: str, q):
+    """A reference given before bind: a dict ``{joint: value}`` (values finite numbers) or a joint vector, copied."""
+    if isinstance(q, dict):
+        return {check_name(f"{name}: a joint name", joint): check_real(f"{name}[{joint!r}]", value)
+                for joint, value in q.items()}
+    return pending_vector(name, q)
 
 
 class PostureTask(Compiled, Task):
@@ -48,14 +61,13 @@ class PostureTask(Compiled, Task):
         name: str = "posture",
     ) -> None:
         super().__init__(name, weight, hard, _impl=_core.PostureTask())
-        self._gains_in = (kp, kd)
-        self._ref_in = None if reference is None else (reference, None, None)  # (q, v, a) given before bind
-        self._has_reference = False
         self._robot = None
-        if np.ndim(kp) == 0 and (kd is None or np.ndim(kd) == 0):  # check scalar gains now, per-joint ones at bind
-            check_gain(f"{name} kp", kp, 1)
-            if kd is not None:
-                check_gain(f"{name} kd", kd, 1)
+        self._gains_in = self._ref_in = None
+        self._has_reference = False
+        # checked now as far as they can be without the robot, and copied (sizes, joint limits: at bind)
+        self.set_gains(kp, kd)
+        if reference is not None:
+            self.set_reference(reference)
 
     def bind(self, robot, dt: float) -> None:
         self._robot = robot
@@ -69,6 +81,8 @@ class PostureTask(Compiled, Task):
         if self._ref_in is not None or not self._has_reference:
             ref = (robot.q_home, None, None) if self._ref_in is None else self._ref_in
             self._ref_in = None
+            if isinstance(ref[0], dict) and not self._has_reference:  # {joint: value}: changes q_home's joints
+                self.set_reference(robot.q_home)
             self.set_reference(*ref)
 
     # ------------------------------------------------------------ settings
@@ -80,8 +94,8 @@ class PostureTask(Compiled, Task):
 
     def set_gains(self, kp, kd=None) -> None:
         """``kp`` [1/s²], ``kd`` [1/s] per joint or scalar; ``kd`` defaults to ``2 √kp``."""
-        if self._robot is None:  # not bound yet: remember
-            self._gains_in = (kp, kd)
+        if self._robot is None:  # not bound yet: check what can be checked, remember a copy
+            self._gains_in = (pending_gain(f"{self.name} kp", kp), pending_gain(f"{self.name} kd", kd))
             return
         n = self._robot.na
         kp, kd = check_gains(self.name, kp, kd, n)
@@ -95,26 +109,31 @@ class PostureTask(Compiled, Task):
         name raises ``KeyError`` listing the closest joint names); ``v``, ``a`` likewise
         (``nv`` or ``na``)."""
         robot = self._robot
-        if robot is None:  # not bound yet: remember
-            self._ref_in = (q, v, a)
+        if robot is None:  # not bound yet: check what can be checked, remember a copy
+            self._ref_in = (_pending_joints(f"{self.name} reference", q), pending_vector(f"{self.name} reference v", v),
+                            pending_vector(f"{self.name} reference a", a))
             return
         impl = self._impl
         # finite float64 arrays inside the joint limits: one call
-        if impl.set_reference(q, v, a):
+        if q is not None and impl.set_reference(q, v, a):
             self._has_reference = True
             return
         na = robot.na
 
         def joints(label, value, full, part):
-            arr = np.asarray(value, dtype=float)
-            size = na if arr.shape == (na,) else full
-            arr = check_vector(f"{self.name} reference {label}", value, size)
-            return arr if size == na else arr[part].copy()
+            name = f"{self.name} reference {label}"
+            shapes = f"({na},)" + ("" if full == na else f" (the joints) or ({full},) (a whole {label})")
+            arr = as_float_array(name, value, f"a vector of shape {shapes}")
+            if arr.shape == (na,):
+                return check_vector(name, arr, na)
+            if arr.shape == (full,):
+                return check_vector(name, arr, full)[part].copy()
+            raise ValueError(f"{name} must have shape {shapes}, got {arr.shape}: {given(value)}")
 
         if isinstance(q, dict):
-            full = impl.q_ref
+            full = impl.q_ref  # a copy
             for joint, value in q.items():
-                full[robot.joint_index(joint)] = value
+                full[robot.joint_index(joint)] = check_real(f"{self.name} reference[{joint!r}]", value)
             q = full
         q = check_joint_reference(f"{self.name} reference", robot, q)
         v = np.zeros(na) if v is None else joints("v", v, robot.nv, robot.v_joints)

@@ -71,10 +71,11 @@ def test_bench_result_schema(hold_result):
         assert set(r[key]) >= set(bench.STAT_KEYS)
         assert r[key]["n"] == 30
         assert 0 <= r[key]["median"] <= r[key]["p90"] <= r[key]["p99"] <= r[key]["max"]
-    assert r["qp_size"] == {"variables": 7, "equalities": 0, "inequalities": 7, "cost_rows": 7, "contact_wrench": 0}
+    # torque limits and the Panda's torque-rate limit: 7 + 7 rows on τ
+    assert r["qp_size"] == {"variables": 7, "equalities": 0, "inequalities": 14, "cost_rows": 7, "contact_wrench": 0}
     assert r["iterations"]["max"] >= 0 and r["all_solved"]
     assert len(r["repeat_medians_us"]) == 2 and r["tick_us"]["median"] == pytest.approx(min(r["repeat_medians_us"]))
-    assert r["robot"]["nv"] == 7 and r["stack"]["tasks"] == 1 and r["stack"]["constraints"] == 1
+    assert r["robot"]["nv"] == 7 and r["stack"]["tasks"] == 1 and r["stack"]["constraints"] == 2  # τ, τ rate
     assert {"cpu", "cores", "python", "numpy", "pinocchio", "proxsuite", "mujoco"} <= set(r["machine"])
     assert r["metrics"]["drift"]["pass"] in (True, False)
     json.loads(json.dumps(r, default=float))  # serialisable

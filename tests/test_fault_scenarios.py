@@ -21,10 +21,10 @@ def _check(result, bounds=None):
 # e_ss 0.1 N, oscillation 0.2 N (~1e-7 N today: + 1e-6 N), force_dev 1 N, force_final 1 %, pos_final 5e-4 m,
 # max_torque_ratio 1 (pos_err of the link-mass errors, ~4–6 mm, and pos_dev are within 3× of their specs)
 CASES = [
-    ("fault-mass", {"part": "links", "error": "0.2"}, {"f_ss": (4.32e-4, 1.2e-3), "max_torque_ratio": (0.287, 0.8)}),
+    ("fault-mass", {"part": "links", "error": "0.2"}, {"f_ss": (4.13e-3, 1.2e-2), "max_torque_ratio": (0.287, 0.8)}),
     ("fault-mass", {"part": "links", "error": "-0.2"}, {"f_ss": (1.55e-5, 4e-5), "max_torque_ratio": (0.289, 0.8)}),
     ("fault-mass", {"part": "payload", "error": "0.2"},
-     {"f_ss": (1.97e-5, 5e-5), "pos_err": (1.46e-4, 4e-4), "max_torque_ratio": (0.284, 0.8)}),
+     {"f_ss": (3.04e-4, 9e-4), "pos_err": (1.46e-4, 4e-4), "max_torque_ratio": (0.284, 0.8)}),
     ("fault-mass", {"part": "payload", "error": "-0.2"},
      {"f_ss": (2.43e-5, 7e-5), "pos_err": (1.6e-4, 5e-4), "max_torque_ratio": (0.291, 0.8)}),
     ("fault-delay", {"delay": "1"},

@@ -90,7 +90,7 @@ def test_bad_gains_and_weights_are_rejected(make, match):
 
 
 def test_negative_torque_limits_are_rejected(panda):
-    with pytest.raises(ValueError, match="limits must be > 0"):
+    with pytest.raises(ValueError, match="limits must be >=? 0"):
         osc.Controller(panda, [tasks.PostureTask(), tasks.TorqueLimit(limits=-np.ones(7))])
 
 

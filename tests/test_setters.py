@@ -52,7 +52,7 @@ _ROWS_READ_ONLY = {"A_qdd", "A_tau", "A_lam", "lam_blocks", "b", "lower", "upper
 _TASK = _ROWS_READ_ONLY | {"name"}  # the name is fixed once the task belongs to a controller
 _FRAME = _TASK | {"frame", "frame_id", "kp", "kd", "reference", "reference_velocity", "reference_acceleration"}
 _FORCE = _TASK | {"frame", "contact", "contacts", "direction", "d", "status", "f_d", "fdot_d", "fddot_d",
-                  "command", "force"}
+                  "command", "force", "limited", "f_ref"}
 _IMPEDANCE = _TASK | {"frame", "contacts", "uses_wrench", "D", "k", "shaping", "reference", "frame_id"}
 _CONTACT = {"name", "dim", "frame", "frame_id", "lam_slice", "last_lambda", "normal", "basis", "radius", "pinned",
             "facets", "rigid", "ramp_force", "normal_row_index"}
@@ -163,6 +163,12 @@ FAST = _moving_down(0.2)       # faster than a ForceTask's default speed limit (
 WRENCH = {"wrench": np.array([1.0, -0.5, -3.0, 0.1, -0.05, 0.02])}
 LIGHT = {"wrench": np.array([0.3, -0.2, -0.2, 0.0, 0.0, 0.0])}   # below the contact threshold (0.5 N)
 BARELY = {"wrench": np.array([0.3, -0.2, -0.4, 0.0, 0.0, 0.0])}  # 0.4 N: contact for a threshold of 0.3
+NO_FORCE = {"wrench": np.array([0.3, -0.2, 0.0, 0.0, 0.0, 0.0])}  # nothing felt along −z (the runaway protection acts)
+#: per tick: the same 3 N along −z, the tangential force changing (the tangential feedforward's low-pass moves)
+SLIDING = [{"wrench": np.array([tx, ty, -3.0, 0.1, -0.05, 0.02])} for tx, ty in ((1.0, -0.5), (2.5, 0.5), (-1.0, 1.5))]
+#: per tick: 9.9 N (the ramp from it to 10 N ends at the next tick with ramp_time 0.05 s), then 5 N: off the ramp,
+#: 5 N from the reference (outside the band of 0.2 · 10 N, inside that of 1 · 10 N) before f_d was reached
+OFF_THE_RAMP = [{"wrench": np.array([1.0, -0.5, -fz, 0.1, -0.05, 0.02])} for fz in (9.9, 5.0, 5.0)]
 
 
 def _near_the_upper_limit(joint=0, dq=0.01, v=0.5):
@@ -193,7 +199,8 @@ class Case:
     fresh: dict | None = None
     old: dict = field(default_factory=dict)
     states: list = field(default_factory=lambda: STATES)
-    sensors: dict | None = None
+    #: the sensors of every tick, or a list of them, one per state
+    sensors: dict | list | None = None
     #: applied in every run right before the tick of the change (after it), with that tick's time
     at_change_tick: Callable[[Any, float], None] | None = None
     #: applied in every run right after the controller is built
@@ -259,8 +266,11 @@ def _q_ref():
 
 
 # ForceTask: a base configuration in which the law's state after the first tick does not depend on the
-# parameter under test (ki = 0 unless the case is about the integral)
+# parameter under test (ki = 0 unless the case is about the integral). With the default ramp_time (0.2 s) the
+# reference ramps from the force felt at the first tick (3 N of WRENCH) and the integrator is off on the ramp:
+# the cases about the PI law itself set ramp_time = 0 (f_r = f_d at once) and integral_band = 1 (no band).
 _FORCE_BASE = {"ki": 0.0, "kp": 0.5}
+_PI = {"ki": 20.0, "ramp_time": 0.0, "integral_band": 1.0}
 
 
 def _force_make(ctor):
@@ -293,21 +303,27 @@ def _as_hybrid(force_kw: dict | None) -> dict | None:
 def _force_param_cases():
     fe = {"law": "fe", "k_e": 2000.0}
     return [
+        # on the ramp (e = 0.05 N at tick 1)
         ("kp", lambda f: setattr(f, "kp", 2.0), {"kp": 2.0}, {}, STATES, WRENCH),
-        ("ki", lambda f: setattr(f, "ki", 5.0), {"ki": 5.0}, {"ki": 20.0}, STATES, WRENCH),
+        # the integral of e = 7 N from tick 0 (f_r = f_d at once, no band): K_I ∫e changes with K_I
+        ("ki", lambda f: setattr(f, "ki", 5.0), {"ki": 5.0}, _PI, STATES, WRENCH),
         ("damping", lambda f: setattr(f, "damping", 10.0), {"damping": 10.0}, {}, STATES, WRENCH),
         # the integral (7 N · 1 ms a tick) is clamped by the new bound in both runs
-        ("integral_limit", lambda f: setattr(f, "integral_limit", 1e-3), {"integral_limit": 1e-3, "ki": 20.0},
-         {"ki": 20.0}, STATES, WRENCH),
-        # 0.2 m/s along d: regulated with the default bound (0.1 m/s), free with 1 m/s
-        ("speed_limit", lambda f: setattr(f, "speed_limit", 1.0), {"speed_limit": 1.0}, {}, FAST, WRENCH),
-        ("k_speed", lambda f: setattr(f, "k_speed", 5.0), {"k_speed": 5.0}, {}, FAST, WRENCH),
+        ("integral_limit", lambda f: setattr(f, "integral_limit", 1e-3), {"integral_limit": 1e-3}, _PI, STATES,
+         WRENCH),
+        # 0.2 m/s along d and no force felt (the protection acts only then): regulated with the default bound
+        # (0.1 m/s), free with 1 m/s (the search push whole from the start, ramp_time = 0: it does not depend on
+        # when the regulator let go)
+        ("speed_limit", lambda f: setattr(f, "speed_limit", 1.0), {"speed_limit": 1.0}, {"ramp_time": 0.0}, FAST,
+         NO_FORCE),
+        ("k_speed", lambda f: setattr(f, "k_speed", 5.0), {"k_speed": 5.0}, {}, FAST, NO_FORCE),
         # 0.2 N (no contact) while travelling 0.5 mm: the search stops at the second tick with 0.1 mm
         ("search_distance", lambda f: setattr(f, "search_distance", 1e-4), {"search_distance": 1e-4}, {},
          STATES, LIGHT),
-        # 0.4 N: no contact with the default threshold (the search stops after 0.1 mm), contact with 0.3 N
+        # 0.4 N: no contact with the default threshold (the search stops after 0.1 mm), contact with 0.3 N (from
+        # tick 1 on, or tick 0 with 0.3 N from the start: no ramp, so f_r = f_d either way)
         ("contact_threshold", lambda f: setattr(f, "contact_threshold", 0.3),
-         {"contact_threshold": 0.3, "search_distance": 1e-4}, {"search_distance": 1e-4}, STATES, BARELY),
+         {"contact_threshold": 0.3}, {"search_distance": 1e-4, "ramp_time": 0.0}, STATES, BARELY),
         ("k_e", lambda f: setattr(f, "k_e", 5000.0), {**fe, "k_e": 5000.0}, fe, STATES, WRENCH),
         ("kpf", lambda f: setattr(f, "kpf", 100.0), {**fe, "kpf": 100.0}, fe, STATES, WRENCH),
         ("kvf", lambda f: setattr(f, "kvf", 5.0), {**fe, "kvf": 5.0}, fe, STATES, WRENCH),
@@ -315,8 +331,22 @@ def _force_param_cases():
         ("derivative", lambda f: setattr(f, "derivative", "force"), {**fe, "derivative": "force"}, fe, STATES, WRENCH),
         ("compensate_tangential", lambda f: setattr(f, "compensate_tangential", False),
          {"compensate_tangential": False}, {}, STATES, WRENCH),
-        # the integrator's state itself: frozen without contact (0.2 N), so only the assignment changes it
-        ("integral", lambda f: setattr(f, "integral", 3.0), None, {"ki": 20.0}, STATES, LIGHT),
+        # the integrator's state itself: on the ramp (from the 3 N felt at tick 0) it does not integrate, so only
+        # the assignment changes it, and K_I ∫ enters the command
+        ("integral", lambda f: setattr(f, "integral", 0.3), None, {"ki": 20.0}, STATES, WRENCH),
+        # the tangential feedforward's low-pass: its first value is the raw reading (tick 0), then it moves
+        # with dt/(T + dt)
+        ("tangential_filter", lambda f: setattr(f, "tangential_filter", 0.005), {"tangential_filter": 0.005}, {},
+         STATES, SLIDING),
+        ("tangential_filter(0)", lambda f: setattr(f, "tangential_filter", 0.0), {"tangential_filter": 0.0}, {},
+         STATES, SLIDING),
+        # on the ramp from 3 N (started at tick 0 whatever ramp_time): + 10 N · dt / ramp_time a tick
+        ("ramp_time", lambda f: setattr(f, "ramp_time", 0.05), {"ramp_time": 0.05}, {}, STATES, WRENCH),
+        ("ramp_time(0)", lambda f: setattr(f, "ramp_time", 0.0), {"ramp_time": 0.0}, {}, STATES, WRENCH),
+        # tick 0 on the ramp (no integration whatever the band), tick 1 off it, 5 N from f_d: integrated with a
+        # band of 1 · f_d, not with 0.2 · f_d
+        ("integral_band", lambda f: setattr(f, "integral_band", 1.0), {"integral_band": 1.0},
+         {"ki": 20.0, "ramp_time": 0.05}, STATES, OFF_THE_RAMP),
         ("set_force_reference", lambda f: f.set_force_reference(15.0), {"f_d": 15.0}, {}, STATES, WRENCH),
         ("set_force_reference(fdot, fddot)", lambda f: f.set_force_reference(15.0, 20.0, 300.0), None,
          {"law": "fd", "k_e": 2000.0}, STATES, WRENCH),
@@ -562,7 +592,8 @@ def _run(case: Case, ctor: dict, change_first: bool, change_at_tick: bool):
                 case.change(obj)
             if case.at_change_tick is not None:
                 case.at_change_tick(obj, t)
-        tau, res = ctrl.step(q, v, case.sensors, t=t)
+        sensors = case.sensors[k] if isinstance(case.sensors, list) else case.sensors
+        tau, res = ctrl.step(q, v, sensors, t=t)
         assert res.solved, res.fallback
         taus.append(tau.copy())
         if k == CHANGE_TICK:

@@ -4,7 +4,8 @@ The compiled core computes each family's rows once (src/qposc_core/tasks/*.cpp, 
 expected rows here come from pinocchio's Python API only: central finite differences of frame
 placements and CoM positions (Jacobians, velocities), of ``J(q(s)) v`` along ``q(s) = q ⊕ s v``
 (the drift ``J̇ v``, the classical acceleration at ``q̈ = 0``), ``pin.crba`` for ``M``,
-``pin.computeCentroidalMomentum`` for ``h_G``, and closed forms of the laws stated in tasks/*.py.
+``pin.computeCentroidalMomentum`` for ``h_G``, and closed forms of the laws stated in tasks/*.py (the
+force laws, stateful, also from their plain-Python oracle, tests/oracles/force_law.py).
 FrameTask's rows are in tests/test_task_jacobians.py.
 """
 
@@ -17,6 +18,7 @@ import pytest
 import osc
 import robots
 import tasks
+from oracles.force_law import ForceLaw
 from osc.robot_data import RobotData
 
 EPS = 1e-6  # central differences: truncation O(EPS²), rounding O(1e-16 / EPS)
@@ -285,9 +287,11 @@ def _unit(rng):
 @pytest.mark.parametrize("name", ["panda", "ur5"])
 @pytest.mark.parametrize("law", ["explicit", "fe", "fd"])
 def test_force_rows(loaded, name, law):
-    """Row 0: d·(J q̈) = a − d·J̇v (J, J̇v by differences), with the law's acceleration a; rows 1–3 pin
-    λ (B = [0; I]) to (f − ff) d − f_vec (tangential compensation) or −ff d: ff = f_d + K_P e + K_I ∫e
-    (explicit), f (fe), f_d (fd). A flipped sign of J̇v moves b₀ by 2 d·J̇v (asserted ≫ tolerance)."""
+    """Row 0: d·(J q̈) = a − d·J̇v (J, ẋ, J̇v by differences), with the law's acceleration a; rows 1–3 pin
+    λ (B = [0; I]) to −ff d − t_lp (tangential compensation: the tangential force low-passed) or −ff d;
+    a, ff and the law's state tick by tick from the oracle of the laws (tests/oracles/force_law.py: the
+    explicit law's ramp, conditional integration, f (fe), f_d (fd)). The first tick's numbers also in
+    closed form. A flipped sign of J̇v moves b₀ by 2 d·J̇v (asserted ≫ tolerance)."""
     robot = loaded(name)
     rng = np.random.default_rng(6)
     fid = robot.frame_id(robot.tool_frame)
@@ -295,34 +299,47 @@ def test_force_rows(loaded, name, law):
     for k in range(4):
         d = _unit(rng)
         compensate = k % 2 == 0
-        task = tasks.ForceTask(robot.tool_frame, direction=d, f_d=f_d, law=law, k_e=k_e, kp=kp, ki=ki,
-                               damping=damping, kpf=kpf, kvf=kvf, speed_limit=1e3,
-                               compensate_tangential=compensate)
+        options = dict(f_d=f_d, law=law, k_e=k_e, kp=kp, ki=ki, damping=damping, kpf=kpf, kvf=kvf, speed_limit=1e3,
+                       compensate_tangential=compensate, ramp_time=[0.2, 0.005][k // 2], integral_band=0.5)
+        task = tasks.ForceTask(robot.tool_frame, direction=d, **options)
+        oracle = ForceLaw(d, dt, **options)
         ctrl = _row_controller(robot, [task])
         q, v = _state(robot, rng, 1.5)
-        f = rng.uniform(2.0, 20.0)
-        wrench = _wrench_along(rng, d, f)
-        ctrl.step(q, v, {"wrench": wrench})
-        J = _fd_jacobian(robot, q, fid)[:3]
-        vel = d @ _fd_velocity(robot, q, v, fid)[:3]
-        drift = d @ _fd_drift(robot, q, v, fid)[:3]
-        assert abs(drift) > 0.05  # the drift's sign matters at this state
-        e = f_d - f
-        if law == "explicit":  # first tick, touching, fresh reading: ∫e = e dt
-            ff, a = f_d + kp * e + ki * e * dt, -damping * vel
-        else:  # f̈_d = ḟ_d = 0, ḟ = k_e d·ẋ (derivative="velocity")
-            ff, a = (f if law == "fe" else f_d), (kvf * (0.0 - k_e * vel) + kpf * e) / k_e
-        A = np.zeros((4, robot.nv))
-        A[0] = d @ J
-        np.testing.assert_allclose(task.A_qdd, A, atol=1e-9)
-        (contact, B), = task.lam_blocks
-        assert contact is task.contact._impl
-        np.testing.assert_array_equal(B, np.r_[np.zeros((1, 3)), np.eye(3)])
-        np.testing.assert_allclose(task.b[0], a - drift, atol=1e-8 * max(1.0, abs(a)))
-        lam = (f - ff) * d - wrench[:3] if compensate else -ff * d
-        np.testing.assert_allclose(task.b[1:], lam, atol=1e-12)
-        np.testing.assert_allclose(task.error, [e], atol=1e-12)
-        assert task.command == pytest.approx(ff, abs=1e-12) and task.force == pytest.approx(f, abs=1e-12)
+        for tick in range(6):
+            f = rng.uniform(2.0, 20.0)
+            wrench = _wrench_along(rng, d, f)
+            ctrl.step(q, v, {"wrench": wrench})
+            J = _fd_jacobian(robot, q, fid)[:3]
+            vel = d @ _fd_velocity(robot, q, v, fid)[:3]
+            drift = d @ _fd_drift(robot, q, v, fid)[:3]
+            assert abs(drift) > 0.05  # the drift's sign matters at this state
+            x = _placement(robot, q, fid).translation
+            want = oracle.tick(d @ x, vel, wrench[:3])
+            e = f_d - f
+            if tick == 0:  # closed forms: the first tick, touching (f ≥ 2 N), fresh
+                if law == "explicit":  # the ramp starts at the force felt (f_r = min(f, f_d)); ∫ only once f ≥ f_d
+                    f_r = min(f, f_d)
+                    ff, a = f_r + kp * (f_r - f) + ki * (f_r - f) * dt, -damping * vel
+                else:  # f̈_d = ḟ_d = 0, ḟ = k_e d·ẋ (derivative="velocity")
+                    ff, a = (f if law == "fe" else f_d), (kvf * (0.0 - k_e * vel) + kpf * e) / k_e
+                assert (want.command, want.a) == (pytest.approx(ff, abs=1e-12), pytest.approx(a, rel=1e-9, abs=1e-9))
+                t = wrench[:3] - f * d  # the first tangential reading, fed forward as it is
+                np.testing.assert_allclose(want.lam, (-ff * d - t) if compensate else -ff * d, atol=1e-12)
+            A = np.zeros((4, robot.nv))
+            A[0] = d @ J
+            np.testing.assert_allclose(task.A_qdd, A, atol=1e-9)
+            (contact, B), = task.lam_blocks
+            assert contact is task.contact._impl
+            np.testing.assert_array_equal(B, np.r_[np.zeros((1, 3)), np.eye(3)])
+            np.testing.assert_allclose(task.b[0], want.a - drift, atol=1e-8 * max(1.0, abs(want.a)))
+            np.testing.assert_allclose(task.b[1:], want.lam, atol=1e-12)
+            np.testing.assert_allclose(task.error, [e], atol=1e-12)
+            assert task.command == pytest.approx(want.command, abs=1e-12)
+            assert task.force == pytest.approx(f, abs=1e-12)
+            assert (task.status, task.integral, task.f_ref) == (want.status, pytest.approx(want.integral, abs=1e-15),
+                                                                 pytest.approx(want.f_ref, abs=1e-12))
+            q = pin.integrate(robot.model, q, 1e-3 * v)
+            v = v + rng.normal(scale=0.05, size=robot.nv)
 
 
 # ----------------------------------------------------------------------------------- hybrid
@@ -331,7 +348,8 @@ def test_force_rows(loaded, name, law):
 def test_hybrid_rows(loaded, force_axis, hold):
     """Motion rows on the free task-frame axes F: Fᵀ J_lin q̈ = K_P Fᵀ (x_r − x) + Fᵀ (K_D (ẋ_r − ẋ) + ẍ_r
     − J̇_lin v); orientation rows J_ang q̈ = K_R log3(R_r Rᵀ) − K_ω ω − J̇_ang v; then the force task's
-    four rows along d = R[:, force_axis] (J, ẋ, ω, J̇v by differences)."""
+    four rows along d = R[:, force_axis] (J, ẋ, ω, J̇v by differences; the law from the oracle of the laws,
+    over two ticks: the ramp and the tangential filter carry over)."""
     robot = loaded("panda")
     rng = np.random.default_rng(7 + force_axis)
     fid = robot.frame_id(robot.tool_frame)
@@ -340,48 +358,58 @@ def test_hybrid_rows(loaded, force_axis, hold):
     n = 5 if hold else 2
     for _ in range(3):
         R = _random_rotation(rng)
+        force_options = {"speed_limit": 1e3, "kp": fkp, "ki": fki, "damping": fdamp}
         task = tasks.HybridTask(robot.tool_frame, force_axis=force_axis, rotation=R, f_d=f_d, kp=kp, kd=kd,
                                 orientation_kp=kr if hold else None, orientation_kd=kw if hold else None,
-                                force_options={"speed_limit": 1e3, "kp": fkp, "ki": fki, "damping": fdamp})
+                                force_options=force_options)
         ctrl = _row_controller(robot, [task])
+        d = R[:, force_axis]
+        oracle = ForceLaw(d, ctrl.dt, f_d=f_d, **force_options)
         q, v = _state(robot, rng, 1.5)
         pr, vr, ar, Rr = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3), _random_rotation(rng)
         task.set_reference(pr, vr, ar)
         task.set_orientation_reference(Rr)
-        d = R[:, force_axis]
-        f = rng.uniform(2.0, 20.0)
-        wrench = _wrench_along(rng, d, f)
-        ctrl.step(q, v, {"wrench": wrench})
-        Mf = _placement(robot, q, fid)
-        J = _fd_jacobian(robot, q, fid)
-        twist = _fd_velocity(robot, q, v, fid)
-        drift = _fd_drift(robot, q, v, fid)
-        assert np.all(np.abs(drift) > 1e-3)  # every row's drift sign matters
-        F = R[:, [i for i in range(3) if i != force_axis]]
-        np.testing.assert_allclose(task.free_axes, F, atol=1e-15)
-        assert task.dim == n + 4
-        e = F.T @ (pr - Mf.translation)
-        A = np.zeros((n + 4, robot.nv))
-        b = np.zeros(n + 4)
-        A[:2] = F.T @ J[:3]
-        b[:2] = kp * e + F.T @ (kd * (vr - twist[:3]) + ar - drift[:3])
-        err = np.r_[e, np.zeros(3)] if hold else e
-        if hold:
-            er = pin.log3(Rr @ Mf.rotation.T)
-            A[2:5] = J[3:]
-            b[2:5] = kr * er - kw * twist[3:] - drift[3:]
-            err[2:5] = er
-        # the force rows (explicit law, first tick, touching)
-        ff = f_d + fkp * (f_d - f) + fki * (f_d - f) * ctrl.dt
-        A[n] = d @ J[:3]
-        b[n] = -fdamp * (d @ twist[:3]) - d @ drift[:3]
-        b[n + 1:] = (f - ff) * d - wrench[:3]
-        np.testing.assert_allclose(task.A_qdd, A, atol=2e-9)
-        np.testing.assert_allclose(task.b, b, atol=1e-7)
-        np.testing.assert_allclose(task.error, np.r_[err, f_d - f], atol=1e-12)
-        (contact, B), = task.lam_blocks
-        assert contact is task.force.contact._impl
-        np.testing.assert_array_equal(B, np.r_[np.zeros((n + 1, 3)), np.eye(3)])
+        for tick in range(2):
+            f = rng.uniform(2.0, 20.0)
+            wrench = _wrench_along(rng, d, f)
+            ctrl.step(q, v, {"wrench": wrench})
+            Mf = _placement(robot, q, fid)
+            J = _fd_jacobian(robot, q, fid)
+            twist = _fd_velocity(robot, q, v, fid)
+            drift = _fd_drift(robot, q, v, fid)
+            assert np.all(np.abs(drift) > 1e-3)  # every row's drift sign matters
+            F = R[:, [i for i in range(3) if i != force_axis]]
+            np.testing.assert_allclose(task.free_axes, F, atol=1e-15)
+            assert task.dim == n + 4
+            e = F.T @ (pr - Mf.translation)
+            A = np.zeros((n + 4, robot.nv))
+            b = np.zeros(n + 4)
+            A[:2] = F.T @ J[:3]
+            b[:2] = kp * e + F.T @ (kd * (vr - twist[:3]) + ar - drift[:3])
+            err = np.r_[e, np.zeros(3)] if hold else e
+            if hold:
+                er = pin.log3(Rr @ Mf.rotation.T)
+                A[2:5] = J[3:]
+                b[2:5] = kr * er - kw * twist[3:] - drift[3:]
+                err[2:5] = er
+            # the force rows
+            want = oracle.tick(d @ Mf.translation, d @ twist[:3], wrench[:3])
+            if tick == 0:  # the first tick, touching: the ramp starts at the force felt, ∫ only once f ≥ f_d
+                f_r = min(f, f_d)
+                ff = f_r + fkp * (f_r - f) + fki * (f_r - f) * ctrl.dt
+                assert want.command == pytest.approx(ff, abs=1e-12)
+                np.testing.assert_allclose(want.lam, (f - ff) * d - wrench[:3], atol=1e-12)
+            A[n] = d @ J[:3]
+            b[n] = want.a - d @ drift[:3]
+            b[n + 1:] = want.lam
+            np.testing.assert_allclose(task.A_qdd, A, atol=2e-9)
+            np.testing.assert_allclose(task.b, b, atol=1e-7)
+            np.testing.assert_allclose(task.error, np.r_[err, f_d - f], atol=1e-12)
+            assert (task.status, task.force.command) == (want.status, pytest.approx(want.command, abs=1e-12))
+            (contact, B), = task.lam_blocks
+            assert contact is task.force.contact._impl
+            np.testing.assert_array_equal(B, np.r_[np.zeros((n + 1, 3)), np.eye(3)])
+            q = pin.integrate(robot.model, q, 1e-3 * v)
 
 
 # -------------------------------------------------------------------------------- impedance

@@ -61,6 +61,12 @@ class Simulation:
         self._xfrc_friction = np.zeros((self.model.nbody, 6))
         q0 = self.robot.q_home if q0 is None else np.asarray(q0, dtype=float)
         self.mj.set_state(self.data, q0, v0)
+        if not self.robot.floating_base:
+            # an arm starts held (as by its brakes): the actuators hold gravity and Coriolis, so that the
+            # first F/T reading is the one of an arm at rest, not of an arm in free fall under zero torque
+            mujoco.mj_forward(self.model, self.data)
+            self.mj.set_torque(self.data, self.data.qfrc_bias[self.mj.dof_adr].copy())
+            mujoco.mj_forward(self.model, self.data)
 
     @property
     def time(self) -> float:

@@ -22,6 +22,10 @@ __all__ = [
     "rms",
     "torque_ratio",
     "max_torque_ratio",
+    "torque_rate",
+    "overshoot_tolerance",
+    "force_peak_metrics",
+    "max_torque_rate",
     "clipped_ticks",
     "fallback_ticks",
     "contact_lost_ticks",
@@ -115,6 +119,52 @@ def max_torque_ratio(log, mask=None):
     from .scenarios.base import Metric
 
     return Metric(torque_ratio(log, mask), 1.0 + TORQUE_RATIO_TOL, 0.0, "le", "")
+
+
+def torque_rate(log, mask=None) -> float:
+    """Largest ``|τ_k − τ_{k−1}| / Δt`` over the joints and consecutive ticks [N·m/s or N/s] of the
+    commanded torques (``log.tau``; with ``mask``, the pairs whose later tick is in it); ``nan`` for
+    fewer than two ticks."""
+    tau = np.asarray(log.tau, dtype=float)
+    t = np.asarray(log.t, dtype=float)
+    if len(tau) < 2:
+        return float("nan")
+    rate = np.abs(np.diff(tau, axis=0)).max(axis=1) / np.diff(t)
+    if mask is not None:
+        rate = rate[np.asarray(mask, dtype=bool)[1:]]
+    return float(rate.max()) if rate.size else float("nan")
+
+
+def max_torque_rate(log, limit: float, mask=None):
+    """Metric ``max_torque_rate``: :func:`torque_rate` over the run, pass if ≤ ``limit`` (the robot
+    interface's torque-rate limit, e.g. the Panda's 1000 N·m/s)."""
+    from .scenarios.base import Metric
+
+    # (a tick at the limit is |Δτ| = rate·dt to the last bit: the bound allows the rounding of the division)
+    return Metric(torque_rate(log, mask), float(limit) * (1.0 + 1e-9), 0.0, "le", "N·m/s")
+
+
+def overshoot_tolerance(f_d: float) -> float:
+    """The force peak allowed above ``f_d`` from the first contact on [N]: max(2 N, 20 % of ``f_d``)."""
+    return max(2.0, 0.2 * abs(f_d))
+
+
+def force_peak_metrics(force: np.ndarray, f_d: float, f_max: float | None = None) -> dict:
+    """Metrics ``max_force`` (the largest measured force [N] of the run: before the first contact it is
+    zero, so it is the peak from the first contact on) ≤ ``f_d`` + :func:`overshoot_tolerance` (and
+    ≤ ``f_max`` when given), and ``overshoot`` = max_force − ``f_d`` ≤ the tolerance (``nan``, failing,
+    if the surface was never touched)."""
+    from .scenarios.base import Metric
+
+    f = np.asarray(force, dtype=float)
+    peak = float(np.max(f)) if f.size else float("nan")
+    tol = overshoot_tolerance(f_d)
+    bound = f_d + tol if f_max is None else min(f_d + tol, float(f_max))
+    touched = bool(f.size and np.any(f > 0.0))
+    return {
+        "max_force": Metric(peak, bound, 0.0, "le", "N"),
+        "overshoot": Metric(peak - f_d if touched else float("nan"), tol, 0.0, "le", "N"),
+    }
 
 
 def clipped_ticks(log, mask=None) -> int:

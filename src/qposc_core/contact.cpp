@@ -22,7 +22,9 @@ void Contact::update_jacobian(Kinematics& kin) {
 }
 
 double Contact::activation(double t) const {
-  // NaN from ±inf · 0 (a zero-duration ramp at its start time) gives 0
+  // before and at the ramp's start the activation it started from (a ramp scheduled ahead changes nothing
+  // yet, and a zero-duration ramp has no ±inf · 0 at its start time)
+  if (!(t > t0)) return a0;
   return std::min(1.0, std::max(0.0, a0 + slope * (t - t0)));
 }
 

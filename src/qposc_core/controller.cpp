@@ -52,7 +52,14 @@ Controller::Controller(std::shared_ptr<Kinematics> kin_, std::shared_ptr<TickDat
   if (data->kin != kin.get() || kin->nv() != sizes.nv || kin->nq() != sizes.nq)
     throw std::invalid_argument("the tick data must belong to the model");
   if (tau_max.size() != sizes.na) throw std::invalid_argument("tau_max needs one entry per actuated joint");
+  if (cfg.torque_rate.size() != 0 && cfg.torque_rate.size() != sizes.na)
+    throw std::invalid_argument("torque_rate needs one entry per actuated joint (or none)");
+  if (cfg.torque_rate.size() && !(cfg.torque_rate.array() > 0.0).all())
+    throw std::invalid_argument("torque_rate must be > 0");
+  if (!(cfg.time_budget > 0.0)) throw std::invalid_argument("time_budget must be > 0 [s]");
   data->dt = cfg.dt;
+  data->tau_prev.setZero(sizes.na);
+  data->has_tau_prev = false;
   if (wrist_ != nullptr) {
     has_wrist = true;
     wrist = *wrist_;
@@ -69,22 +76,35 @@ bool Controller::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<cons
                       const SensorReading* sensors, StepOutput& out) {
   t_start_ = steady_seconds();
   TickData& d = *data;
+  check_state(q, v, t);
   if (q.data() != d.q.data()) d.q = q;
   if (v.data() != d.v.data()) d.v = v;
   d.t = t;
-  next_t = t + cfg.dt;
   kin->compute(q, v, needs_com);
-  // NaN/inf anywhere in q or v reaches h = C(q, v) v + g(q) (IEEE: NaN·0 = NaN): one test of h, and the
-  // entries named only on failure
+  // NaN/inf anywhere in q or v reaches h = C(q, v) v + g(q) (IEEE: NaN·0 = NaN), and so does a finite state
+  // too large for the dynamics (|v| ≳ 1e154 overflows C(q, v) v): one test of h, the entries named on failure
   if (!finite(kin->h())) {
     std::string bad;
     for (int i = 0; i < q.size(); ++i)
       if (!std::isfinite(q[i])) bad += (bad.empty() ? "" : ", ") + std::string("q[") + std::to_string(i) + "]=" + py_float(q[i]);
     for (int i = 0; i < v.size(); ++i)
       if (!std::isfinite(v[i])) bad += (bad.empty() ? "" : ", ") + std::string("v[") + std::to_string(i) + "]=" + py_float(v[i]);
-    throw std::invalid_argument("state is not finite: " + (bad.empty() ? std::string("h(q, v) is not finite") : bad));
+    if (!bad.empty()) throw std::invalid_argument("state is not finite: " + bad);
+    // finite but overflowing: name the largest entries of q and v
+    Eigen::Index iq = 0, iv = 0;
+    const double mq = q.size() ? q.cwiseAbs().maxCoeff(&iq) : 0.0, mv = v.size() ? v.cwiseAbs().maxCoeff(&iv) : 0.0;
+    throw std::invalid_argument("state overflows the dynamics (h(q, v) is not finite): largest entries q[" +
+                                std::to_string(iq) + "]=" + py_float(q[iq]) + ", v[" + std::to_string(iv) +
+                                "]=" + py_float(v[iv]));
   }
-  if (sensors != nullptr) read_sensors(*sensors);
+  has_t = true;
+  last_t = t;
+  next_t = t + cfg.dt;
+  // a missing reading (sensors=None) counts as a dropout for a task that uses the wrench
+  if (sensors != nullptr)
+    read_sensors(*sensors);
+  else if (needs_wrench && d.wrench.valid)
+    ++d.wrench.stale;
   const double t1 = steady_seconds();
   out.t_model = t1 - t_start_;
   out.t_assembly = out.t_solve = 0.0;
@@ -115,7 +135,9 @@ bool Controller::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<cons
     out.status = Status::UNSOLVED;
     return false;
   }
-  const bool ok = solver.solve(form.H, form.g, form.A, form.b, form.C, form.l, form.u);
+  // the solve (and its cold retry) get 70 % of the tick's budget; the failure policy the rest
+  const double solve_limit = kSolveShare * cfg.time_budget - (t2 - t_start_);
+  const bool ok = solver.solve(form.H, form.g, form.A, form.b, form.C, form.l, form.u, solve_limit);
   out.t_solve = steady_seconds() - t2;
   out.solver_status = solver.status();
   out.iterations = solver.iterations();
@@ -180,17 +202,47 @@ void Controller::use(const VectorXd& x, StepOutput& out) {
   finish(out);
 }
 
-// τ clamped to ±τ_max; out.torque_ratio = max |τ_k| / τ_max,k before the clamp; returns the largest change
+// τ clamped to τ_prev ± torque_rate·dt (when the robot has a rate limit and there was a previous tick), then
+// to ±τ_max; out.torque_ratio = max |τ_k| / τ_max,k before the clamp; returns the largest change
 double Controller::clamp_torque(StepOutput& out) const {
   double clip = 0.0, ratio = 0.0;
+  const bool rate = cfg.torque_rate.size() != 0 && data->has_tau_prev;
   for (int k = 0; k < tau_max.size(); ++k) {
     ratio = std::max(ratio, std::abs(out.tau[k]) / tau_max[k]);
-    const double c = std::min(tau_max[k], std::max(-tau_max[k], out.tau[k]));
+    double c = out.tau[k];
+    if (rate) {
+      const double step = cfg.torque_rate[k] * cfg.dt, prev = data->tau_prev[k];
+      c = std::min(prev + step, std::max(prev - step, c));
+    }
+    c = std::min(tau_max[k], std::max(-tau_max[k], c));
     clip = std::max(clip, std::abs(c - out.tau[k]));
     out.tau[k] = c;
   }
   out.torque_ratio = ratio;
   return clip;
+}
+
+void Controller::check_state(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>&, double t) const {
+  if (!std::isfinite(t)) throw std::invalid_argument("t must be finite [s], got " + py_float(t));
+  if (has_t && t < last_t)
+    throw std::invalid_argument("t must not decrease: got t=" + py_float(t) + " after t=" + py_float(last_t) +
+                                " (Controller.reset() starts a new run)");
+  if (data->sizes.nq_base == 7) {
+    const double n = q.segment<4>(3).norm();
+    if (!(std::abs(n - 1.0) <= cfg.quaternion_tol))
+      throw std::invalid_argument("q[3:7], the base orientation quaternion (x, y, z, w), must be a unit quaternion "
+                                  "(| |q[3:7]| - 1 | <= " + fmt("%g", cfg.quaternion_tol) + "), got norm " + py_float(n));
+  }
+}
+
+double Controller::time_left() const { return t_start_ + cfg.time_budget - steady_seconds(); }
+
+void Controller::reset() {
+  has_t = false;
+  last_t = next_t = 0.0;
+  data->has_tau_prev = false;
+  has_prev_v_ = false;
+  data->wrench = MeasuredWrench();
 }
 
 void Controller::hold(const std::string& reason, StepOutput& out) {
@@ -199,11 +251,24 @@ void Controller::hold(const std::string& reason, StepOutput& out) {
   const VectorXd Kv = cfg.hold_damping * data->v;
   out.tau = kin->h().tail(s.na);
   out.tau.noalias() -= kin->M().bottomRows(s.na) * Kv;
+  std::string why = reason;
+  if (!finite(out.tau)) {  // (h is finite here: the step refused the state otherwise) a last guard
+    out.tau.setZero(s.na);
+    why += " (hold torque not finite: zero torque)";
+  }
+  const VectorXd wanted = out.tau;
   clamp_torque(out);
+  if (cfg.torque_rate.size() && data->has_tau_prev) {
+    // the hold's own clamp to ±τ_max is its definition; a change the rate limit made is said
+    double d_rate = 0.0;
+    for (int k = 0; k < s.na; ++k)
+      d_rate = std::max(d_rate, std::abs(out.tau[k] - std::min(tau_max[k], std::max(-tau_max[k], wanted[k]))));
+    if (d_rate > cfg.residual_tol) why += fmt(" (rate-limited: %.3g N·m from the hold torque)", d_rate);
+  }
   out.qdd.setZero(s.nv);
   out.lam.setZero(form.nlam);
   out.status = Status::HOLD;
-  out.fallback = reason;
+  out.fallback = why;
   out.clipped = false;
   out.residual = std::numeric_limits<double>::quiet_NaN();
   finish(out);
@@ -215,6 +280,10 @@ void Controller::finish(StepOutput& out) {
     if (!t->is_constraint()) out.errors.push_back(t->error);
   prev_v_ = data->v;
   has_prev_v_ = true;
+  if (out.tau.size() == data->sizes.na) {
+    data->tau_prev = out.tau;
+    data->has_tau_prev = true;
+  }
   out.t_total = steady_seconds() - t_start_;
 }
 

@@ -59,12 +59,21 @@ struct ControllerConfig {
   double wrench_timeout = 0.1;  // [s] longest F/T dropout ridden through on the last valid reading
   int stale_ticks = 100;        // wrench_timeout / dt
   std::string robot_name;
+  // [N·m/s or N/s] the robot interface's torque-rate limit per actuated joint (empty: none): every returned τ
+  // stays within τ_prev ± torque_rate·dt of the previous tick's (libfranka's kMaxTorqueRate: 1000 N·m/s)
+  VectorXd torque_rate;
+  // [s] the longest a tick may take: the solve and its cold retry get kSolveShare of it, the relaxed QP runs
+  // only in the time left, then the safe hold (see ProxQP::solve for how a time becomes an iteration cap)
+  double time_budget = 5e-3;
+  double quaternion_tol = 1e-3;  // | ‖q_base quaternion‖ − 1 | accepted
   bool external_solver = false;  // the QP is solved outside (osc/solvers.py) and handed to accept()
   SolverSettings solver;
 };
 
 class Controller {
  public:
+  static constexpr double kSolveShare = 0.7;  // of time_budget: the QP solve and its cold retry
+
   // data: the tick's inputs the tasks read (shared with the Python RobotData; data->kin is kin)
   Controller(std::shared_ptr<Kinematics> kin, std::shared_ptr<TickData> data, std::vector<std::shared_ptr<Task>> tasks,
              std::vector<std::shared_ptr<Contact>> contacts, const VectorXd& tau_max, const ControllerConfig& cfg,
@@ -82,6 +91,10 @@ class Controller {
   void accept_relaxed(const VectorXd& x, double residual, const std::string& fallback, StepOutput& out);
   // the safe hold torque for this tick
   void hold(const std::string& reason, StepOutput& out);
+  // [s] what is left of this tick's time budget (negative when it is spent)
+  double time_left() const;
+  // forget the previous tick (τ_prev, time, velocity): the next step starts a new run
+  void reset();
 
   std::shared_ptr<TickData> data;
   std::shared_ptr<Kinematics> kin;
@@ -95,6 +108,8 @@ class Controller {
   WristSensor wrist;
   bool needs_wrench = false, needs_com = false;
   double next_t = 0.0;
+  bool has_t = false;  // a tick has run (t must not go back from last_t)
+  double last_t = 0.0;
 
  private:
   void read_sensors(const SensorReading& s);
@@ -102,6 +117,7 @@ class Controller {
   void use(const VectorXd& x, StepOutput& out);
   void finish(StepOutput& out);
   double clamp_torque(StepOutput& out) const;
+  void check_state(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v, double t) const;
   VectorXd prev_v_, qdd_est_;
   bool has_prev_v_ = false;
   VectorXd rows_buf_;

@@ -4,6 +4,9 @@
 
 #include "active_set_guess.hpp"
 
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 
 namespace qposc {
 
@@ -41,10 +44,33 @@ static std::string status_name(pq::QPSolverOutput s) {
   }
 }
 
+static double now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// ProxSuite's loops capped at about `total` inner iterations in all: max_iter outer loops of at most
+// max_iter_in + 1 inner ones each, within the settings' own caps
+static void cap_iterations(pq::Settings<double>& s, const SolverSettings& cfg, double total) {
+  const double full = static_cast<double>(cfg.max_iter) * (cfg.max_iter_in + 1);
+  if (!(total < full)) {
+    s.max_iter = cfg.max_iter;
+    s.max_iter_in = cfg.max_iter_in;
+    return;
+  }
+  // a solve of the library's stacks takes about one inner iteration per outer one: many outer loops, short
+  // inner ones. The inner cap is fixed (not derived from the time): twin controllers given the same inputs
+  // then take the same iterations — the answers stay bit for bit the same — unless the outer cap binds.
+  const long K = std::max(1L, static_cast<long>(total));
+  const long inner = std::min(3L, static_cast<long>(cfg.max_iter_in));
+  s.max_iter_in = inner;
+  s.max_iter = std::clamp(K / (inner + 1), 1L, static_cast<long>(cfg.max_iter));
+}
+
 bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<const VectorXd>& g,
                    const Eigen::Ref<const RowMatrixXd>& A, const Eigen::Ref<const VectorXd>& b,
                    const Eigen::Ref<const RowMatrixXd>& C, const Eigen::Ref<const VectorXd>& l,
-                   const Eigen::Ref<const VectorXd>& u) {
+                   const Eigen::Ref<const VectorXd>& u, double time_limit) {
+  const double t_start = std::isfinite(time_limit) ? now() : 0.0;
   Impl& k = *impl_;
   const int n = static_cast<int>(H.rows()), m_eq = static_cast<int>(A.rows()), m_in = static_cast<int>(C.rows());
   const bool has_eq = m_eq > 0, has_in = m_in > 0;
@@ -134,22 +160,64 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
   // by < 3e-9 in the objective and on s3 doubles their iterations (1.0 → 2.0 a solve, +15 µs).
   const bool cold = !settings.warm_start || !k.has_prev;  // (a new QP object has no previous solution)
   qp->settings.check_duality_gap = cold;
-  qp->solve();
-  bool ok = qp->results.info.status == pq::QPSolverOutput::PROXQP_SOLVED;
+  // the iterations the time left allows, from the measured time of one iteration (Talos: 28 µs at n + m = 124 on
+  // a feasible QP, up to 125 µs on an infeasible one; its relaxed QP 100–220 µs at n + m = 254). Before this
+  // solver has measured one: a prior of 2e-9 (n + m)² s, and at most kFirstSolveIterations.
+  const bool limited = std::isfinite(time_limit);
+  double this_qp = 0.0;  // the time of one iteration on this very QP (after its first solve)
+  const double prior = 2e-9 * double(n + m_eq + m_in) * double(n + m_eq + m_in) + 1e-7;
+  auto iterations_left = [&] {
+    const bool measured = sec_per_iter > 0.0 || this_qp > 0.0;
+    // (85 %: an iteration's time varies — a factorisation when the active set changes — and must not overrun)
+    const double k = 0.85 * (time_limit - (now() - t_start)) / (measured ? std::max(sec_per_iter, this_qp) : prior);
+    return measured ? k : std::min(k, double(kFirstSolveIterations));
+  };
+  // one ProxSuite solve within the time left; false if not even one iteration fits
+  long total_iter = 0;
+  auto solve_capped = [&](double iters) {
+    cap_iterations(qp->settings, settings, iters);
+    const double t0 = now();
+    qp->solve();
+    const double dt = now() - t0;
+    const double it = static_cast<double>(qp->results.info.iter);
+    total_iter += static_cast<long>(it);
+    if (it >= 1.0) {  // the time of one iteration, the solve's fixed cost shared out (an over-estimate: safe)
+      const double measured = dt / it;
+      this_qp = measured;
+      sec_per_iter = sec_per_iter > 0.0 ? 0.8 * sec_per_iter + 0.2 * measured : measured;
+    }
+  };
+  auto run = [&](double iters) {
+    if (!limited) {
+      solve_capped(std::numeric_limits<double>::infinity());
+      return true;
+    }
+    if (!(iters >= 1.0)) return false;
+    solve_capped(iters);
+    return true;
+  };
+  bool ok = false;
+  if (run(limited ? iterations_left() : 0.0)) {
+    ok = qp->results.info.status == pq::QPSolverOutput::PROXQP_SOLVED;
+    status_ = status_name(qp->results.info.status);
+  } else {
+    status_ = "TIME_BUDGET_EXCEEDED";
+  }
   if (guessed && ok && qp->results.info.iter == 0) ++guess_hits;
-  status_ = status_name(qp->results.info.status);
-  if (!ok && settings.warm_start) {
+  if (!ok && settings.warm_start && (!limited || iterations_left() >= kMinRetryIterations)) {
     // a warm start far from the answer can end in a false "primal infeasible": retry once cold
     const std::string first = status_;
     qp->settings.initial_guess = Guess::NO_INITIAL_GUESS;
     qp->settings.check_duality_gap = true;
-    qp->solve();
+    const bool ran = run(limited ? iterations_left() : 0.0);
     qp->settings.initial_guess = warm;
     ++cold_retries;
-    ok = qp->results.info.status == pq::QPSolverOutput::PROXQP_SOLVED;
+    ok = ran && qp->results.info.status == pq::QPSolverOutput::PROXQP_SOLVED;
     status_ = ok ? status_name(qp->results.info.status) : first + ", cold retry " + status_name(qp->results.info.status);
+  } else if (!ok && settings.warm_start) {
+    status_ += ", no time for the cold retry";
   }
-  iterations_ = static_cast<int>(qp->results.info.iter);
+  iterations_ = static_cast<int>(total_iter);
   k.has_prev = ok;
   k.x = qp->results.x;
   k.y = qp->results.y;

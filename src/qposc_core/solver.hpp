@@ -13,6 +13,7 @@
 
 #include "types.hpp"
 
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -52,11 +53,17 @@ class ProxQP {
   ProxQP& operator=(const ProxQP&) = delete;
 
   SolverSettings settings;
-  // solve; returns whether ProxSuite reports success (x, y, z, status, iterations describe the answer)
+  // solve; returns whether ProxSuite reports success (x, y, z, status, iterations describe the answer).
+  // time_limit [s]: the time this call may take (its ProxSuite solves and the cold retry). ProxSuite cannot
+  // be stopped from outside, so the limit becomes an iteration cap: the time left divided by the measured
+  // time of one iteration (sec_per_iter, from this solver's earlier solves; before any, a prior from the QP's
+  // size), spread over ProxSuite's outer and inner loops (total ≤ max_iter × (max_iter_in + 1)). The retry
+  // runs only if the time left allows kMinRetryIterations. A solve stopped by the cap fails (status
+  // PROXQP_MAX_ITER_REACHED, or TIME_BUDGET_EXCEEDED when no iteration fits).
   bool solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<const VectorXd>& g,
              const Eigen::Ref<const RowMatrixXd>& A, const Eigen::Ref<const VectorXd>& b,
              const Eigen::Ref<const RowMatrixXd>& C, const Eigen::Ref<const VectorXd>& l,
-             const Eigen::Ref<const VectorXd>& u);
+             const Eigen::Ref<const VectorXd>& u, double time_limit = std::numeric_limits<double>::infinity());
   void reset();  // forget the QP object: the next solve initialises
 
   const VectorXd& x() const;
@@ -67,6 +74,10 @@ class ProxQP {
   int cold_retries = 0;  // solves that failed warm-started and were retried from scratch
   int guess_tries = 0;   // solves that tried the previous active set
   int guess_hits = 0;    // … where it was the optimum (ProxSuite not needed, or accepting it at iteration 0)
+  // the measured time of one ProxSuite iteration [s] (0: not measured yet); what time_limit is converted with
+  double sec_per_iter = 0.0;
+  static constexpr int kMinRetryIterations = 10;
+  static constexpr int kFirstSolveIterations = 200;  // the cap of a limited solve before any measurement
 
  private:
   struct Impl;

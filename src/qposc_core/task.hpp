@@ -50,6 +50,9 @@ struct TickData {
   double t = 0.0;
   double dt = 1e-3;
   MeasuredWrench wrench;
+  // the torque the controller returned at the previous tick (na) and whether there was one
+  VectorXd tau_prev;
+  bool has_tau_prev = false;
   // the joints' part of q and v (all of q, v for a fixed base)
   Eigen::VectorBlock<const VectorXd> qj() const { return q.segment(sizes.nq_base, sizes.na); }
   Eigen::VectorBlock<const VectorXd> vj() const { return v.segment(sizes.nu, sizes.na); }

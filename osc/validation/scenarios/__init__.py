@@ -1,6 +1,7 @@
 """Named MuJoCo validation scenarios (``osc validate NAME``)."""
 
 from . import (  # noqa: F401
+    arm_press,
     cartesian2d_slope,
     faults,
     go2_lift_leg,

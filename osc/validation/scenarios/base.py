@@ -9,16 +9,88 @@ nothing is stored.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
-__all__ = ["Param", "Params", "Metric", "Scenario", "ScenarioResult", "Setup", "register", "get", "names",
-           "parse_overrides"]
+import numpy as np
+
+__all__ = ["ANY", "FRACTION", "MIN_WINDOW_TICKS", "NONNEGATIVE", "POSITIVE", "Bounds", "Metric", "Param", "Params",
+           "Scenario", "ScenarioResult", "Setup", "get", "names", "parse_overrides", "register"]
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """The accepted range of a numeric :class:`Param`: from ``low`` to ``high`` (``None``: unbounded
+    on that side), each end included unless ``low_open`` / ``high_open``.
+
+    ``str()`` is how a range is shown (``--params``, error messages): ``> 0``, ``>= 0``, ``<= 1``,
+    ``in [0, 1]``, ``in (-1, 1]``, ``any``. The usual ones are :data:`ANY`, :data:`POSITIVE`,
+    :data:`NONNEGATIVE` and :data:`FRACTION`; :meth:`above` and :meth:`at_least` make the others.
+    """
+
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+
+    def __post_init__(self) -> None:
+        if self.low is not None and self.high is not None and not self.low <= self.high:
+            raise ValueError(f"Bounds: low {self.low!r} > high {self.high!r}")
+
+    @classmethod
+    def above(cls, low: float) -> Bounds:
+        """``> low``."""
+        return cls(low, low_open=True)
+
+    @classmethod
+    def at_least(cls, low: float) -> Bounds:
+        """``>= low``."""
+        return cls(low)
+
+    def __contains__(self, x) -> bool:
+        below = self.low is not None and (x <= self.low if self.low_open else x < self.low)
+        above = self.high is not None and (x >= self.high if self.high_open else x > self.high)
+        return not (below or above)
+
+    def __str__(self) -> str:
+        lo, hi = self.low, self.high
+        if lo is None and hi is None:
+            return "any"
+        if hi is None:
+            return f"{'>' if self.low_open else '>='} {lo:g}"
+        if lo is None:
+            return f"{'<' if self.high_open else '<='} {hi:g}"
+        return f"in {'(' if self.low_open else '['}{lo:g}, {hi:g}{')' if self.high_open else ']'}"
+
+
+#: any finite value (a position, a signed force, …): declared unbounded
+ANY = Bounds()
+#: ``> 0``: gains, stiffnesses, masses, radii, periods, pass thresholds
+POSITIVE = Bounds.above(0.0)
+#: ``>= 0``: times, durations, dampings, friction coefficients
+NONNEGATIVE = Bounds.at_least(0.0)
+#: ``in [0, 1]``
+FRACTION = Bounds(0.0, 1.0)
+
+
+#: the smallest metric window [ticks] :meth:`Scenario.min_duration` asks for by default
+MIN_WINDOW_TICKS = 10
+
+
+def _article(word: str) -> str:
+    return "an" if word[:1] in "aeiou" else "a"
 
 
 @dataclass(frozen=True)
 class Param:
     """A scenario parameter: default (its type is the parameter's), unit, help, allowed values.
+
+    ``choices``: the allowed values (a tuple, or a function returning it, for a set known only at run
+    time, e.g. the installed QP solvers). ``bounds``: the accepted range of a numeric parameter
+    (:class:`Bounds`; ``None``: not declared, nothing checked beyond finiteness). Both are checked
+    by :meth:`check` for values from ``--set`` (:meth:`parse`) and from Python
+    (:meth:`Scenario.resolve`).
 
     ``aliases``: former names of the parameter, still accepted by ``--set`` and by the
     parameters' dict (:class:`Params`), so that command lines written before a rename keep working.
@@ -27,15 +99,40 @@ class Param:
     default: Any
     unit: str = ""
     help: str = ""
-    choices: tuple | None = None
+    choices: tuple | Callable[[], tuple] | None = None
     aliases: tuple = ()
+    bounds: Bounds | None = None
 
     def with_default(self, default: Any) -> "Param":
         """The same parameter with another default."""
         return replace(self, default=default)
 
+    def allowed(self) -> tuple | None:
+        """The allowed values (``choices``, called if it is a function), or ``None``."""
+        return self.choices() if callable(self.choices) else self.choices
+
+    def accepted(self) -> str:
+        """The accepted values in words: ``one of a, b``, ``true/false``, the bounds (``> 0``), ``any``."""
+        allowed = self.allowed()
+        if allowed is not None:
+            return "one of " + ", ".join(map(str, allowed))
+        if type(self.default) is bool:
+            return "true/false"
+        if self.bounds is not None:
+            return str(self.bounds)
+        return "any"
+
+    def _unit(self) -> str:
+        return f" [{self.unit}]" if self.unit else ""
+
+    def _expects(self, name: str, value: Any) -> ValueError:
+        kind = type(self.default).__name__
+        rng = "" if self.bounds is None or type(self.default) is bool else f" {self.bounds}"
+        return ValueError(f"parameter {name!r} expects {_article(kind)} {kind}{rng}{self._unit()}, got {value!r}")
+
     def parse(self, name: str, text: str) -> Any:
-        """Convert a ``--set`` string to the type of the default; ``ValueError`` naming the parameter."""
+        """Convert a ``--set`` string to the type of the default and :meth:`check` it; ``ValueError``
+        naming the parameter, the value and the accepted range."""
         kind = type(self.default)
         try:
             if kind is bool:
@@ -50,11 +147,40 @@ class Param:
             else:
                 value = text
         except ValueError:
-            raise ValueError(f"parameter {name!r} expects a {kind.__name__} [{self.unit}], got {text!r}") from None
-        if isinstance(value, float) and not math.isfinite(value):
-            raise ValueError(f"parameter {name!r} must be finite, got {text!r}")
-        if self.choices is not None and value not in self.choices:
-            raise ValueError(f"parameter {name!r} must be one of {self.choices}, got {value!r}")
+            raise self._expects(name, text) from None
+        return self.check(name, value, text)
+
+    def check(self, name: str, value: Any, text: str | None = None) -> Any:
+        """``value`` converted to the parameter's type (an int for a float parameter, a whole float for
+        an int one, 0/1 for a bool one) and checked: finite, one of the choices, inside the bounds;
+        else a ``ValueError`` naming the parameter, the value (``text`` if given: what the user
+        typed) and the accepted range."""
+        kind = type(self.default)
+        shown = value if text is None else text
+        if kind is bool:
+            if isinstance(value, str) or value not in (0, 1):
+                raise self._expects(name, shown)
+            value = bool(value)
+        elif kind is int:
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise self._expects(name, shown)
+            if not isinstance(value, numbers.Integral) and not (math.isfinite(value) and float(value).is_integer()):
+                raise self._expects(name, shown)
+            value = int(value)
+        elif kind is float:
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise self._expects(name, shown)
+            value = float(value)
+            if not math.isfinite(value):
+                rng = "" if self.bounds is None else f" {self.bounds}"
+                raise ValueError(f"parameter {name!r} must be a finite number{rng}{self._unit()}, got {shown!r}")
+        elif kind is str and not isinstance(value, str):
+            raise self._expects(name, shown)
+        allowed = self.allowed()
+        if allowed is not None and value not in allowed:
+            raise ValueError(f"parameter {name!r} must be one of {', '.join(map(str, allowed))}, got {shown!r}")
+        if self.bounds is not None and kind in (int, float) and value not in self.bounds:
+            raise ValueError(f"parameter {name!r} must be {self.bounds}{self._unit()}, got {shown!r}")
         return value
 
 
@@ -203,7 +329,10 @@ class Scenario:
 
     def resolve(self, overrides: dict | None = None) -> Params:
         """The parameters in force: the defaults with ``overrides`` (strings are parsed to the
-        default's type; a parameter's former name is accepted for it)."""
+        default's type, other values converted to it; either is checked against the parameter's
+        choices and bounds, :meth:`Param.check`: ``ValueError`` naming the parameter, the value and
+        the accepted range; ``KeyError`` for an unknown name; a parameter's former name is accepted
+        for it)."""
         renamed = former_names(self.params)
         values = Params({k: p.default for k, p in self.params.items()}, renamed)
         for key, value in (overrides or {}).items():
@@ -215,8 +344,38 @@ class Scenario:
                 hint = f" (did you mean {', '.join(close)}?)" if close else ""
                 raise KeyError(f"scenario {self.name!r} has no parameter {key!r}{hint}; see --params")
             p = self.params[key]
-            values[key] = p.parse(key, value) if isinstance(value, str) else value
+            values[key] = p.parse(key, value) if isinstance(value, str) else p.check(key, value)
         return values
+
+    def min_duration(self, params: dict) -> float:
+        """The shortest meaningful duration [s] with the parameters in force: every window of
+        :meth:`evaluate` holds ticks of the run.
+
+        Default: the metrics start at ``settle`` (0 if the scenario has none) and need its
+        steady-state window of ``average`` seconds (if it has one, else :data:`MIN_WINDOW_TICKS`
+        ticks). Scenarios whose metrics look at other times (a push, a loss, ``t = 2 s``) override it.
+        """
+        dt = float(params.get("dt", 1e-3))
+        start = float(params["settle"]) if "settle" in params else 0.0
+        window = float(params["average"]) if "average" in params else MIN_WINDOW_TICKS * dt
+        return start + window
+
+    def check_duration(self, params: dict, duration: float | None = None, label: str = "duration") -> float:
+        """``duration`` [s] (default :attr:`default_duration`) as a float if it is finite, > 0 and at
+        least :meth:`min_duration` of ``params``; else a ``ValueError`` saying so (``label`` names
+        it, e.g. ``--duration``)."""
+        d = self.default_duration if duration is None else duration
+        try:
+            d = float(d)
+        except (TypeError, ValueError):
+            raise ValueError(f"{label} expects a number of seconds, got {duration!r}") from None
+        if not (math.isfinite(d) and d > 0):
+            raise ValueError(f"{label} must be a finite number > 0 [s], got {duration!r}")
+        need = self.min_duration(params)
+        if d < need - 1e-9:
+            raise ValueError(f"{label} {d:g} s is too short for scenario {self.name!r}: with the parameters in force "
+                             f"its metric windows need at least {need:.6g} s")
+        return d
 
     def setup(self, params: dict, duration: float) -> Setup:  # pragma: no cover
         """Robot, scene, controller and reference hook for the parameters in force."""
@@ -229,10 +388,18 @@ class Scenario:
     def run(self, params: dict, duration: float, progress: bool = False) -> ScenarioResult:
         from .common import timing_info
 
+        from osc.validation.metrics import max_torque_rate, torque_rate
+
         st = self.setup(params, duration)
         log = st.run(duration, progress=progress)
         metrics = self.evaluate(st, log, params)
-        return ScenarioResult(self.name, params, metrics, log, timing_info(log, st.controller))
+        info = timing_info(log, st.controller)
+        # every scenario: the commanded torque's rate, checked against the robot interface's limit if it has one
+        info["max_torque_rate"] = torque_rate(log)
+        limit = getattr(st.robot, "torque_rate_limit", None)
+        if limit is not None and "max_torque_rate" not in metrics:
+            metrics["max_torque_rate"] = max_torque_rate(log, float(np.min(limit)))
+        return ScenarioResult(self.name, params, metrics, log, info)
 
     def __call__(self, overrides: dict | None = None, duration: float | None = None, progress: bool = False):
         params = self.resolve(overrides)

@@ -27,7 +27,7 @@ import numpy as np
 import robots
 import tasks
 
-from .base import Metric, Param, Scenario, Setup, register
+from .base import ANY, NONNEGATIVE, POSITIVE, Bounds, Metric, Param, Scenario, Setup, register
 from .common import AVERAGE, DT, make_controller, make_simulation, tool_recorder
 
 
@@ -38,22 +38,25 @@ class Cartesian2dSlope(Scenario):
     default_duration = 8.0
     params = {
         "mode": Param("stiffness", "", "controller", ("stiffness", "hybrid")),
-        "angle": Param(45.0, "deg", "surface inclination (normal from −x towards +z)"),
-        "v_d": Param(3.0, "m", "desired position along the surface"),
-        "f_d": Param(2.0, "N", "desired normal force (the exercise's f_d1)", aliases=("f_d1",)),
-        "k_e": Param(1000.0, "N/m", "surface stiffness"),
-        "u_e": Param(3.0 / math.sqrt(2.0), "m", "surface position along u"),
-        "v_0": Param(5.0, "m", "start position along v"),
-        "u_0": Param(3.0 / math.sqrt(2.0), "m", "start position along u"),
-        "m1": Param(1.0, "kg", "mass moved by q1 (horizontal)"),
-        "m2": Param(1.0, "kg", "mass of the vertical carriage"),
-        "stiffness": Param(10.0, "N/m", "stiffness mode: StiffnessTask.stiffness (the exercise's k_p)", aliases=("k_p",)),
-        "damping": Param(10.0, "N·s/m", "stiffness mode: StiffnessTask.damping (the exercise's k_v)", aliases=("k_v",)),
-        "kp": Param(10.0, "1/s^2", "hybrid mode: HybridTask.kp, position gain along v"),
-        "kd": Param(10.0, "1/s", "hybrid mode: HybridTask.kd, velocity gain along v"),
+        "angle": Param(45.0, "deg", "surface inclination (normal from −x towards +z)",
+                       bounds=Bounds(-180.0, 180.0, low_open=True)),
+        "v_d": Param(3.0, "m", "desired position along the surface", bounds=ANY),
+        "f_d": Param(2.0, "N", "desired normal force (the exercise's f_d1)", aliases=("f_d1",), bounds=POSITIVE),
+        "k_e": Param(1000.0, "N/m", "surface stiffness", bounds=POSITIVE),
+        "u_e": Param(3.0 / math.sqrt(2.0), "m", "surface position along u", bounds=ANY),
+        "v_0": Param(5.0, "m", "start position along v", bounds=ANY),
+        "u_0": Param(3.0 / math.sqrt(2.0), "m", "start position along u", bounds=ANY),
+        "m1": Param(1.0, "kg", "mass moved by q1 (horizontal)", bounds=POSITIVE),
+        "m2": Param(1.0, "kg", "mass of the vertical carriage", bounds=POSITIVE),
+        "stiffness": Param(10.0, "N/m", "stiffness mode: StiffnessTask.stiffness (the exercise's k_p)", aliases=("k_p",),
+                           bounds=POSITIVE),
+        "damping": Param(10.0, "N·s/m", "stiffness mode: StiffnessTask.damping (the exercise's k_v)", aliases=("k_v",),
+                         bounds=NONNEGATIVE),
+        "kp": Param(10.0, "1/s^2", "hybrid mode: HybridTask.kp, position gain along v", bounds=POSITIVE),
+        "kd": Param(10.0, "1/s", "hybrid mode: HybridTask.kd, velocity gain along v", bounds=NONNEGATIVE),
         "force_law": Param("explicit", "", "hybrid mode force law (ForceTask.law)", ("explicit", "fe", "fd")),
-        "force_kp": Param(0.5, "", "hybrid explicit law K_P (ForceTask.kp)"),
-        "force_ki": Param(5.0, "1/s", "hybrid explicit law K_I (ForceTask.ki)"),
+        "force_kp": Param(0.5, "", "hybrid explicit law K_P (ForceTask.kp)", bounds=NONNEGATIVE),
+        "force_ki": Param(5.0, "1/s", "hybrid explicit law K_I (ForceTask.ki)", bounds=NONNEGATIVE),
         "average": AVERAGE,
         "dt": DT,
     }

@@ -11,7 +11,7 @@ from osc.controller import Controller
 from osc.validation.harness import Simulation
 from osc.validation.metrics import RELAXED, clipped_ticks, fallback_ticks
 
-from .base import Param
+from .base import NONNEGATIVE, POSITIVE, Bounds, Param
 
 __all__ = [
     "AVERAGE",
@@ -26,15 +26,23 @@ __all__ = [
     "orientation_errors",
     "reference_hook",
     "run_params",
+    "solver_names",
     "timing_info",
     "tool_down_start",
     "tool_recorder",
 ]
 
 # --------------------------------------------------------------------------- run parameters
-DT = Param(1e-3, "s", "control period")
-SUBSTEPS = Param(2, "", "MuJoCo steps per control tick")
-AVERAGE = Param(0.5, "s", "steady-state window: the last `average` seconds of the run")
+DT = Param(1e-3, "s", "control period", bounds=Bounds(0.0, 0.1, low_open=True))
+SUBSTEPS = Param(2, "", "MuJoCo steps per control tick", bounds=Bounds.at_least(1))
+AVERAGE = Param(0.5, "s", "steady-state window: the last `average` seconds of the run", bounds=POSITIVE)
+
+
+def solver_names() -> tuple:
+    """The ``solver`` parameter's values: ``proxsuite`` and the installed qpsolvers backends."""
+    import qpsolvers
+
+    return ("proxsuite", *sorted(qpsolvers.available_solvers))
 
 
 def run_params() -> dict:
@@ -42,16 +50,25 @@ def run_params() -> dict:
     and how the loop is stepped (see :func:`make_controller`, :func:`make_simulation`)."""
     return {
         "formulation": Param("reduced", "", "QP formulation", ("reduced", "full")),
-        "solver": Param("proxsuite", "", "proxsuite or a qpsolvers backend name"),
+        "solver": Param("proxsuite", "", "proxsuite or a qpsolvers backend name", solver_names),
         "dt": DT,
         "substeps": SUBSTEPS,
     }
 
 
-def make_controller(robot, stack, p: dict) -> Controller:
+def make_controller(robot, stack, p: dict, *, rate_limit: bool = True) -> Controller:
     """The controller of ``stack`` at the period ``p["dt"]``, with ``p``'s ``formulation`` and
-    ``solver`` where the scenario has them (else the controller's defaults)."""
+    ``solver`` where the scenario has them (else the controller's defaults). A robot whose interface
+    limits the torque rate (``robot.torque_rate_limit``: the Panda) gets a
+    :class:`~tasks.TorqueRateLimit` in its stack unless it has one or ``rate_limit`` is false (the
+    peers' stacks, kept as the peers run them)."""
+    import tasks
+
     kw = {k: p[k] for k in ("formulation", "solver") if k in p}
+    stack = list(stack)
+    if rate_limit and getattr(robot, "torque_rate_limit", None) is not None and \
+            not any(isinstance(t, tasks.TorqueRateLimit) for t in stack):
+        stack.append(tasks.TorqueRateLimit())
     return Controller(robot, stack, dt=p["dt"], **kw)
 
 
@@ -82,11 +99,12 @@ def explicit_force_params(**defaults) -> dict:
     ``force_ki`` → ``force.ki``, ``force_damping`` → ``force.damping``, and ``speed_limit``,
     ``search_distance``, ``compensate_tangential``; ``defaults`` overrides their defaults."""
     p = {
-        "force_kp": Param(0.5, "", "explicit force law K_P (ForceTask.kp)"),
-        "force_ki": Param(20.0, "1/s", "explicit force law K_I (ForceTask.ki)"),
-        "force_damping": Param(100.0, "1/s", "damping of the motion along the force axis (ForceTask.damping)"),
-        "speed_limit": Param(0.1, "m/s", "runaway protection: max speed along the push"),
-        "search_distance": Param(0.1, "m", "travel without contact before stopping"),
+        "force_kp": Param(0.5, "", "explicit force law K_P (ForceTask.kp)", bounds=NONNEGATIVE),
+        "force_ki": Param(20.0, "1/s", "explicit force law K_I (ForceTask.ki)", bounds=NONNEGATIVE),
+        "force_damping": Param(100.0, "1/s", "damping of the motion along the force axis (ForceTask.damping)",
+                               bounds=NONNEGATIVE),
+        "speed_limit": Param(0.1, "m/s", "runaway protection: max speed along the push", bounds=POSITIVE),
+        "search_distance": Param(0.1, "m", "travel without contact before stopping", bounds=POSITIVE),
         "compensate_tangential": Param(True, "", "feed the measured tangential (friction) force forward"),
     }
     for k, v in defaults.items():

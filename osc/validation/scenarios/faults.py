@@ -58,12 +58,12 @@ from osc.validation.metrics import (
     steady_force_metrics,
 )
 
-from .base import Metric, Param, Scenario, Setup, register
+from .base import ANY, MIN_WINDOW_TICKS, NONNEGATIVE, POSITIVE, Bounds, Metric, Param, Scenario, Setup, register
 from .common import AVERAGE
 from .panda_force import _COMMON, pressing
 
 #: every fault scenario's parameters: the pressing ones on a 5000 N/m table
-_FAULT = {**_COMMON, "k_e": Param(5000.0, "N/m", "table stiffness")}
+_FAULT = {**_COMMON, "k_e": Param(5000.0, "N/m", "table stiffness", bounds=POSITIVE)}
 
 
 def _xy_error(log, pose, mask) -> np.ndarray:
@@ -77,9 +77,14 @@ class FaultContactLoss(Scenario):
     default_duration = 3.0
     params: ClassVar[dict] = {
         **_FAULT,
-        "t_loss": Param(1.0, "s", "the table vanishes at this time"),
+        "t_loss": Param(1.0, "s", "the table vanishes at this time (force_before: the 0.1 s before it)",
+                        bounds=Bounds.at_least(0.1)),
         "search_distance": _FAULT["search_distance"].with_default(0.03),
     }
+
+    def min_duration(self, p: dict) -> float:
+        # after the loss, the search cannot stop before search_distance at speed_limit
+        return p["t_loss"] + p["search_distance"] / p["speed_limit"]
 
     def setup(self, p: dict, duration: float) -> Setup:
         x = pressing(p, velocity=True)
@@ -111,12 +116,16 @@ class FaultSensor(Scenario):
     default_duration = 2.5
     params: ClassVar[dict] = {
         **_FAULT,
-        "noise": Param(0.5, "N", "σ of the white noise on each F/T force axis"),
-        "t_dropout": Param(1.5, "s", "dropout start"),
-        "dropout": Param(0.05, "s", "dropout duration (every reading NaN)"),
-        "settle": Param(0.8, "s", "metrics start here"),
-        "seed": Param(0, "", "noise seed"),
+        "noise": Param(0.5, "N", "σ of the white noise on each F/T force axis", bounds=NONNEGATIVE),
+        "t_dropout": Param(1.5, "s", "dropout start", bounds=NONNEGATIVE),
+        "dropout": Param(0.05, "s", "dropout duration (every reading NaN)", bounds=NONNEGATIVE),
+        "settle": Param(0.8, "s", "metrics start here", bounds=NONNEGATIVE),
+        "seed": Param(0, "", "noise seed", bounds=Bounds.at_least(0)),
     }
+
+    def min_duration(self, p: dict) -> float:
+        # the metrics from settle, and the dropout with the 0.1 s after it
+        return max(p["settle"] + MIN_WINDOW_TICKS * p["dt"], p["t_dropout"] + p["dropout"] + 0.1)
 
     def setup(self, p: dict, duration: float) -> Setup:
         faults = SensorFaults(force_std=p["noise"], dropouts=[(p["t_dropout"], p["dropout"])], seed=p["seed"])
@@ -145,9 +154,10 @@ class FaultMass(Scenario):
     default_duration = 2.0
     params: ClassVar[dict] = {
         **_FAULT,
-        "error": Param(0.2, "", "relative mass error of the controller's model (+0.2 = 20 % too heavy)"),
+        "error": Param(0.2, "", "relative mass error of the controller's model (+0.2 = 20 % too heavy)",
+                       bounds=Bounds.above(-1.0)),
         "part": Param("links", "", "which masses are wrong", ("links", "payload")),
-        "settle": Param(1.0, "s", "metrics start here"),
+        "settle": Param(1.0, "s", "metrics start here", bounds=NONNEGATIVE),
         "average": AVERAGE,
     }
 
@@ -176,7 +186,7 @@ class FaultDelay(Scenario):
     default_duration = 2.5
     params: ClassVar[dict] = {
         **_FAULT,
-        "k_e": Param(20000.0, "N/m", "table stiffness"),
+        "k_e": Param(20000.0, "N/m", "table stiffness", bounds=POSITIVE),
         "delay": Param(1, "ticks", "actuation delay", (0, 1, 2)),
         "average": AVERAGE,
     }
@@ -195,7 +205,7 @@ class FaultStiff(Scenario):
     default_duration = 2.5
     params: ClassVar[dict] = {
         **_FAULT,
-        "k_e": Param(1e5, "N/m", "table stiffness"),
+        "k_e": Param(1e5, "N/m", "table stiffness", bounds=POSITIVE),
         # a slower approach (terminal speed F_cmd / (Λ · damping)) keeps the impact small
         "force_damping": _FAULT["force_damping"].with_default(200.0),
         "average": AVERAGE,
@@ -222,11 +232,17 @@ class FaultPush(Scenario):
     default_duration = 2.5
     params: ClassVar[dict] = {
         **_FAULT,
-        "force": Param(20.0, "N", "push along +y on the elbow (panda_link4): Push.force's y", aliases=("push",)),
+        "force": Param(20.0, "N", "push along +y on the elbow (panda_link4): Push.force's y", aliases=("push",),
+                       bounds=ANY),
         "body": Param("panda_link4", "", "pushed body"),
-        "t_push": Param(1.0, "s", "push start"),
-        "push_duration": Param(0.2, "s", "push duration"),
+        "t_push": Param(1.0, "s", "push start (contact_lost_ticks counts from 0.5 s before it)",
+                        bounds=Bounds.at_least(0.5)),
+        "push_duration": Param(0.2, "s", "push duration", bounds=NONNEGATIVE),
     }
+
+    def min_duration(self, p: dict) -> float:
+        # force_final and pos_final: the last 0.3 s of the run, after the push
+        return p["t_push"] + p["push_duration"] + 0.3
 
     def setup(self, p: dict, duration: float) -> Setup:
         x = pressing(p)

@@ -48,7 +48,7 @@ import robots
 import tasks
 from osc.validation.metrics import drift, foot_slip, max_torque_ratio, non_foot_contact_ticks, rise, supported_tick
 
-from .base import Metric, Param, Scenario, Setup, register
+from .base import NONNEGATIVE, POSITIVE, Metric, Param, Scenario, Setup, register
 from .common import make_controller, make_simulation
 from .stand import balance_params, floor
 from .whole_body import balance_stack, contact_recorder, floor_recorder, resting_start
@@ -132,20 +132,22 @@ def _params() -> dict:
     p = balance_params(with_sway=False, f_min=1.0)
     p.update({
         "leg": Param("FL", "", "the leg that lifts its foot", GO2_LEGS),
-        "height": Param(0.05, "m", "lift height of the foot"),
-        "com_margin": Param(0.05, "m", "the shifted CoM is this far inside every edge of the stance triangle"),
-        "foot_kp": Param(400.0, "1/s^2", "lifted foot position task stiffness", aliases=("kp_foot",)),
-        "foot_weight": Param(1.0, "", "lifted foot position task weight", aliases=("w_foot",)),
-        "t_start": Param(0.25, "s", "start of the CoM shift"),
-        "t_shift": Param(1.0, "s", "duration of each CoM shift (towards the stance feet and back)"),
-        "t_unload": Param(0.3, "s", "contact deactivation ramp (normal force to zero)"),
-        "t_release": Param(0.02, "s", "wait between the contact release and the lift"),
-        "t_swing": Param(1.0, "s", "duration of the swing (up and down)"),
-        "t_load": Param(0.3, "s", "contact activation ramp after touch-down"),
-        "t_pause": Param(0.1, "s", "wait between the end of the activation ramp and the CoM shift back"),
-        "max_force_jump": Param(5.0, "N", "pass bound of force_jump"),
-        "max_touchdown_error": Param(5e-3, "m", "pass bound of touchdown_error"),
-        "max_height_change": Param(0.03, "m", "pass bound of no_fall (base height change)"),
+        "height": Param(0.05, "m", "lift height of the foot", bounds=POSITIVE),
+        "com_margin": Param(0.05, "m", "the shifted CoM is this far inside every edge of the stance triangle",
+                            bounds=NONNEGATIVE),
+        "foot_kp": Param(400.0, "1/s^2", "lifted foot position task stiffness", aliases=("kp_foot",), bounds=POSITIVE),
+        "foot_weight": Param(1.0, "", "lifted foot position task weight", aliases=("w_foot",), bounds=POSITIVE),
+        "t_start": Param(0.25, "s", "start of the CoM shift", bounds=NONNEGATIVE),
+        "t_shift": Param(1.0, "s", "duration of each CoM shift (towards the stance feet and back)", bounds=POSITIVE),
+        "t_unload": Param(0.3, "s", "contact deactivation ramp (normal force to zero)", bounds=POSITIVE),
+        "t_release": Param(0.02, "s", "wait between the contact release and the lift", bounds=NONNEGATIVE),
+        "t_swing": Param(1.0, "s", "duration of the swing (up and down)", bounds=POSITIVE),
+        "t_load": Param(0.3, "s", "contact activation ramp after touch-down", bounds=POSITIVE),
+        "t_pause": Param(0.1, "s", "wait between the end of the activation ramp and the CoM shift back",
+                         bounds=NONNEGATIVE),
+        "max_force_jump": Param(5.0, "N", "pass bound of force_jump", bounds=POSITIVE),
+        "max_touchdown_error": Param(5e-3, "m", "pass bound of touchdown_error", bounds=POSITIVE),
+        "max_height_change": Param(0.03, "m", "pass bound of no_fall (base height change)", bounds=POSITIVE),
     })
     return p
 
@@ -156,6 +158,10 @@ class Go2LiftLeg(Scenario):
     description = "Unitree Go2 shifts its CoM over three feet, unloads the fourth, lifts it 5 cm and puts it back"
     default_duration = 4.0
     params = _params()
+
+    def min_duration(self, p: dict) -> float:
+        # the whole motion: shift, unload, swing, load and the CoM back (schedule()["end"])
+        return schedule(p)["end"]
 
     def setup(self, p: dict, duration: float) -> Setup:
         robot = robots.load("go2")

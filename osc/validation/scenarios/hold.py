@@ -12,7 +12,7 @@ import robots
 import tasks
 from osc.validation.metrics import drift, max_torque_ratio
 
-from .base import Metric, Param, Scenario, Setup, register
+from .base import POSITIVE, Metric, Param, Scenario, Setup, register
 from .common import DT, SUBSTEPS, make_controller, make_simulation, tool_recorder
 
 
@@ -23,8 +23,8 @@ class Hold(Scenario):
     default_duration = 5.0
     params = {
         "robot": Param("panda", "", "robot to hold", ("panda", "ur5")),
-        "kp": Param(10.0, "1/s^2", "posture stiffness (PostureTask.kp)"),
-        "max_drift": Param(1e-3, "m", "pass threshold on the tool drift"),
+        "kp": Param(10.0, "1/s^2", "posture stiffness (PostureTask.kp)", bounds=POSITIVE),
+        "max_drift": Param(1e-3, "m", "pass threshold on the tool drift", bounds=POSITIVE),
         "dt": DT,
         "substeps": SUBSTEPS,
     }

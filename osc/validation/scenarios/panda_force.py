@@ -8,13 +8,17 @@ through the flange F/T sensor (hand weight and inertia compensated by the contro
   table normal, position control of a circle on the table, orientation held; Coulomb friction
   μ = 0.2 on the table (felt by the wrist sensor and fed forward by the force task).
   [force_rms] < 0.5 N after contact has settled, [track_rms] < 2 mm in the plane,
-  [contact_lost_ticks] = 0, [max_torque_ratio] ≤ 1.
+  [contact_lost_ticks] = 0, [max_force] ≤ f_d + max(2 N, 20 %) from the first contact on
+  ([overshoot] the same above f_d), [max_torque_ratio] ≤ 1.
 * ``panda-push-free``: a :class:`~tasks.ForceTask` pushing down with nothing below: the
   runaway protection keeps [max_speed] (tool speed along the push, MuJoCo) under the
   configured limit and the task reports ``no_contact`` ([no_contact_reported] = 1).
 * ``panda-force-pi``: explicit PI force control against a stiff surface (k_e = 20000 N/m):
   [e_ss] < 1 % of F_d, no sustained oscillation ([oscillation] = half the peak-to-peak
-  force over the last 0.5 s < 1 % of F_d).
+  force over the last 0.5 s < 1 % of F_d), [max_force] / [overshoot] as ``panda-wipe``.
+
+Every Panda scenario also reports [max_torque_rate] ≤ 1000 N·m/s (its stack has a
+:class:`~tasks.TorqueRateLimit`).
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ import robots
 import tasks
 from osc.validation.metrics import (
     contact_lost_ticks,
+    force_peak_metrics,
     max_torque_ratio,
     reference_at,
     rms,
@@ -35,7 +40,7 @@ from osc.validation.metrics import (
     steady_force_metrics,
 )
 
-from .base import Metric, Param, Scenario, Setup, register
+from .base import ANY, NONNEGATIVE, POSITIVE, Metric, Param, Scenario, Setup, register
 from .common import (
     AVERAGE,
     DOWN,
@@ -70,15 +75,16 @@ class Press:
 
 
 def pressing(p: dict, *, xy=PRESS_XY, name: str = "press", table: dict | bool | None = None, kp: float = 400.0,
-             controller_robot=None, velocity: bool = False) -> Press:
+             controller_robot=None, velocity: bool = False, robot=None) -> Press:
     """The tool ``gap`` above a table of stiffness ``k_e`` at ``table_z``, pointing down at ``xy``,
     and its controller: a :class:`~tasks.HybridTask` pushing ``f_d`` along −z with the explicit
-    force law (position in x–y with stiffness ``kp``, orientation held) + posture + torque limits,
-    built on ``controller_robot`` (default: the simulated robot).
+    force law (position in x–y with stiffness ``kp``, orientation held) + posture + torque limits
+    (+ the robot's torque-rate limit, :func:`.common.make_controller`), built on ``controller_robot``
+    (default: the simulated robot, ``robot``, by default the Panda).
 
     ``table``: keyword arguments of :func:`robots.table` over the default (centred under the tool,
     20 cm square), or ``False`` for no table. ``velocity``: also record the tool's velocity."""
-    robot = robots.load("panda")
+    robot = robot or robots.load("panda")
     pose, q0 = tool_down_start(robot, xy[0], xy[1], p["table_z"] + p["gap"])
     surface = None
     if table is not False:
@@ -96,10 +102,10 @@ def pressing(p: dict, *, xy=PRESS_XY, name: str = "press", table: dict | bool | 
 
 
 _COMMON = {
-    "f_d": Param(10.0, "N", "desired normal force"),
+    "f_d": Param(10.0, "N", "desired normal force", bounds=POSITIVE),
     **explicit_force_params(),
-    "table_z": Param(0.3, "m", "table height (rest position of the surface)"),
-    "gap": Param(0.01, "m", "start height of the tool above the table"),
+    "table_z": Param(0.3, "m", "table height (rest position of the surface)", bounds=ANY),
+    "gap": Param(0.01, "m", "start height of the tool above the table", bounds=NONNEGATIVE),
     "dt": DT,
 }
 
@@ -110,16 +116,17 @@ class PandaWipe(Scenario):
     description = "Panda keeps 10 N on a table while its tool tracks a circle on the surface (hybrid control)"
     default_duration = 5.0
     params = dict(_COMMON, **{
-        "k_e": Param(5000.0, "N/m", "table stiffness"),
-        "friction": Param(0.2, "", "tool–table Coulomb friction coefficient (applied by the scene, see robots.scene)"),
-        "radius": Param(0.1, "m", "circle radius"),
-        "frequency": Param(0.5, "Hz", "circle frequency"),
-        "kp": Param(400.0, "1/s^2", "position gain on the table plane"),
-        "circle_start": Param(1.0, "s", "the circle starts after the contact has settled"),
-        "ramp": Param(0.5, "s", "the circle's angular speed ramps up smoothly over this time"),
-        "settle": Param(2.0, "s", "metrics start here"),
-        "x": Param(0.55, "m", "circle start point x"),
-        "y": Param(0.0, "m", "circle start point y"),
+        "k_e": Param(5000.0, "N/m", "table stiffness", bounds=POSITIVE),
+        "friction": Param(0.2, "", "tool–table Coulomb friction coefficient (applied by the scene, see robots.scene)",
+                          bounds=NONNEGATIVE),
+        "radius": Param(0.1, "m", "circle radius", bounds=POSITIVE),
+        "frequency": Param(0.5, "Hz", "circle frequency", bounds=NONNEGATIVE),
+        "kp": Param(400.0, "1/s^2", "position gain on the table plane", bounds=POSITIVE),
+        "circle_start": Param(1.0, "s", "the circle starts after the contact has settled", bounds=NONNEGATIVE),
+        "ramp": Param(0.5, "s", "the circle's angular speed ramps up smoothly over this time", bounds=NONNEGATIVE),
+        "settle": Param(2.0, "s", "metrics start here", bounds=NONNEGATIVE),
+        "x": Param(0.55, "m", "circle start point x", bounds=ANY),
+        "y": Param(0.0, "m", "circle start point y", bounds=ANY),
     })
 
     def setup(self, p: dict, duration: float) -> Setup:
@@ -166,6 +173,7 @@ class PandaWipe(Scenario):
             "force_rms": Metric(rms(f - p["f_d"]), 0.0, 0.5, "abs", "N"),
             "track_rms": Metric(rms(err), 0.0, 2e-3, "abs", "m"),
             "contact_lost_ticks": Metric(contact_lost_ticks(f), 0.0, 0.0, "abs", "ticks"),
+            **force_peak_metrics(log.surface_force[:, 0], p["f_d"]),
             "max_torque_ratio": max_torque_ratio(log),
         }
 
@@ -177,6 +185,10 @@ class PandaPushFree(Scenario):
     default_duration = 4.0
     # light motion damping so that, without the protection, the push would run away
     params = dict(_COMMON, force_damping=_COMMON["force_damping"].with_default(5.0))
+
+    def min_duration(self, p: dict) -> float:
+        # the search cannot report no_contact before the tool has travelled search_distance at speed_limit
+        return p["search_distance"] / p["speed_limit"]
 
     def setup(self, p: dict, duration: float) -> Setup:
         x = pressing(p, name="push", table=False, velocity=True)
@@ -192,7 +204,7 @@ class PandaForcePI(Scenario):
     description = "explicit PI force control (Lynch & Park, Modern Robotics §11.5) against a stiff surface, k_e = 20000 N/m"
     default_duration = 3.0
     params = dict(_COMMON, **{
-        "k_e": Param(20000.0, "N/m", "surface stiffness"),
+        "k_e": Param(20000.0, "N/m", "surface stiffness", bounds=POSITIVE),
         "average": AVERAGE,
     })
 
@@ -201,4 +213,5 @@ class PandaForcePI(Scenario):
         return x.setup(context={"task": x.task})
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
-        return steady_force_metrics(log, p["f_d"], p["average"], 0.01)
+        return {**steady_force_metrics(log, p["f_d"], p["average"], 0.01),
+                **force_peak_metrics(log.surface_force[:, 0], p["f_d"])}

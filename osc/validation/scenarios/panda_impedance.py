@@ -3,7 +3,9 @@
 :class:`~tasks.ImpedanceTask` on the tool position (``stiffness`` K_P, ``damping_ratio`` ζ),
 orientation held, posture in the redundancy. A known force ``F`` is applied to the tool in
 MuJoCo (``xfrc_applied``, unknown to the controller unless it senses it) along x, then y,
-then z, each for ``hold`` seconds with a pause between.
+then z, each for ``hold`` seconds with a pause between; each push rises and falls linearly over
+``rise`` (20 ms: a step would ask the shaped inertia for a torque step, which the Panda's
+1000 N·m/s rate limit refuses), and the damping fit starts once it is constant.
 
 * ``inertia_shaping=0`` (default): no force sensing; the closed loop is
   ``Λ(q) ë + K_D ė + K_P e = F`` with ``K_D`` designed from Λ so that every mode has ζ.
@@ -28,7 +30,7 @@ import pinocchio as pin
 import robots
 import tasks
 
-from .base import Metric, Param, Scenario, Setup, register
+from .base import ANY, NONNEGATIVE, POSITIVE, Bounds, Metric, Param, Scenario, Setup, register
 from .common import DT, make_controller, make_simulation, tool_down_start, tool_recorder
 from .slider_force import second_order_fit
 
@@ -41,19 +43,26 @@ class PandaImpedance(Scenario):
     description = "Panda tool impedance: stiffness, damping ratio (and natural frequency with inertia shaping) under known pushes"
     default_duration = 6.5
     params = {
-        "stiffness": Param(500.0, "N/m", "K_P (isotropic)"),
-        "damping_ratio": Param(0.7, "", "damping ratio ζ", aliases=("zeta",)),
+        "stiffness": Param(500.0, "N/m", "K_P (isotropic)", bounds=POSITIVE),
+        "damping_ratio": Param(0.7, "", "damping ratio ζ", aliases=("zeta",), bounds=POSITIVE),
         "inertia_shaping": Param(False, "", "feed the F/T wrench back and impose M_d"),
-        "inertia": Param(2.0, "kg", "M_d with inertia shaping"),
-        "force": Param(10.0, "N", "push applied to the tool along each axis"),
-        "hold": Param(1.5, "s", "duration of each push"),
-        "pause": Param(0.5, "s", "pause before each push"),
-        "fit_window": Param(0.8, "s", "step-response window for the damping fit"),
-        "x": Param(0.5, "m", "tool position x"),
-        "y": Param(0.0, "m", "tool position y"),
-        "z": Param(0.4, "m", "tool position z"),
+        "inertia": Param(2.0, "kg", "M_d with inertia shaping", bounds=POSITIVE),
+        "force": Param(10.0, "N", "push applied to the tool along each axis", bounds=POSITIVE),
+        "hold": Param(1.5, "s", "duration of each push (its last 0.3 s give the steady displacement)",
+                      bounds=Bounds.above(0.3)),
+        "pause": Param(0.5, "s", "pause before each push", bounds=NONNEGATIVE),
+        "rise": Param(0.02, "s", "each push rises (and falls) linearly over this time: a step would ask the "
+                      "shaped inertia for a torque step, beyond the Panda's 1000 N·m/s", bounds=NONNEGATIVE),
+        "fit_window": Param(0.8, "s", "step-response window for the damping fit", bounds=Bounds.at_least(0.05)),
+        "x": Param(0.5, "m", "tool position x", bounds=ANY),
+        "y": Param(0.0, "m", "tool position y", bounds=ANY),
+        "z": Param(0.4, "m", "tool position z", bounds=ANY),
         "dt": DT,
     }
+
+    def min_duration(self, p: dict) -> float:
+        # the z push (the third) must end, with its damping-fit window, inside the run
+        return 2 * (p["pause"] + p["hold"]) + p["pause"] + max(p["hold"], p["fit_window"])
 
     def setup(self, p: dict, duration: float) -> Setup:
         robot = robots.load("panda")
@@ -69,15 +78,25 @@ class PandaImpedance(Scenario):
         body = sim.data.body(robot.tool_frame).id
         period = p["pause"] + p["hold"]
 
-        def phase(t):
-            k = int(t // period)
-            return k if (k < 3 and t - k * period >= p["pause"]) else -1
+        rise = p["rise"]
+        if rise > p["pause"]:
+            raise ValueError(f"parameter 'rise' ({rise} s) must not exceed 'pause' ({p['pause']} s): each push "
+                             "falls during the pause after it")
+
+        def push(t):
+            """(axis, fraction of the force) at t: each push ramps up over `rise` from its start, holds for
+            `hold`, then ramps down over `rise` (in the next pause)."""
+            for k in range(3):
+                s = t - (k * period + p["pause"])
+                if 0.0 <= s < p["hold"] + rise:
+                    return k, 1.0 if rise <= 0.0 else min(1.0, s / rise, (p["hold"] + rise - s) / rise)
+            return -1, 0.0
 
         def hook(t, _ctrl):
-            k = phase(t)
+            k, frac = push(t)
             sim.data.xfrc_applied[body, :3] = 0.0
             if k >= 0:
-                sim.data.xfrc_applied[body, k] = p["force"]
+                sim.data.xfrc_applied[body, k] = frac * p["force"]
 
         return Setup(robot, ctrl, sim, hook, tool_recorder(robot.tool_frame),
                      context={"x0": pose.translation.copy(), "period": period})
@@ -93,7 +112,8 @@ class PandaImpedance(Scenario):
             disp_vec = np.mean(pos[ss], axis=0)
             disp = float(disp_vec[k])
             out[f"stiffness_{axis}"] = Metric(p["force"] / disp if disp else float("nan"), K, 0.02, "rel", "N/m")
-            win = (log.t > t_on + 2 * p["dt"]) & (log.t <= t_on + p["fit_window"])
+            # the free response once the push is constant (the fit is of a free response from any state)
+            win = (log.t > t_on + p["rise"] + 2 * p["dt"]) & (log.t <= t_on + p["fit_window"])
             if p["inertia_shaping"]:
                 signal = pos[win, k] - disp
             else:  # the modal coordinate of Λ this push excites most

@@ -23,7 +23,7 @@ import robots
 import tasks
 from osc.validation.metrics import max_torque_ratio, reference_at, rms
 
-from .base import Metric, Param, Scenario, Setup, register
+from .base import ANY, NONNEGATIVE, POSITIVE, Metric, Param, Scenario, Setup, register
 from .common import (
     make_controller,
     make_simulation,
@@ -51,17 +51,17 @@ class PandaReach(Scenario):
     description = "Panda tool tracks a circle (fixed orientation), posture in the redundancy, torque limits"
     default_duration = 4.0
     params = {
-        "radius": Param(0.1, "m", "circle radius"),
-        "frequency": Param(0.5, "Hz", "revolutions per second"),
-        "kp": Param(100.0, "1/s^2", "frame task stiffness (position and orientation)"),
-        "kd": Param(20.0, "1/s", "frame task damping"),
-        "weight": Param(1.0, "", "frame task weight"),
-        "posture_kp": Param(10.0, "1/s^2", "posture task stiffness"),
-        "posture_weight": Param(1e-3, "", "posture task weight"),
-        "start_x": Param(0.45, "m", "tool start position x (world)"),
-        "start_y": Param(0.0, "m", "tool start position y"),
-        "start_z": Param(0.45, "m", "tool start position z"),
-        "settle": Param(1.0, "s", "metrics ignore the first `settle` seconds"),
+        "radius": Param(0.1, "m", "circle radius", bounds=POSITIVE),
+        "frequency": Param(0.5, "Hz", "revolutions per second", bounds=NONNEGATIVE),
+        "kp": Param(100.0, "1/s^2", "frame task stiffness (position and orientation)", bounds=POSITIVE),
+        "kd": Param(20.0, "1/s", "frame task damping", bounds=NONNEGATIVE),
+        "weight": Param(1.0, "", "frame task weight", bounds=POSITIVE),
+        "posture_kp": Param(10.0, "1/s^2", "posture task stiffness", bounds=POSITIVE),
+        "posture_weight": Param(1e-3, "", "posture task weight", bounds=POSITIVE),
+        "start_x": Param(0.45, "m", "tool start position x (world)", bounds=ANY),
+        "start_y": Param(0.0, "m", "tool start position y", bounds=ANY),
+        "start_z": Param(0.45, "m", "tool start position z", bounds=ANY),
+        "settle": Param(1.0, "s", "metrics ignore the first `settle` seconds", bounds=NONNEGATIVE),
         **run_params(),
     }
 

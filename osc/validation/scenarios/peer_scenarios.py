@@ -46,7 +46,7 @@ import robots
 import tasks
 from osc.validation.metrics import contact_lost_ticks, max_torque_ratio, reference_at, rms, tick_at
 
-from .base import Metric, Param, Scenario, Setup, register
+from .base import MIN_WINDOW_TICKS, NONNEGATIVE, POSITIVE, Metric, Param, Scenario, Setup, register
 from .common import make_controller, make_simulation, orientation_errors, reference_hook, run_params, tool_recorder
 from .panda_reach import circle_reference
 
@@ -57,13 +57,13 @@ T_TRACK = 2.0  # [s] the peers report the tracking error of the state at t = 2 s
 
 def _common_params() -> dict:
     return {
-        "kp": Param(100.0, "1/s^2", "end-effector (S1 pose / S2 orientation) stiffness"),
-        "kd": Param(20.0, "1/s", "end-effector damping"),
-        "weight": Param(1.0, "", "end-effector task weight"),
-        "posture_kp": Param(10.0, "1/s^2", "posture stiffness (damping 2 sqrt(kp))"),
-        "posture_weight": Param(1e-3, "", "posture task weight"),
+        "kp": Param(100.0, "1/s^2", "end-effector (S1 pose / S2 orientation) stiffness", bounds=POSITIVE),
+        "kd": Param(20.0, "1/s", "end-effector damping", bounds=NONNEGATIVE),
+        "weight": Param(1.0, "", "end-effector task weight", bounds=POSITIVE),
+        "posture_kp": Param(10.0, "1/s^2", "posture stiffness (damping 2 sqrt(kp))", bounds=POSITIVE),
+        "posture_weight": Param(1e-3, "", "posture task weight", bounds=POSITIVE),
         **run_params(),
-        "max_rot_err": Param(5e-3, "rad", "pass threshold on the orientation error at t = 2 s"),
+        "max_rot_err": Param(5e-3, "rad", "pass threshold on the orientation error at t = 2 s", bounds=POSITIVE),
     }
 
 
@@ -88,17 +88,21 @@ class PeerS1(Scenario):
     default_duration = 2.1
     params: ClassVar[dict] = {
         **_common_params(),
-        "radius": Param(0.05, "m", "circle radius (y-z plane)"),
-        "frequency": Param(0.5, "Hz", "revolutions per second"),
-        "max_pos_err": Param(1e-3, "m", "pass threshold on the position error at t = 2 s"),
+        "radius": Param(0.05, "m", "circle radius (y-z plane)", bounds=POSITIVE),
+        "frequency": Param(0.5, "Hz", "revolutions per second", bounds=NONNEGATIVE),
+        "max_pos_err": Param(1e-3, "m", "pass threshold on the position error at t = 2 s", bounds=POSITIVE),
     }
+
+    def min_duration(self, p: dict) -> float:
+        # the errors at t = T_TRACK (and over 1 s–T_TRACK) are what the peers report
+        return T_TRACK + p["dt"]
 
     def setup(self, p: dict, duration: float) -> Setup:
         robot, q0, start = _panda_at_home()
         frame = robot.tool_frame
         ee = tasks.FrameTask(frame, kp=p["kp"], kd=p["kd"], weight=p["weight"], name="ee")
         posture = tasks.PostureTask(kp=p["posture_kp"], weight=p["posture_weight"], reference=q0)
-        ctrl = make_controller(robot, [ee, posture, tasks.TorqueLimit()], p)
+        ctrl = make_controller(robot, [ee, posture, tasks.TorqueLimit()], p, rate_limit=False)
         ee.set_reference(start)
         p0 = start.translation.copy()
         r, w = p["radius"], 2.0 * math.pi * p["frequency"]
@@ -144,18 +148,23 @@ class PeerS2(Scenario):
     default_duration = 2.1
     params: ClassVar[dict] = {
         **_common_params(),
-        "mu": Param(0.5, "", "friction coefficient of the contact model and of the table"),
-        "f_max": Param(200.0, "N", "normal force upper bound"),
-        "contact_kp": Param(100.0, "1/s^2", "rigid-contact stabilisation stiffness (damping 2 sqrt(kp))"),
-        "force_weight": Param(1e-3, "", "force reference weight"),
-        "posture_amplitude": Param(0.3, "rad", "joint-3 posture swing amplitude"),
-        "posture_frequency": Param(0.5, "Hz", "joint-3 posture swing frequency"),
-        "k_e": Param(1e5, "N/m", "table stiffness"),
-        "table_damping": Param(0.0, "N s/m", "table damping"),
-        "settle": Param(0.2, "s", "force metrics start here"),
-        "max_force_err": Param(0.5, "N", "pass threshold on the force errors"),
-        "max_pos_err": Param(1e-3, "m", "pass threshold on the tool drift at t = 2 s"),
+        "mu": Param(0.5, "", "friction coefficient of the contact model and of the table", bounds=POSITIVE),
+        "f_max": Param(200.0, "N", "normal force upper bound", bounds=POSITIVE),
+        "contact_kp": Param(100.0, "1/s^2", "rigid-contact stabilisation stiffness (damping 2 sqrt(kp))",
+                            bounds=NONNEGATIVE),
+        "force_weight": Param(1e-3, "", "force reference weight", bounds=POSITIVE),
+        "posture_amplitude": Param(0.3, "rad", "joint-3 posture swing amplitude", bounds=NONNEGATIVE),
+        "posture_frequency": Param(0.5, "Hz", "joint-3 posture swing frequency", bounds=NONNEGATIVE),
+        "k_e": Param(1e5, "N/m", "table stiffness", bounds=POSITIVE),
+        "table_damping": Param(0.0, "N s/m", "table damping", bounds=NONNEGATIVE),
+        "settle": Param(0.2, "s", "force metrics start here", bounds=NONNEGATIVE),
+        "max_force_err": Param(0.5, "N", "pass threshold on the force errors", bounds=POSITIVE),
+        "max_pos_err": Param(1e-3, "m", "pass threshold on the tool drift at t = 2 s", bounds=POSITIVE),
     }
+
+    def min_duration(self, p: dict) -> float:
+        # the errors at t = T_TRACK, and the force metrics from settle
+        return max(T_TRACK + p["dt"], p["settle"] + MIN_WINDOW_TICKS * p["dt"])
 
     def setup(self, p: dict, duration: float) -> Setup:
         robot, q0, start = _panda_at_home()
@@ -167,7 +176,7 @@ class PeerS2(Scenario):
                                        name="force_ref")
         ori = tasks.OrientationTask(frame, kp=p["kp"], kd=p["kd"], weight=p["weight"], name="ee_ori")
         posture = tasks.PostureTask(kp=p["posture_kp"], weight=p["posture_weight"], reference=q0)
-        ctrl = make_controller(robot, [contact, force, ori, posture, tasks.TorqueLimit()], p)
+        ctrl = make_controller(robot, [contact, force, ori, posture, tasks.TorqueLimit()], p, rate_limit=False)
         ori.set_reference(start)
         dt = p["dt"]
         n = round(duration / dt) + 1

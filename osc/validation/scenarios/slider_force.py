@@ -28,7 +28,7 @@ import numpy as np
 import robots
 import tasks
 
-from .base import Metric, Param, Scenario, Setup, register
+from .base import ANY, NONNEGATIVE, POSITIVE, Bounds, Metric, Param, Scenario, Setup, register
 from .common import AVERAGE, DT, make_controller, make_simulation
 
 
@@ -54,18 +54,24 @@ class SliderForce(Scenario):
     default_duration = 2.0
     params = {
         "law": Param("fe", "", "control law", ("fe", "fd")),
-        "m": Param(1.0, "kg", "slider mass"),
-        "k_e": Param(1000.0, "N/m", "environment stiffness"),
-        "f_d": Param(10.0, "N", "desired force (step at t = 0)"),
-        "f_dist": Param(1.0, "N", "unknown constant disturbance force"),
-        "kpf": Param(400.0, "1/s^2", "force error stiffness gain k_pf (ForceTask.kpf)", aliases=("k_pf",)),
-        "kvf": Param(16.0, "1/s", "force error damping gain k_vf (ForceTask.kvf)", aliases=("k_vf",)),
+        "m": Param(1.0, "kg", "slider mass", bounds=POSITIVE),
+        "k_e": Param(1000.0, "N/m", "environment stiffness", bounds=POSITIVE),
+        "f_d": Param(10.0, "N", "desired force (step at t = 0)", bounds=POSITIVE),
+        "f_dist": Param(1.0, "N", "unknown constant disturbance force", bounds=ANY),
+        "kpf": Param(400.0, "1/s^2", "force error stiffness gain k_pf (ForceTask.kpf)", aliases=("k_pf",),
+                     bounds=POSITIVE),
+        "kvf": Param(16.0, "1/s", "force error damping gain k_vf (ForceTask.kvf)", aliases=("k_vf",),
+                     bounds=NONNEGATIVE),
         "derivative": Param("velocity", "", "ė_f from k_e ẋ or from the measured force", ("velocity", "force")),
-        "x_e": Param(0.1, "m", "wall position (the slider starts touching it)"),
-        "fit_window": Param(0.6, "s", "step-response window for omega_n, zeta"),
+        "x_e": Param(0.1, "m", "wall position (the slider starts touching it)", bounds=ANY),
+        "fit_window": Param(0.6, "s", "step-response window for omega_n, zeta", bounds=Bounds.at_least(0.05)),
         "average": AVERAGE,
         "dt": DT,
     }
+
+    def min_duration(self, p: dict) -> float:
+        # the step-response window from t = 0, then the steady-state window
+        return p["fit_window"] + p["average"]
 
     def setup(self, p: dict, duration: float) -> Setup:
         robot = robots.load("slider1d", mass=p["m"])

@@ -17,7 +17,7 @@ import numpy as np
 import robots
 import tasks
 
-from .base import Metric, Param, Scenario, Setup, register
+from .base import ANY, NONNEGATIVE, POSITIVE, Metric, Param, Scenario, Setup, register
 from .common import AVERAGE, DT, make_controller, make_simulation, tool_recorder
 
 
@@ -27,13 +27,15 @@ class SliderStiffness(Scenario):
     description = "1-DOF stiffness control against a wall, steady-state x and f vs closed form"
     default_duration = 4.0
     params = {
-        "m": Param(1.0, "kg", "slider mass"),
-        "stiffness": Param(100.0, "N/m", "controller stiffness k_p (StiffnessTask.stiffness)", aliases=("k_p",)),
-        "damping": Param(20.0, "N·s/m", "controller damping k_v (StiffnessTask.damping)", aliases=("k_v",)),
-        "k_e": Param(1000.0, "N/m", "wall stiffness"),
-        "x_e": Param(0.1, "m", "wall rest position"),
-        "x_d": Param(0.15, "m", "desired position (inside the wall)"),
-        "x_0": Param(0.0, "m", "start position"),
+        "m": Param(1.0, "kg", "slider mass", bounds=POSITIVE),
+        "stiffness": Param(100.0, "N/m", "controller stiffness k_p (StiffnessTask.stiffness)", aliases=("k_p",),
+                           bounds=POSITIVE),
+        "damping": Param(20.0, "N·s/m", "controller damping k_v (StiffnessTask.damping)", aliases=("k_v",),
+                         bounds=NONNEGATIVE),
+        "k_e": Param(1000.0, "N/m", "wall stiffness", bounds=POSITIVE),
+        "x_e": Param(0.1, "m", "wall rest position", bounds=ANY),
+        "x_d": Param(0.15, "m", "desired position (inside the wall)", bounds=ANY),
+        "x_0": Param(0.0, "m", "start position", bounds=ANY),
         "average": AVERAGE,
         "dt": DT,
     }

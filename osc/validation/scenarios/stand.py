@@ -34,7 +34,7 @@ import numpy as np
 import robots
 from osc.validation.metrics import foot_slip, friction_ratio, max_torque_ratio, reference_at, rms, tick_at
 
-from .base import Metric, Param, Scenario, Setup, register
+from .base import NONNEGATIVE, POSITIVE, Bounds, Metric, Param, Scenario, Setup, register
 from .common import make_controller, make_simulation, reference_hook, run_params
 from .whole_body import balance_stack, contact_recorder, resting_start
 
@@ -69,27 +69,30 @@ def balance_params(*, with_sway: bool = True, **defaults) -> dict:
     named ``<task>_<attribute>``), MuJoCo's floor, the CoM sway (unless ``with_sway`` is false) and
     the run parameters; ``defaults`` overrides their defaults."""
     p = {
-        "amplitude": Param(0.03, "m", "CoM sway amplitude (sideways, world y)"),
-        "frequency": Param(0.5, "Hz", "CoM sway frequency"),
-        "mu": Param(0.3, "", "friction coefficient of the controller's contact cones"),
-        "floor_friction": Param(1.0, "", "MuJoCo's friction coefficient of the floor"),
-        "floor_impratio": Param(10.0, "", "MuJoCo's frictional-to-normal impedance ratio"),
+        "amplitude": Param(0.03, "m", "CoM sway amplitude (sideways, world y)", bounds=NONNEGATIVE),
+        "frequency": Param(0.5, "Hz", "CoM sway frequency", bounds=NONNEGATIVE),
+        "mu": Param(0.3, "", "friction coefficient of the controller's contact cones", bounds=POSITIVE),
+        "floor_friction": Param(1.0, "", "MuJoCo's friction coefficient of the floor", bounds=NONNEGATIVE),
+        "floor_impratio": Param(10.0, "", "MuJoCo's frictional-to-normal impedance ratio", bounds=POSITIVE),
         "floor_cone": Param("elliptic", "", "MuJoCo's friction cone", ("pyramidal", "elliptic")),
-        "floor_solimp0": Param(0.9, "", "MuJoCo's solimp d0 of the floor contact (0.9 default; → 1 is harder)"),
-        "f_min": Param(5.0, "N", "minimum normal force per contact"),
-        "f_max": Param(1000.0, "N", "maximum normal force per contact"),
-        "contact_kp": Param(10.0, "1/s^2", "rigid-contact stabilisation gain", aliases=("kp_contact",)),
-        "com_kp": Param(10.0, "1/s^2", "CoM task stiffness", aliases=("kp_com",)),
-        "com_weight": Param(1.0, "", "CoM task weight", aliases=("w_com",)),
-        "posture_kp": Param(10.0, "1/s^2", "posture task stiffness", aliases=("kp_posture",)),
-        "posture_weight": Param(1e-3, "", "posture task weight", aliases=("w_posture",)),
-        "force_weight": Param(1e-5, "", "contact force regularisation weight", aliases=("w_force",)),
+        "floor_solimp0": Param(0.9, "", "MuJoCo's solimp d0 of the floor contact (0.9 default; → 1 is harder)",
+                               bounds=Bounds(0.0, 1.0, low_open=True, high_open=True)),
+        "f_min": Param(5.0, "N", "minimum normal force per contact", bounds=NONNEGATIVE),
+        "f_max": Param(1000.0, "N", "maximum normal force per contact", bounds=POSITIVE),
+        "contact_kp": Param(10.0, "1/s^2", "rigid-contact stabilisation gain", aliases=("kp_contact",),
+                            bounds=NONNEGATIVE),
+        "com_kp": Param(10.0, "1/s^2", "CoM task stiffness", aliases=("kp_com",), bounds=POSITIVE),
+        "com_weight": Param(1.0, "", "CoM task weight", aliases=("w_com",), bounds=POSITIVE),
+        "posture_kp": Param(10.0, "1/s^2", "posture task stiffness", aliases=("kp_posture",), bounds=POSITIVE),
+        "posture_weight": Param(1e-3, "", "posture task weight", aliases=("w_posture",), bounds=POSITIVE),
+        "force_weight": Param(1e-5, "", "contact force regularisation weight", aliases=("w_force",), bounds=POSITIVE),
         "force_reg": Param("tsid", "", "force regularisation: towards an even share with CoP-scaled moments, or TSID's rows",
                            ("cop", "tsid")),
-        "base_weight": Param(1.0, "", "base orientation task weight (0: no task)", aliases=("w_base",)),
-        "base_kp": Param(10.0, "1/s^2", "base orientation task stiffness", aliases=("kp_base",)),
-        "ramp": Param(1.0, "s", "the sway amplitude rises smoothly from 0 over `ramp` seconds"),
-        "settle": Param(1.0, "s", "com_rms ignores the first `settle` seconds"),
+        "base_weight": Param(1.0, "", "base orientation task weight (0: no task)", aliases=("w_base",),
+                             bounds=NONNEGATIVE),
+        "base_kp": Param(10.0, "1/s^2", "base orientation task stiffness", aliases=("kp_base",), bounds=POSITIVE),
+        "ramp": Param(1.0, "s", "the sway amplitude rises smoothly from 0 over `ramp` seconds", bounds=NONNEGATIVE),
+        "settle": Param(1.0, "s", "com_rms ignores the first `settle` seconds", bounds=NONNEGATIVE),
         **run_params(),
     }
     if not with_sway:
@@ -181,6 +184,10 @@ class PeerS3(_Stand):
     default_duration = 2.1
     params = {k: v for k, v in balance_params(posture_weight=0.1, force_weight=1e-5, base_weight=0.0, ramp=0.0,
                                               force_reg="tsid").items() if k not in ("settle",)}
+
+    def min_duration(self, p: dict) -> float:
+        # the CoM error at t = 2 s (and over 1–2 s) is what the peers report
+        return 2.0 + p["dt"]
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
         dt = st.context["dt"]

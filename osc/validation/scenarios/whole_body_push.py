@@ -27,7 +27,7 @@ from osc.validation.metrics import (
     supported_tick,
 )
 
-from .base import Metric, Param, Scenario, Setup, register
+from .base import ANY, FRACTION, MIN_WINDOW_TICKS, NONNEGATIVE, POSITIVE, Metric, Param, Scenario, Setup, register
 from .common import explicit_force_options, explicit_force_params, make_controller, make_simulation
 from .stand import balance_params, floor
 from .whole_body import balance_stack, contact_recorder, floor_recorder, resting_start
@@ -93,20 +93,25 @@ class G1Push(Scenario):
     default_duration = 3.0
     params: ClassVar[dict] = {
         **balance_params(with_sway=False, com_kp=20.0, f_min=60.0),
-        "force": Param(100.0, "N", "push force"),
-        "push_duration": Param(0.1, "s", "push duration"),
-        "t_push": Param(0.5, "s", "push start"),
+        "force": Param(100.0, "N", "push force", bounds=NONNEGATIVE),
+        "push_duration": Param(0.1, "s", "push duration", bounds=NONNEGATIVE),
+        "t_push": Param(0.5, "s", "push start", bounds=NONNEGATIVE),
         "direction": Param("x", "", "push direction (world axes; x is forward)", tuple(_AXES)),
         "body": Param("pelvis", "", "pushed body"),
         "momentum_weight": Param(1e-2, "", "angular momentum damping task weight (0: no task)",
-                                 aliases=("w_momentum",)),
-        "momentum_kd": Param(10.0, "1/s", "angular momentum damping gain", aliases=("kd_momentum",)),
-        "com_threshold": Param(5e-3, "m", "CoM error below which the robot has recovered"),
-        "recover_max": Param(1.5, "s", "com_recover_time must be below this"),
-        "height_tol": Param(0.03, "m", "largest change of the pelvis height"),
-        "slip_tol": Param(3e-3, "m", "largest horizontal foot displacement"),
-        "lift_tol": Param(3e-3, "m", "largest rise of a foot body"),
+                                 aliases=("w_momentum",), bounds=NONNEGATIVE),
+        "momentum_kd": Param(10.0, "1/s", "angular momentum damping gain", aliases=("kd_momentum",),
+                             bounds=NONNEGATIVE),
+        "com_threshold": Param(5e-3, "m", "CoM error below which the robot has recovered", bounds=POSITIVE),
+        "recover_max": Param(1.5, "s", "com_recover_time must be below this", bounds=POSITIVE),
+        "height_tol": Param(0.03, "m", "largest change of the pelvis height", bounds=POSITIVE),
+        "slip_tol": Param(3e-3, "m", "largest horizontal foot displacement", bounds=POSITIVE),
+        "lift_tol": Param(3e-3, "m", "largest rise of a foot body", bounds=POSITIVE),
     }
+
+    def min_duration(self, p: dict) -> float:
+        # room after the push for a recovery as slow as recover_max
+        return p["t_push"] + p["push_duration"] + p["recover_max"]
 
     def setup(self, p: dict, duration: float) -> Setup:
         robot = robots.load("g1")
@@ -234,27 +239,34 @@ class G1WallPush(Scenario):
     default_duration = 4.0
     params: ClassVar[dict] = {
         **balance_params(with_sway=False, floor_impratio=100.0),
-        "f_d": Param(30.0, "N", "desired normal force on the wall"),
-        "f_touch": Param(2.0, "N", "force reference during the approach"),
-        "t_ramp": Param(0.5, "s", "the force reference starts rising from f_touch"),
-        "ramp": Param(1.0, "s", "duration of the force ramp"),
-        "settle": Param(2.5, "s", "force_rms starts here"),
-        "cop_back": Param(0.25, "", "final CoP behind the sole centre, as a fraction of Δ = f_d z_h/(m g)"),
-        "k_e": Param(5000.0, "N/m", "wall stiffness"),
-        "wall_friction": Param(0.1, "", "hand–wall Coulomb friction (scene-side, see robots.scene)"),
+        "f_d": Param(30.0, "N", "desired normal force on the wall", bounds=POSITIVE),
+        "f_touch": Param(2.0, "N", "force reference during the approach", bounds=NONNEGATIVE),
+        "t_ramp": Param(0.5, "s", "the force reference starts rising from f_touch", bounds=NONNEGATIVE),
+        "ramp": Param(1.0, "s", "duration of the force ramp", bounds=NONNEGATIVE),
+        "settle": Param(2.5, "s", "force_rms starts here", bounds=NONNEGATIVE),
+        "cop_back": Param(0.25, "", "final CoP behind the sole centre, as a fraction of Δ = f_d z_h/(m g)",
+                          bounds=FRACTION),
+        "k_e": Param(5000.0, "N/m", "wall stiffness", bounds=POSITIVE),
+        "wall_friction": Param(0.1, "", "hand–wall Coulomb friction (scene-side, see robots.scene)",
+                               bounds=NONNEGATIVE),
         "wall_friction_model": Param("mujoco", "", "hand–wall friction: scene-side Coulomb or MuJoCo's contact",
                                      ("coulomb", "mujoco")),
-        "wall_friction_eps": Param(0.05, "m/s", "hand–wall friction is viscous below this sliding speed"),
-        "hand_x": Param(0.30, "m", "start position of the left hand contact sphere centre, x"),
-        "hand_y": Param(0.05, "m", "start position of the left hand contact sphere centre, y"),
-        "hand_z": Param(0.80, "m", "start position of the left hand contact sphere centre, z"),
-        "gap": Param(0.01, "m", "wall rest surface ahead of the hand sphere centre at the start"),
-        "hand_kp": Param(400.0, "1/s^2", "hybrid task position gain (y, z)", aliases=("kp_hand",)),
+        "wall_friction_eps": Param(0.05, "m/s", "hand–wall friction is viscous below this sliding speed",
+                                   bounds=POSITIVE),
+        "hand_x": Param(0.30, "m", "start position of the left hand contact sphere centre, x", bounds=ANY),
+        "hand_y": Param(0.05, "m", "start position of the left hand contact sphere centre, y", bounds=ANY),
+        "hand_z": Param(0.80, "m", "start position of the left hand contact sphere centre, z", bounds=ANY),
+        "gap": Param(0.01, "m", "wall rest surface ahead of the hand sphere centre at the start", bounds=NONNEGATIVE),
+        "hand_kp": Param(400.0, "1/s^2", "hybrid task position gain (y, z)", aliases=("kp_hand",), bounds=POSITIVE),
         "hand_orientation_kp": Param(100.0, "1/s^2", "hybrid task orientation gain",
-                                     aliases=("kp_hand_rot",)),
-        "hand_weight": Param(1.0, "", "hybrid task weight", aliases=("w_hand",)),
+                                     aliases=("kp_hand_rot",), bounds=POSITIVE),
+        "hand_weight": Param(1.0, "", "hybrid task weight", aliases=("w_hand",), bounds=POSITIVE),
         **explicit_force_params(speed_limit=0.05, search_distance=0.05),
     }
+
+    def min_duration(self, p: dict) -> float:
+        # force_rms starts at settle, and not before the end of the force ramp
+        return max(p["settle"], p["t_ramp"] + p["ramp"]) + MIN_WINDOW_TICKS * p["dt"]
 
     def setup(self, p: dict, duration: float) -> Setup:
         robot = robots.load("g1")

@@ -280,8 +280,12 @@ NB_MODULE(_core, m) {
       .def_rw("settings", &ProxQP::settings)
       .def(
           "solve",
-          [](ProxQP& s, CRef H, VRef g, CRef A, VRef b, CRef C, VRef l, VRef u) { return s.solve(H, g, A, b, C, l, u); },
-          nb::arg("H"), nb::arg("g"), nb::arg("A"), nb::arg("b"), nb::arg("C"), nb::arg("l"), nb::arg("u"))
+          [](ProxQP& s, CRef H, VRef g, CRef A, VRef b, CRef C, VRef l, VRef u, double time_limit) {
+            return s.solve(H, g, A, b, C, l, u, time_limit);
+          },
+          nb::arg("H"), nb::arg("g"), nb::arg("A"), nb::arg("b"), nb::arg("C"), nb::arg("l"), nb::arg("u"),
+          nb::arg("time_limit") = std::numeric_limits<double>::infinity())
+      .def_rw("sec_per_iter", &ProxQP::sec_per_iter)
       .def("reset", &ProxQP::reset)
       .def_prop_ro("x", [](ProxQP& s) { return VectorXd(s.x()); })
       .def_prop_ro("status", &ProxQP::status)
@@ -342,6 +346,9 @@ void bind_controller(nb::module_& m) {
       .def_rw("wrench_timeout", &ControllerConfig::wrench_timeout)
       .def_rw("stale_ticks", &ControllerConfig::stale_ticks)
       .def_rw("robot_name", &ControllerConfig::robot_name)
+      .def_rw("torque_rate", &ControllerConfig::torque_rate)
+      .def_rw("time_budget", &ControllerConfig::time_budget)
+      .def_rw("quaternion_tol", &ControllerConfig::quaternion_tol)
       .def_rw("external_solver", &ControllerConfig::external_solver)
       .def_rw("solver", &ControllerConfig::solver);
 
@@ -466,6 +473,16 @@ Attributes:
             return nb::make_tuple(mat(f.H), vec(f.g), mat(f.A), vec(f.b), mat(f.C), vec(f.l), vec(f.u));
           },
           "The last tick's QP (H, g, A, b, C, l, u): read-only views, valid until the next tick.")
+      .def("time_left", [](Tick& tk) { return tk.core->time_left(); },
+           "[s] what is left of the current tick's time budget (negative when spent).")
+      .def("reset", [](Tick& tk) { tk.core->reset(); }, "Forget the previous tick (time, τ_prev, velocity, wrench).")
+      .def_prop_ro("tau_prev",
+                   [](Tick& tk) -> nb::object {
+                     return tk.core->data->has_tau_prev ? copy_vec(tk.core->data->tau_prev) : nb::none();
+                   })
+      .def_prop_ro("last_t", [](Tick& tk) -> nb::object {
+        return tk.core->has_t ? nb::object(nb::float_(tk.core->last_t)) : nb::none();
+      })
       .def("relaxable_rows",
            [](Tick& tk) { return nb::make_tuple(tk.core->form.eq_relaxable, tk.core->form.in_relaxable); })
       .def_prop_ro("qp_size",

@@ -234,6 +234,10 @@ void bind_tasks(nb::module_& m) {
       .def_rw("kvf", &ForceTask::kvf)
       .def_rw("derivative_velocity", &ForceTask::derivative_velocity)
       .def_rw("compensate_tangential", &ForceTask::compensate_tangential)
+      .def_rw("tangential_filter", &ForceTask::tangential_filter)
+      .def_rw("ramp_time", &ForceTask::ramp_time)
+      .def_rw("integral_band", &ForceTask::integral_band)
+      .def_ro("f_ref", &ForceTask::f_ref)
       .def_rw("integral", &ForceTask::integral)
       .def_rw("state", &ForceTask::state)
       .def_rw("limited", &ForceTask::limited)
@@ -326,6 +330,9 @@ void bind_tasks(nb::module_& m) {
   auto tlim = nb::class_<TorqueLimit, Constraint>(m, "TorqueLimit");
   tlim.def(nb::init<>());
   rw_copy(tlim, "tau_max", &TorqueLimit::tau_max);
+  auto trate = nb::class_<TorqueRateLimit, Constraint>(m, "TorqueRateLimit");
+  trate.def(nb::init<>());
+  rw_copy(trate, "rate", &TorqueRateLimit::rate);
 }
 
 }  // namespace qposc::py

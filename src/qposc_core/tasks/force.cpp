@@ -18,6 +18,12 @@ void ForceTask::reset() {
   limited = has_search_start = has_hold = has_f_prev = has_vel_prev = false;
   search_start = f_prev = vel_prev = 0.0;
   hold.setZero();
+  tangential.setZero();
+  has_tangential = false;
+  f_ref = f_lp = settle_time = 0.0;
+  has_f_ref = ramping = reached = has_f_lp = in_contact = false;
+  search_level = 0.0;
+  below_ticks = 0;
   command = force = 0.0;
 }
 
@@ -25,6 +31,7 @@ std::string ForceTask::status() const {
   switch (state) {
     case FORCE_SEARCHING: return "searching";
     case FORCE_NO_CONTACT: return "no_contact";
+    case FORCE_LIMITED: return "limited";
     default: return "contact";
   }
 }
@@ -74,11 +81,22 @@ void ForceTask::compute_from(const TickData& d, const Matrix6Xd& J6, const Vecto
   }
   A.row(0) = n.transpose() * J6.topRows<3>();
   b(0) = a - n.dot(drift.head<3>());
-  // λ (environment on robot): −ff along d, and the measured tangential force fed forward
-  if (compensate_tangential)
-    b.segment<3>(1) = (f - ff) * n - f_vec;
-  else
+  // λ (environment on robot): −ff along d, and the measured tangential force fed forward through a first-order
+  // low-pass. Fed forward raw, a regularised Coulomb friction (viscous below a few mm/s: thousands of N·s/m)
+  // read one tick late cancels its own damping: the tool chatters at standstill (the Panda's joint torques
+  // alternate by ±1.9 N·m a tick). Filtered with T = 20 ms, the loop gain at the tick rate is dt/T.
+  if (compensate_tangential) {
+    const Vector3d ft = f_vec - f * n;
+    if (!has_tangential || tangential_filter <= 0.0) {
+      tangential = ft;
+      has_tangential = true;
+    } else {
+      tangential += (d.dt / (tangential_filter + d.dt)) * (ft - tangential);
+    }
+    b.segment<3>(1) = -ff * n - tangential;
+  } else {
     b.segment<3>(1) = -ff * n;
+  }
 }
 
 void ForceTask::explicit_law(const TickData& d, const Vector3d& x, double vel, double f, double e_f, double& a,
@@ -91,7 +109,19 @@ void ForceTask::explicit_law(const TickData& d, const Vector3d& x, double vel, d
     a = kHoldStiffness * n.dot(hold - x) - kHoldDamping * vel;
     return;
   }
-  const bool touching = f >= contact_threshold;
+  // contact detection on the force low-passed (kContactFilter) with hysteresis and a release delay: a noisy
+  // reading around the threshold would otherwise switch the law (search push ↔ contact ramp) every tick
+  f_lp = has_f_lp ? f_lp + (dt / (kContactFilter + dt)) * (f - f_lp) : f;
+  has_f_lp = true;
+  if (f_lp >= contact_threshold) {
+    in_contact = true;
+    below_ticks = 0;
+  } else if (in_contact && f_lp < kContactRelease * contact_threshold) {
+    if (++below_ticks >= kReleaseTicks) in_contact = false;
+  } else {
+    below_ticks = 0;
+  }
+  const bool touching = in_contact;
   if (touching) {
     has_search_start = false;
   } else if (!has_search_start) {
@@ -114,17 +144,52 @@ void ForceTask::explicit_law(const TickData& d, const Vector3d& x, double vel, d
   vel_prev = vel;
   has_vel_prev = true;
   const double v_ahead = vel + 2.0 * dt * std::max(acc, 0.0);
-  limited = limited ? v_ahead > kSpeedRelease * speed_limit : v_ahead > v_reg;
-  state = touching ? FORCE_CONTACT : FORCE_SEARCHING;
-  if (limited) {  // runaway protection: regulate the speed, assume only the measured force
+  // runaway protection only while no force is felt: a force felt releases it as well as a low speed (latched in
+  // contact, the speed regulator would drive the tool into the surface at v_reg: k_e v_reg N/s without bound)
+  limited = !touching && (limited ? v_ahead > kSpeedRelease * speed_limit : v_ahead > v_reg);
+  if (!touching) {  // a fresh start at the next contact: no integral, the ramp from the force then felt
+    integral = 0.0;
+    has_f_ref = ramping = reached = false;
+    settle_time = 0.0;
+  }
+  state = limited ? FORCE_LIMITED : touching ? FORCE_CONTACT : FORCE_SEARCHING;
+  if (limited || touching) search_level = 0.0;
+  if (limited) {  // regulate the speed, assume only the measured force
     command = f;
     a = k_speed * (v_reg - vel);
     return;
   }
-  // no integration while searching (nothing to wind up against), nor on a stale reading (F/T dropout)
-  if (touching && d.wrench.stale == 0) integral += e_f * dt;
+  // the contact transition: the reference ramps from the force felt at the first contact up to f_d
+  if (touching && !has_f_ref) {
+    f_ref = std::min(std::max(f, 0.0), f_d);
+    has_f_ref = true;
+    ramping = ramp_time > 0.0 && f_ref < f_d;
+  } else if (ramping) {
+    f_ref = std::min(f_d, f_ref + std::abs(f_d) * dt / ramp_time);
+    ramping = f_ref < f_d;
+  }
+  const double f_r = touching && ramping ? f_ref : f_d;
+  const double e = f_r - f;
+  if (touching && f >= f_d) reached = true;
+  // the band holds for ramp_time after the ramp only: a force kept below it by a model error must still be
+  // integrated away
+  if (touching && !ramping && !reached) {
+    settle_time += dt;
+    if (settle_time >= ramp_time) reached = true;
+  }
+  // conditional integration: not while searching (nothing to wind up against), on a stale reading (F/T dropout)
+  // or on the ramp; before the force first reaches f_d, only within the band around the reference (the rise of
+  // the force would wind it up and overshoot)
+  if (touching && d.wrench.stale == 0 && !ramping && (reached || std::abs(e) <= integral_band * std::abs(f_d)))
+    integral += e * dt;
   integral = std::clamp(integral, -integral_limit, integral_limit);  // anti-windup
-  ff = f_d + kp * e_f + ki * integral;
+  ff = std::max(0.0, f_r + kp * e + ki * integral);  // the law pushes; it never pulls the tool off the surface
+  if (!touching) {
+    // the search push rises over ramp_time too: stepped, it accelerates the tool at once (and the runaway
+    // protection must then take back the whole push, which a torque-rate limit does only slowly)
+    search_level = ramp_time > 0.0 ? std::min(1.0, search_level + dt / ramp_time) : 1.0;
+    ff *= search_level;
+  }
   command = ff;
   a = -damping * vel;
 }

@@ -1,5 +1,7 @@
 #include "limits.hpp"
 
+#include <limits>
+
 namespace qposc {
 
 void JointLimitRows::bind(const ModelSizes& m) {
@@ -40,6 +42,31 @@ void TorqueLimit::bind(const ModelSizes& m) {
 void TorqueLimit::update(TickData&) {
   lower = -tau_max;
   upper = tau_max;
+}
+
+TorqueRateLimit::TorqueRateLimit() {
+  constant = true;
+  tau_identity = true;
+  relaxable = false;
+}
+
+void TorqueRateLimit::bind(const ModelSizes& m) {
+  dim = m.na;
+  A.resize(0, 0);
+  A_tau.setIdentity(m.na, m.na);
+  error.resize(0);
+  lower.setConstant(m.na, -std::numeric_limits<double>::infinity());
+  upper.setConstant(m.na, std::numeric_limits<double>::infinity());
+}
+
+void TorqueRateLimit::update(TickData& d) {
+  if (!d.has_tau_prev) {
+    lower.setConstant(-std::numeric_limits<double>::infinity());
+    upper.setConstant(std::numeric_limits<double>::infinity());
+    return;
+  }
+  lower = d.tau_prev - rate * d.dt;
+  upper = d.tau_prev + rate * d.dt;
 }
 
 }  // namespace qposc

@@ -4,6 +4,8 @@
 //  * position, horizon T:  a constant q̈ held for T must not carry q past its limit,
 //    2 (q_min − q − v T)/T² ≤ q̈ ≤ 2 (q_max − q − v T)/T²
 //  * torque:               −τ_max ≤ τ ≤ τ_max (hardware: kept hard by the relaxed QP)
+//  * torque rate:          τ_prev − τ̇_max Δt ≤ τ ≤ τ_prev + τ̇_max Δt, τ_prev the previous tick's returned τ
+//                          (hardware: kept hard; no rows at the first tick, which has no τ_prev)
 #pragma once
 
 #include "../task.hpp"
@@ -35,6 +37,14 @@ class TorqueLimit : public Constraint {
  public:
   TorqueLimit();
   VectorXd tau_max;  // na
+  void bind(const ModelSizes& m) override;
+  void update(TickData& d) override;
+};
+
+class TorqueRateLimit : public Constraint {
+ public:
+  TorqueRateLimit();
+  VectorXd rate;  // na [N·m/s or N/s]
   void bind(const ModelSizes& m) override;
   void update(TickData& d) override;
 };
