@@ -8,7 +8,7 @@ from osc.validation.harness import Simulation, run_closed_loop
 
 panda = robots.load("panda")
 tool = tasks.FrameTask("panda_hand_tcp", kp=100.0, kd=20.0)
-stack = [tool, tasks.PostureTask(kp=10.0, weight=1e-3), tasks.TorqueLimit()]
+stack = [tool, tasks.PostureTask(kp=10.0, weight=1e-3), tasks.TorqueLimit(), tasks.TorqueRateLimit()]
 ctrl = osc.Controller(panda, stack)
 
 start = tool.reference

@@ -16,7 +16,7 @@ q0 = solve_posture(panda, "panda_hand_tcp", start)        # mink IK
 # force along the task frame's z (= world −z, into the table), position along its x and y
 wipe = tasks.HybridTask("panda_hand_tcp", force_axis=2, rotation=down, f_d=10.0, kp=400.0)
 wipe.set_orientation_reference(down)
-ctrl = osc.Controller(panda, [wipe, tasks.PostureTask(reference=q0), tasks.TorqueLimit()])
+ctrl = osc.Controller(panda, [wipe, tasks.PostureTask(reference=q0), tasks.TorqueLimit(), tasks.TorqueRateLimit()])
 
 table = robots.table(0.30, center=(0.5, 0.0), stiffness=5000.0, friction=0.2)
 sim = Simulation(panda, [table], q0=q0)
