@@ -70,7 +70,8 @@ panda = robots.load("panda")
 tool = tasks.PositionTask("panda_hand_tcp", kp=100.0, weight=10.0)
 floor = ToolAbove("panda_hand_tcp", z_min=0.45)
 elbow = ElbowTarget("panda_joint3", panda.q_home[2] + 0.3, weight=1.0)  # in the arm's redundancy
-ctrl = osc.Controller(panda, [tool, elbow, floor, tasks.PostureTask(weight=1e-3), tasks.TorqueLimit()])
+ctrl = osc.Controller(panda, [tool, elbow, floor, tasks.PostureTask(weight=1e-3), tasks.TorqueLimit(),
+                              tasks.TorqueRateLimit()])
 start = tool.reference  # the tool's placement at q_home (the default reference, set when the controller binds it)
 
 

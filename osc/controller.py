@@ -26,9 +26,10 @@ a user task whose rows are not finite, go to the hold directly. ``result.fallbac
 level fired and why (``"relaxed: …"`` / ``"hold: …"``). Every returned τ is clamped to the
 torque limits ``τ_max`` (URDF effort limits, tightened by any :class:`~tasks.TorqueLimit` of
 the stack) and, with a :class:`~tasks.TorqueRateLimit` in the stack, to ``τ_prev ± τ̇_max dt``;
-``result.clipped`` says when that changed it by more than ``residual_tol``. Every tick returns
-within ``time_budget`` (default 5 ms): the solve and its cold retry get 70 % of it as an
-iteration cap, the relaxed QP runs only in what is left, then the hold answers.
+``result.clipped`` says when that changed it by more than ``residual_tol``. A tick returns
+within ``time_budget`` (default 5 ms; see the README for what is measured and its exceptions):
+the solve and its cold retry get 70 % of it as an iteration cap, the relaxed QP runs only in what
+is left, then the hold answers.
 
 The controller needs numpy, pinocchio and ProxSuite only (no MuJoCo, plotting or IK package).
 """
@@ -79,10 +80,12 @@ class Controller:
         wrench_timeout: longest F/T dropout [s] a task using the measured wrench rides
             through on the last valid reading (a NaN reading or ``sensors=None`` after valid
             readings both count as missing); beyond it the controller holds.
-        time_budget: the longest one :meth:`step` may take [s] (default 5 ms). The QP solve gets half
-            of it (as an iteration cap: ProxSuite cannot be interrupted); the cold retry and the relaxed
-            QP run only in what is left, then the safe hold answers. Set it to the control period for a
-            hard real-time loop (the relaxed QP of a whole-body stack needs ~4 ms, see the README).
+        time_budget: the longest one :meth:`step` may take [s] (default 5 ms). The QP solve and its
+            cold retry get 70 % of it (as an iteration cap: ProxSuite cannot be interrupted); the relaxed
+            QP runs only in what is left, then the safe hold answers. Not bounded: a controller's first
+            tick (its caps come from a prior) and another solver's (``solver="osqp"``, …) own solve. Set
+            it to the control period for a hard real-time loop (the relaxed QP of a whole-body stack
+            needs ~4 ms, see the README).
 
     Changing a task between hard and soft (``task.hard = …``, ``task.configure(…)``) rebuilds the
     QP's layout at once; every other setter and attribute takes effect at the next tick.
@@ -233,8 +236,8 @@ class Controller:
         old = getattr(self, "_tick", None)
         self._tick = _core.Tick(self.rd, [t._impl for t in items], [c._impl for c in self.contacts], tau_max, cfg,
                                 wrist)
-        if old is not None:
-            self._tick.next_t = old.next_t
+        if old is not None:  # a re-layout mid-run: time, velocity (and, in the shared tick data, τ_prev) go on
+            self._tick.continue_from(old)
         self._torque_rate = rate
         # a tick the compiled step cannot finish (another solver's answer, the failure policy) comes back here;
         # a weak method: the tick must not keep its controller alive
@@ -340,7 +343,7 @@ class Controller:
         Refused with a ``ValueError`` naming the entry: a ``q`` or ``v`` entry that is not finite, a
         state that overflows the dynamics, a base quaternion ``q[3:7]`` whose norm is not 1 within
         1e-3, a ``t`` that is not finite or goes back. Every returned τ is finite, within ``±τ_max``
-        and, when the robot or the stack has a torque-rate limit, within ``τ_prev ± τ̇_max dt``.
+        and, with a :class:`~tasks.TorqueRateLimit` in the stack, within its band around the previous τ.
         """
         return self._tick.step(q, v, sensors, t)  # (replaced per instance by the tick's entry point itself)
 

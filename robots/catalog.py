@@ -43,6 +43,7 @@ def _panda(**kw) -> Robot:
         ft_sensor_link="panda_link8",
         # libfranka's kMaxTorqueRate: the interface rejects a commanded torque changing faster
         torque_rate_limit=1000.0,
+        torque_rate_period=1e-3,  # checked on every 1 kHz command
         description="Franka Emika Panda (example-robot-data), fingers fixed",
     )
 

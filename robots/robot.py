@@ -99,7 +99,7 @@ class Robot:
         tool_frame: the frame name scenarios use as end effector.
         contact_spheres: collision spheres added to the MuJoCo model.
         torque_rate_limit: the robot interface's torque-rate limit [N·m/s or N/s] (scalar or per
-            joint), or ``None`` if not known.
+            joint), or ``None`` if not known; ``torque_rate_period`` [s] the period at which it checks it.
     """
 
     def __init__(
@@ -116,6 +116,7 @@ class Robot:
         feet: Sequence[Foot] = (),
         model: pin.Model | None = None,
         torque_rate_limit: float | Sequence[float] | None = None,
+        torque_rate_period: float | None = None,
     ) -> None:
         self.name = name
         self.description = description
@@ -155,9 +156,17 @@ class Robot:
         self.q_upper = np.array(model.upperPositionLimit, dtype=float)[self.q_joints].copy()
         if np.any(self.effort_limit <= 0):
             raise ValueError(f"robot {name!r}: every actuated joint needs a positive URDF effort limit, got {self.effort_limit}")
-        #: the robot interface's torque-rate limit [N·m/s or N/s] per actuated joint (``None``: not known):
-        #: every τ a controller returns for this robot changes by at most ``torque_rate_limit · dt`` a tick
+        #: the robot interface's torque-rate limit [N·m/s or N/s] per actuated joint (``None``: not known);
+        #: a :class:`~tasks.TorqueRateLimit` in a controller's stack keeps every returned τ within it
         self.torque_rate_limit: np.ndarray | None = None
+        #: [s] the period at which the interface checks that rate (``None``: the controller's period); a
+        #: controller slower than it may change τ by only ``torque_rate_limit · torque_rate_period`` a tick
+        self.torque_rate_period: float | None = None
+        if torque_rate_period is not None:
+            if not (np.isfinite(torque_rate_period) and torque_rate_period > 0):
+                raise ValueError(f"robot {name!r}: torque_rate_period must be finite and > 0 [s], "
+                                 f"got {torque_rate_period!r}")
+            self.torque_rate_period = float(torque_rate_period)
         if torque_rate_limit is not None:
             rate = np.broadcast_to(np.asarray(torque_rate_limit, dtype=float), (self.na,)).copy()
             if not np.all(np.isfinite(rate) & (rate > 0)):

@@ -77,10 +77,11 @@ def _checked_normal(name: str, normal) -> np.ndarray:
     return n
 
 
-def _checked_mu(name: str, mu) -> float:
-    """μ finite and > 0: μ = 0 would forbid any tangential force, which a rigid contact holding its placement
-    (or a standing robot) needs."""
-    return check_scalar(f"{name}: friction coefficient mu", mu, positive=True)
+def _checked_mu(name: str, mu, rigid: bool) -> float:
+    """μ finite and ≥ 0; > 0 for a rigid contact (μ = 0 forbids any tangential force, which a contact holding
+    its placement needs); μ = 0 is a frictionless contact otherwise."""
+    return check_scalar(f"{name}: friction coefficient mu" + (" of a rigid contact" if rigid else ""), mu,
+                        positive=rigid)
 
 
 def _checked_facets(name: str, facets) -> int:
@@ -204,7 +205,8 @@ class PointContact(Contact):
         self._frame = frame
         radius = check_scalar(f"{name}: radius [m]", radius)
         normal = _checked_normal(name, normal)
-        mu = _checked_mu(name, mu)
+        rigid = check_bool(f"{name}: rigid", rigid)
+        mu = _checked_mu(name, mu, rigid)
         facets = _checked_facets(name, facets)
         f_min = check_scalar(f"{name}: f_min [N]", f_min)
         f_max = check_scalar(f"{name}: f_max [N]", f_max, positive=True)
@@ -212,7 +214,6 @@ class PointContact(Contact):
             raise ValueError(f"{name}: need 0 <= f_min <= f_max [N], got f_min={f_min!r} > f_max={f_max!r}")
         pinned = check_bool(f"{name}: pinned", pinned)
         active = check_bool(f"{name}: active", active)
-        rigid = check_bool(f"{name}: rigid", rigid)
         c = self._impl = _core.Contact()
         c.name, c.dim, c.radius, c.pinned = name, self._dim, radius, pinned
         c.basis = tangent_basis(normal)
@@ -257,7 +258,7 @@ class PointContact(Contact):
 
     @mu.setter
     def mu(self, value: float) -> None:
-        self._impl.mu = _checked_mu(self.name, value)
+        self._impl.mu = _checked_mu(self.name, value, self._rigid)
 
     @property
     def f_min(self) -> float:

@@ -118,6 +118,9 @@ class TorqueRateLimit(Compiled, Constraint):
     ``fallback`` text says when that changed it); the final clamp of every returned τ keeps the band
     too. Add it to the stack of a robot whose interface limits the rate (the Panda's does).
 
+    A controller period ``Δt`` longer than the interface's (``robot.torque_rate_period``: the Panda's
+    1 ms) gets the band ``τ̇_max · torque_rate_period``: the interface sees each step at once.
+
     Args:
         rate: ``τ̇_max`` [N·m/s or N/s], a scalar or one per actuated joint; default: the robot's
             ``torque_rate_limit`` (the catalogue knows the Panda's 1000 N·m/s; a robot without one
@@ -133,7 +136,8 @@ class TorqueRateLimit(Compiled, Constraint):
             raise ValueError(f"{name} scale must be in (0, 1], got {scale!r}")
 
     scale = construction_only("scale", "Fraction of the rate.")
-    rate = property(lambda self: self._impl.rate, doc="Torque-rate limits ``τ̇_max`` (``na``) [N·m/s or N/s].")
+    rate = property(lambda self: self._impl.rate, doc="Torque-rate limits ``τ̇_max`` (``na``) [N·m/s or N/s] the band "
+                    "``τ_prev ± rate · dt`` is made of (lowered for a controller slower than the interface).")
 
     def bind(self, robot, dt: float) -> None:
         rate = self._rate_in
@@ -142,5 +146,10 @@ class TorqueRateLimit(Compiled, Constraint):
             if rate is None:
                 raise ValueError(f"{self.name}: robot {robot.name!r} has no torque_rate_limit; "
                                  "give TorqueRateLimit(rate=…) [N·m/s]")
-        self._impl.rate = self._scale * check_gain(f"{self.name} rate", rate, robot.na, positive=True)
+        rate = self._scale * check_gain(f"{self.name} rate", rate, robot.na, positive=True)
+        # a controller slower than the interface: its one step is what the interface sees within its period
+        period = getattr(robot, "torque_rate_period", None)
+        if period is not None and dt > period:
+            rate = rate * (period / dt)
+        self._impl.rate = rate
         self._bind_sizes(robot)

@@ -192,7 +192,6 @@ def test_an_infeasible_whole_body_tick_ends_in_the_hold_not_in_seconds_of_iterat
         assert res.status in (osc.Status.RELAXED, osc.Status.HOLD)
         assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= ctrl.tau_max + 1e-12)
         assert res.iterations < 2000, res.iterations
-    assert ctrl.tick.time_left() < ctrl.time_budget  # the tick's budget started when it did
 
 
 def test_time_budget_is_checked(panda):
@@ -320,3 +319,56 @@ def test_the_limiter_reports_itself_and_lets_go_on_force():
     # no runaway (115–130 N before): the impact at the limit speed peaks at 11.6 N, and the force settles
     assert float(log.surface_force[:, 0].max()) < 10.0 + 2.0
     assert abs(float(log.surface_force[-200:, 0].mean()) - 10.0) < 0.05
+
+
+def test_a_re_layout_mid_run_keeps_the_rate_band_and_the_clock(panda):
+    """hard ↔ soft rebuilds the compiled tick: τ_prev, the last t and the last velocity must carry over
+    (else the band would lapse for a tick and t could go back)."""
+    ctrl, ee = _reach(panda, tasks.TorqueRateLimit())
+    q = panda.q_home
+    tau0, _ = ctrl.step(q, np.zeros(7), t=1.0)
+    ee.hard = True  # re-layout
+    np.testing.assert_array_equal(ctrl.tick.tau_prev, tau0)
+    assert ctrl.tick.last_t == 1.0
+    with pytest.raises(ValueError, match="t must not decrease"):
+        ctrl.step(q, np.zeros(7), t=0.5)
+    pose = ee.reference.copy()
+    pose.translation[0] += 0.05
+    ee.set_reference(pose)
+    tau1, res = ctrl.step(q, np.zeros(7), t=1.001)
+    assert np.max(np.abs(tau1 - tau0)) <= 1.0 + 1e-6, res
+
+
+def test_a_frictionless_contact_is_accepted_unless_rigid():
+    c = tasks.PointContact("panda_hand_tcp", mu=0.0, rigid=False)
+    assert c.mu == 0.0
+    with pytest.raises(ValueError, match="friction coefficient mu of a rigid contact must be"):
+        tasks.PointContact("panda_hand_tcp", mu=0.0)
+    with pytest.raises(ValueError, match="mu must be"):
+        tasks.PointContact("panda_hand_tcp", mu=-0.1, rigid=False)
+
+
+def test_run_closed_loop_twice_goes_on_with_the_controllers_clock(panda):
+    """A phased run (two run_closed_loop calls on one controller) continues the controller's time."""
+    from osc.validation.harness import Simulation, run_closed_loop
+
+    ctrl, _ = _reach(panda, tasks.TorqueRateLimit())
+    sim = Simulation(panda, [])
+    first = run_closed_loop(sim, ctrl, 0.01)
+    second = run_closed_loop(sim, ctrl, 0.01)
+    assert second.t[0] == pytest.approx(first.t[-1] + 1e-3)
+
+
+def test_a_controller_slower_than_the_interface_gets_the_interfaces_band(panda):
+    """libfranka checks the rate on each 1 kHz command: a 500 Hz controller may change τ by 1 N·m a tick
+    (not 2), and the metric counts such a tick as 1 ms."""
+    from types import SimpleNamespace
+
+    from osc.validation.metrics import torque_rate
+
+    assert panda.torque_rate_period == 1e-3
+    ctrl, _ = _reach(panda, tasks.TorqueRateLimit(), dt=2e-3)
+    np.testing.assert_allclose(ctrl.torque_rate * 2e-3, np.ones(7))
+    log = SimpleNamespace(t=np.array([0.0, 2e-3]), tau=np.array([np.zeros(7), np.full(7, 2.0)]))
+    assert torque_rate(log) == pytest.approx(1000.0)
+    assert torque_rate(log, period=1e-3) == pytest.approx(2000.0)

@@ -81,7 +81,7 @@ def test_wrong_shapes_are_named(panda):
     (lambda: tasks.ForceTask("panda_hand_tcp", f_d=np.nan), "f_d must be finite"),
     (lambda: tasks.ImpedanceTask("panda_hand_tcp", stiffness=-5.0), "stiffness must be >= 0"),
     (lambda: tasks.ImpedanceTask("panda_hand_tcp", stiffness=100.0, inertia=0.0), "inertia must be > 0"),
-    (lambda: tasks.PointContact("panda_hand_tcp", mu=np.nan), "mu must be finite"),
+    (lambda: tasks.PointContact("panda_hand_tcp", mu=np.nan), "mu of a rigid contact must be finite"),
     (lambda: tasks.TorqueLimit(scale=0.0), "scale must be finite and > 0"),
 ])
 def test_bad_gains_and_weights_are_rejected(make, match):

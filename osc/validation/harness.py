@@ -215,9 +215,12 @@ def run_closed_loop(
         bar = tqdm(total=n, file=sys.stderr, unit="tick", leave=False, mininterval=0.25)
     if sensors is None and sim.mj.ft_adr is not None and getattr(controller, "needs_wrench", False):
         sensors = Simulation.read_sensors
+    # the controller's time: from 0, or on from its last tick when it has run before (a phased run)
+    tick = getattr(controller, "tick", None)
+    t0 = tick.next_t if tick is not None and tick.last_t is not None else 0.0
     t_start = sim.time
     for k in range(n):
-        t = sim.time - t_start
+        t = t0 + (sim.time - t_start)
         q, v = sim.state()
         if hook is not None:
             hook(t, controller)

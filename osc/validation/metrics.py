@@ -121,27 +121,31 @@ def max_torque_ratio(log, mask=None):
     return Metric(torque_ratio(log, mask), 1.0 + TORQUE_RATIO_TOL, 0.0, "le", "")
 
 
-def torque_rate(log, mask=None) -> float:
+def torque_rate(log, mask=None, period: float | None = None) -> float:
     """Largest ``|τ_k − τ_{k−1}| / Δt`` over the joints and consecutive ticks [N·m/s or N/s] of the
     commanded torques (``log.tau``; with ``mask``, the pairs whose later tick is in it); ``nan`` for
-    fewer than two ticks."""
+    fewer than two ticks. ``period``: the robot interface's own period, when it checks the rate on
+    each of its commands: a tick longer than it counts as ``period`` (the interface sees the step at once)."""
     tau = np.asarray(log.tau, dtype=float)
     t = np.asarray(log.t, dtype=float)
     if len(tau) < 2:
         return float("nan")
-    rate = np.abs(np.diff(tau, axis=0)).max(axis=1) / np.diff(t)
+    dt = np.diff(t)
+    if period is not None:
+        dt = np.minimum(dt, period)
+    rate = np.abs(np.diff(tau, axis=0)).max(axis=1) / dt
     if mask is not None:
         rate = rate[np.asarray(mask, dtype=bool)[1:]]
     return float(rate.max()) if rate.size else float("nan")
 
 
-def max_torque_rate(log, limit: float, mask=None):
+def max_torque_rate(log, limit: float, mask=None, period: float | None = None):
     """Metric ``max_torque_rate``: :func:`torque_rate` over the run, pass if ≤ ``limit`` (the robot
-    interface's torque-rate limit, e.g. the Panda's 1000 N·m/s)."""
+    interface's torque-rate limit, e.g. the Panda's 1000 N·m/s, checked every ``period``)."""
     from .scenarios.base import Metric
 
     # (a tick at the limit is |Δτ| = rate·dt to the last bit: the bound allows the rounding of the division)
-    return Metric(torque_rate(log, mask), float(limit) * (1.0 + 1e-9), 0.0, "le", "N·m/s")
+    return Metric(torque_rate(log, mask, period), float(limit) * (1.0 + 1e-9), 0.0, "le", "N·m/s")
 
 
 def overshoot_tolerance(f_d: float) -> float:

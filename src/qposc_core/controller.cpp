@@ -58,8 +58,10 @@ Controller::Controller(std::shared_ptr<Kinematics> kin_, std::shared_ptr<TickDat
     throw std::invalid_argument("torque_rate must be > 0");
   if (!(cfg.time_budget > 0.0)) throw std::invalid_argument("time_budget must be > 0 [s]");
   data->dt = cfg.dt;
-  data->tau_prev.setZero(sizes.na);
-  data->has_tau_prev = false;
+  if (data->tau_prev.size() != sizes.na) {  // (a controller rebuilt on the same tick data keeps τ_prev)
+    data->tau_prev.setZero(sizes.na);
+    data->has_tau_prev = false;
+  }
   if (wrist_ != nullptr) {
     has_wrist = true;
     wrist = *wrist_;
@@ -236,6 +238,14 @@ void Controller::check_state(const Eigen::Ref<const VectorXd>& q, const Eigen::R
 }
 
 double Controller::time_left() const { return t_start_ + cfg.time_budget - steady_seconds(); }
+
+void Controller::continue_from(const Controller& o) {
+  next_t = o.next_t;
+  has_t = o.has_t;
+  last_t = o.last_t;
+  prev_v_ = o.prev_v_;
+  has_prev_v_ = o.has_prev_v_;
+}
 
 void Controller::reset() {
   has_t = false;

@@ -95,6 +95,9 @@ class Controller {
   double time_left() const;
   // forget the previous tick (τ_prev, time, velocity): the next step starts a new run
   void reset();
+  // go on from another controller's last tick (a re-layout of the same stack: time, velocity; τ_prev and the
+  // wrench are in the shared tick data)
+  void continue_from(const Controller& other);
 
   std::shared_ptr<TickData> data;
   std::shared_ptr<Kinematics> kin;

@@ -395,10 +395,11 @@ class Scenario:
         metrics = self.evaluate(st, log, params)
         info = timing_info(log, st.controller)
         # every scenario: the commanded torque's rate, checked against the robot interface's limit if it has one
-        info["max_torque_rate"] = torque_rate(log)
+        period = getattr(st.robot, "torque_rate_period", None)
+        info["max_torque_rate"] = torque_rate(log, period=period)
         limit = getattr(st.robot, "torque_rate_limit", None)
         if limit is not None and "max_torque_rate" not in metrics:
-            metrics["max_torque_rate"] = max_torque_rate(log, float(np.min(limit)))
+            metrics["max_torque_rate"] = max_torque_rate(log, float(np.min(limit)), period=period)
         return ScenarioResult(self.name, params, metrics, log, info)
 
     def __call__(self, overrides: dict | None = None, duration: float | None = None, progress: bool = False):

@@ -476,6 +476,9 @@ Attributes:
       .def("time_left", [](Tick& tk) { return tk.core->time_left(); },
            "[s] what is left of the current tick's time budget (negative when spent).")
       .def("reset", [](Tick& tk) { tk.core->reset(); }, "Forget the previous tick (time, τ_prev, velocity, wrench).")
+      .def(
+          "continue_from", [](Tick& tk, const Tick& old) { tk.core->continue_from(*old.core); }, nb::arg("old"),
+          "Go on from another tick of the same robot data (a re-layout): its time and last velocity.")
       .def_prop_ro("tau_prev",
                    [](Tick& tk) -> nb::object {
                      return tk.core->data->has_tau_prev ? copy_vec(tk.core->data->tau_prev) : nb::none();
