@@ -372,3 +372,24 @@ def test_a_controller_slower_than_the_interface_gets_the_interfaces_band(panda):
     log = SimpleNamespace(t=np.array([0.0, 2e-3]), tau=np.array([np.zeros(7), np.full(7, 2.0)]))
     assert torque_rate(log) == pytest.approx(1000.0)
     assert torque_rate(log, period=1e-3) == pytest.approx(2000.0)
+
+
+def test_a_caller_reusing_its_state_buffers_gets_the_same_torques(panda):
+    """The wrist-wrench compensation estimates q̈ from the previous tick's v: the controller keeps its own
+    copy, so a caller that writes each new state into the same arrays gets what a caller passing new arrays
+    gets, bit for bit."""
+    def make():
+        ft = tasks.ForceTask(panda.tool_frame)
+        return osc.Controller(panda, [ft, tasks.PostureTask(), tasks.TorqueLimit()])
+
+    a, b = make(), make()
+    rng = np.random.default_rng(3)
+    q_buf, v_buf = panda.q_home.copy(), np.zeros(7)
+    reading = {"ft_force": np.array([0.1, -0.2, -6.0]), "ft_torque": np.zeros(3)}
+    for k in range(5):
+        q = panda.q_home + 0.01 * rng.standard_normal(7)
+        v = 0.3 * rng.standard_normal(7)
+        q_buf[:], v_buf[:] = q, v
+        tau_a, _ = a.step(q_buf, v_buf, reading, t=1e-3 * k)
+        tau_b, _ = b.step(q.copy(), v.copy(), reading, t=1e-3 * k)
+        np.testing.assert_array_equal(tau_a, tau_b)
