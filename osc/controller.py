@@ -86,6 +86,14 @@ class Controller:
             tick (its caps come from a prior) and another solver's (``solver="osqp"``, …) own solve. Set
             it to the control period for a hard real-time loop (the relaxed QP of a whole-body stack
             needs ~4 ms, see the README).
+        disturbance_observer: ``K_O`` [1/s] of a generalised-momentum disturbance observer (``None``: none).
+            Its estimate ``r`` of the unmodelled generalised force (model errors, friction, pushes) —
+            ``ṙ = K_O (τ_d − r)``, a first-order low-pass of time constant ``1/K_O`` — enters the QP's
+            dynamics as ``h − r`` every tick: τ compensates its actuated part, the contact forces its
+            floating-base part. It uses the previous tick's τ and planned contact wrenches, and at the
+            wrist of a robot with an F/T sensor the measured wrench, so a measured interaction force is
+            not cancelled; an unmeasured push is (an impedance without force sensing turns stiff under
+            it). ``ctrl.disturbance`` is the estimate. 20–50 1/s suit the library's stacks.
 
     Changing a task between hard and soft (``task.hard = …``, ``task.configure(…)``) rebuilds the
     QP's layout at once; every other setter and attribute takes effect at the next tick.
@@ -106,6 +114,7 @@ class Controller:
         relax: bool = True,
         wrench_timeout: float = 0.1,
         time_budget: float = 5e-3,
+        disturbance_observer: float | None = None,
     ) -> None:
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be finite and > 0 [s], got {dt!r}")
@@ -117,6 +126,9 @@ class Controller:
             raise ValueError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
         if not (math.isfinite(regularization) and regularization >= 0):
             raise ValueError(f"regularization must be finite and >= 0, got {regularization!r}")
+        if disturbance_observer is not None and not (math.isfinite(disturbance_observer) and disturbance_observer > 0):
+            raise ValueError(f"disturbance_observer must be None or a gain K_O finite and > 0 [1/s], "
+                             f"got {disturbance_observer!r}")
         if not (math.isfinite(time_budget) and time_budget > 0):
             raise ValueError(f"time_budget must be finite and > 0 [s], got {time_budget!r}")
         if not hasattr(robot, "frame_id"):  # a plain pinocchio model
@@ -135,6 +147,7 @@ class Controller:
         self.relax = bool(relax)
         self.wrench_timeout = float(wrench_timeout)
         self.time_budget = float(time_budget)
+        self.disturbance_observer = None if disturbance_observer is None else float(disturbance_observer)
         self.formulation = formulation
         self.regularization = float(regularization)
         self._solver = make_solver(solver)
@@ -214,6 +227,7 @@ class Controller:
         cfg.stale_ticks = round(self.wrench_timeout / self.dt)
         cfg.robot_name = robot.name
         cfg.time_budget = self.time_budget
+        cfg.observer_gain = self.disturbance_observer or 0.0
         if np.all(np.isfinite(rate)):
             cfg.torque_rate = rate
         elif np.any(np.isfinite(rate)):  # a limit on some joints only: the others unlimited
@@ -300,6 +314,12 @@ class Controller:
     def tau_max(self) -> np.ndarray:
         """Torque limits every returned τ respects [N·m or N] (a copy)."""
         return self._tau_max.copy()
+
+    @property
+    def disturbance(self) -> np.ndarray:
+        """The disturbance observer's estimate ``r`` (``nv``) [N·m or N]: the generalised force the model
+        misses, as of the last tick (zeros without an observer)."""
+        return self._tick.disturbance
 
     @property
     def torque_rate(self) -> np.ndarray:

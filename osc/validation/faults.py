@@ -22,7 +22,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["Push", "SensorFaults", "with_mass_error"]
+__all__ = ["Push", "SensorFaults", "with_com_error", "with_mass_error", "with_model_errors"]
 
 
 class SensorFaults:
@@ -96,6 +96,35 @@ def with_mass_error(robot, error: float, part: str = "links"):
     out.model = model
     if robot.payload is not None:
         out.payload = replace(robot.payload, mass=s * robot.payload.mass, inertia=s * robot.payload.inertia)
+    return out
+
+
+def with_com_error(robot, shift: float):
+    """A shallow copy of ``robot`` whose pinocchio model has every body's centre of mass moved by ``shift``
+    [m] along the body's own x axis (mass and rotational inertia about the centre of mass kept). As for
+    :func:`with_mass_error`, MuJoCo models built from the copy still simulate the true robot."""
+    if not np.isfinite(shift):
+        raise ValueError(f"com error must be finite [m], got {shift!r}")
+    out = copy.copy(robot)
+    model = pin.Model(robot.model)
+    for i in range(1, model.njoints):
+        Y = model.inertias[i]
+        model.inertias[i] = pin.Inertia(Y.mass, Y.lever + np.array([float(shift), 0.0, 0.0]), Y.inertia)
+    out.model = model
+    return out
+
+
+def with_model_errors(robot, mass: float = 0.0, payload: float = 0.0, com: float = 0.0):
+    """``robot`` with its controller model wrong by a link mass factor ``1 + mass``, a payload mass factor
+    ``1 + payload`` (robots with an F/T payload) and a centre-of-mass shift ``com`` [m] of every body
+    (:func:`with_mass_error`, :func:`with_com_error`); ``robot`` itself when all are zero."""
+    out = robot
+    if mass:
+        out = with_mass_error(out, mass, "links")
+    if payload:
+        out = with_mass_error(out, payload, "payload")
+    if com:
+        out = with_com_error(out, com)
     return out
 
 

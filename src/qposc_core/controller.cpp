@@ -72,6 +72,9 @@ Controller::Controller(std::shared_ptr<Kinematics> kin_, std::shared_ptr<TickDat
   }
   rows_buf_.resize(std::max(form.m_eq, form.m_in));
   prev_v_.setZero(sizes.nv);
+  if (!(cfg.observer_gain >= 0.0)) throw std::invalid_argument("observer_gain must be >= 0 [1/s]");
+  obs_r_.setZero(sizes.nv);
+  lam_prev_.setZero(form.nlam);
 }
 
 bool Controller::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v, double t,
@@ -107,6 +110,8 @@ bool Controller::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<cons
     read_sensors(*sensors);
   else if (needs_wrench && d.wrench.valid)
     ++d.wrench.stale;
+  form.update_contacts(*kin);
+  if (cfg.observer_gain > 0.0) observe();  // every tick, the holds' included: h − r from here on
   const double t1 = steady_seconds();
   out.t_model = t1 - t_start_;
   out.t_assembly = out.t_solve = 0.0;
@@ -122,7 +127,6 @@ bool Controller::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<cons
     out.solver_status = "sensor";
     return true;
   }
-  form.update_contacts(*kin);
   try {
     for (auto& task : tasks) task->update(d);
   } catch (const NonFiniteRows& e) {  // a user's task wrote NaN / inf: no QP with it, the safe hold
@@ -239,12 +243,58 @@ void Controller::check_state(const Eigen::Ref<const VectorXd>& q, const Eigen::R
 
 double Controller::time_left() const { return t_start_ + cfg.time_budget - steady_seconds(); }
 
+// The generalised-momentum disturbance observer (De Luca & Mattone 2003; Haddadin et al. 2017, §3):
+//
+//     p = M v,   ṗ = Sᵀτ + Jᵀλ + Ṁ v − h + τ_d   (h = C v + g + joint damping; Ṁ v − h = Cᵀv − g − D v)
+//     r = K_O ( p − p(0) − ∫ (Sᵀτ + Jᵀλ + Ṁ v − h + r) dt ),   ṙ = K_O (τ_d − r)
+//
+// so r follows the unmodelled generalised force τ_d (model errors, friction, pushes) through a first-order
+// low-pass of time constant 1/K_O. τ and λ are those of the previous tick (they acted over it): τ the torque
+// returned, λ the contact wrenches the QP planned — except at the wrist of a robot with an F/T sensor, where
+// the measured wrench is used (and the pinned contacts of the force tasks, its model, are left out), so that
+// a measured interaction force is not taken for a disturbance. Rectangle rule at the current state. The QP
+// then uses h − r: the actuated part of r is compensated by τ, its floating-base part by the contact forces.
+void Controller::observe() {
+  const ModelSizes& s = data->sizes;
+  const MatrixXd& M = kin->M();
+  const VectorXd& v = data->v;
+  if (!obs_started_) {
+    obs_p0_ = M * v;
+    obs_int_.setZero(s.nv);
+    obs_r_.setZero(s.nv);
+    obs_started_ = true;
+  } else {
+    kin->mdot_v(obs_mdv_);
+    obs_beta_ = obs_mdv_ - kin->h();
+    if (data->has_tau_prev) obs_beta_.tail(s.na) += data->tau_prev;
+    const bool measured = has_wrist && data->wrench.valid;
+    for (auto& c : contacts) {
+      if (measured && c->pinned) continue;
+      obs_beta_.noalias() += c->J.transpose() * lam_prev_.segment(c->lam0, c->dim);
+    }
+    if (measured) {  // environment on robot: −(the wrench the robot applies), at the tool frame origin
+      kin->jacobian(wrist.tool_fid, J_tool_);
+      obs_beta_.noalias() -= J_tool_.transpose() * data->wrench.value;
+    }
+    obs_int_ += (obs_beta_ + obs_r_) * cfg.dt;
+    obs_r_ = cfg.observer_gain * (M * v - obs_p0_ - obs_int_);
+  }
+  kin->shift_h(obs_r_);
+}
+
 void Controller::continue_from(const Controller& o) {
   next_t = o.next_t;
   has_t = o.has_t;
   last_t = o.last_t;
   prev_v_ = o.prev_v_;
   has_prev_v_ = o.has_prev_v_;
+  if (o.obs_started_ && o.obs_r_.size() == obs_r_.size() && cfg.observer_gain > 0.0) {
+    obs_p0_ = o.obs_p0_;
+    obs_int_ = o.obs_int_;
+    obs_r_ = o.obs_r_;
+    obs_started_ = true;
+  }
+  if (o.lam_prev_.size() == lam_prev_.size()) lam_prev_ = o.lam_prev_;
 }
 
 void Controller::reset() {
@@ -253,6 +303,9 @@ void Controller::reset() {
   data->has_tau_prev = false;
   has_prev_v_ = false;
   data->wrench = MeasuredWrench();
+  obs_started_ = false;
+  obs_r_.setZero();
+  lam_prev_.setZero();
 }
 
 void Controller::hold(const std::string& reason, StepOutput& out) {
@@ -294,6 +347,7 @@ void Controller::finish(StepOutput& out) {
     data->tau_prev = out.tau;
     data->has_tau_prev = true;
   }
+  if (out.lam.size() == lam_prev_.size()) lam_prev_ = out.lam;
   out.t_total = steady_seconds() - t_start_;
 }
 

@@ -66,6 +66,9 @@ struct ControllerConfig {
   // only in the time left, then the safe hold (see ProxQP::solve for how a time becomes an iteration cap)
   double time_budget = 5e-3;
   double quaternion_tol = 1e-3;  // | ‖q_base quaternion‖ − 1 | accepted
+  // [1/s] K_O of the generalised-momentum disturbance observer (0: none); its estimate r enters the QP's
+  // dynamics as h − r (see Controller::observe)
+  double observer_gain = 0.0;
   bool external_solver = false;  // the QP is solved outside (osc/solvers.py) and handed to accept()
   SolverSettings solver;
 };
@@ -95,6 +98,8 @@ class Controller {
   double time_left() const;
   // forget the previous tick (τ_prev, time, velocity): the next step starts a new run
   void reset();
+  // the disturbance observer's estimate r (nv; zero without an observer or before its first tick)
+  const VectorXd& disturbance() const { return obs_r_; }
   // go on from another controller's last tick (a re-layout of the same stack: time, velocity; τ_prev and the
   // wrench are in the shared tick data)
   void continue_from(const Controller& other);
@@ -121,6 +126,11 @@ class Controller {
   void finish(StepOutput& out);
   double clamp_torque(StepOutput& out) const;
   void check_state(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v, double t) const;
+  void observe();
+  // the observer's state: p(0), ∫(β + r) dt, r; the λ of the last tick; Ṁ v and β buffers
+  VectorXd obs_p0_, obs_int_, obs_r_, lam_prev_, obs_mdv_, obs_beta_;
+  bool obs_started_ = false;
+  Matrix6Xd J_tool_;
   VectorXd prev_v_, qdd_est_;
   bool has_prev_v_ = false;
   VectorXd rows_buf_;

@@ -5,6 +5,7 @@
 #include <pinocchio/algorithm/centroidal.hpp>
 #include <pinocchio/algorithm/compute-all-terms.hpp>
 #include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
@@ -33,6 +34,7 @@ struct Kinematics::Impl {
   Vector3d acom = Vector3d::Zero();
   Vector6d hg = Vector6d::Zero(), dhg = Vector6d::Zero();
   pin::Data::Matrix6x J6;
+  std::unique_ptr<pin::Data> obs;  // the disturbance observer's own data (its Coriolis matrix)
 };
 
 static pin::JointModel make_joint(const JointSpec& s) {
@@ -123,6 +125,16 @@ void Kinematics::ensure_com_terms() {
   k.hg = k.data.hg.toVector();
   k.com_terms = true;
 }
+
+void Kinematics::mdot_v(VectorXd& out) {
+  Impl& k = *impl_;
+  if (!k.obs) k.obs.reset(new pin::Data(k.model));
+  pin::computeCoriolisMatrix(k.model, *k.obs, k.q, k.v);  // C with Ṁ = C + Cᵀ
+  out.noalias() = k.obs->C * k.v;
+  out.noalias() += k.obs->C.transpose() * k.v;
+}
+
+void Kinematics::shift_h(const VectorXd& r) { impl_->h -= r; }
 
 const MatrixXd& Kinematics::M() const { return impl_->data.M; }
 const VectorXd& Kinematics::h() const { return impl_->h; }

@@ -65,6 +65,10 @@ class Kinematics {
   void compute(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v, bool com_terms);
   const MatrixXd& M() const;
   const VectorXd& h() const;
+  // Ṁ v at the last pass's state (pinocchio's Coriolis matrix: Ṁ = C + Cᵀ), for the disturbance observer
+  void mdot_v(VectorXd& out);
+  // h ← h − r: the generalised force r the disturbance observer estimates, in the dynamics the QP uses
+  void shift_h(const VectorXd& r);
 
   // frame quantities of the last pass (LOCAL_WORLD_ALIGNED)
   void placement(int fid, Matrix3d& R, Vector3d& p);

@@ -319,12 +319,34 @@ class ScenarioResult:
         return "\n".join(rows)
 
 
+#: the model errors and the disturbance observer every scenario has (declared once, added to each
+#: scenario's parameters): the controller's model is wrong, MuJoCo simulates the true robot
+MODEL_ERRORS: dict[str, Param] = {
+    "mass_error": Param(0.0, "", "relative error of every link mass and inertia in the controller's model "
+                        "(+0.2: 20 % too heavy)", bounds=Bounds.above(-1.0)),
+    "payload_error": Param(0.0, "", "relative error of the F/T payload's mass in the controller's model "
+                           "(robots with a wrist sensor)", bounds=Bounds.above(-1.0)),
+    "com_error": Param(0.0, "m", "shift of every link's centre of mass along its x axis in the controller's "
+                       "model", bounds=ANY),
+    "delay": Param(0, "ticks", "actuation delay (the torque of tick k is applied at tick k + delay)",
+                   bounds=Bounds.at_least(0)),
+    "observer": Param(0.0, "1/s", "K_O of the controller's disturbance observer (0: none)", bounds=NONNEGATIVE),
+}
+
+
 class Scenario:
-    """Base class: subclasses set ``name``, ``description``, ``params`` and implement ``run``."""
+    """Base class: subclasses set ``name``, ``description``, ``params`` and implement ``run``.
+
+    Every subclass's ``params`` also get :data:`MODEL_ERRORS` (where it does not declare them itself)."""
 
     name: str = ""
     description: str = ""
     params: dict[str, Param] = {}
+
+    def __init_subclass__(cls, **kw) -> None:
+        super().__init_subclass__(**kw)
+        if "params" in cls.__dict__:
+            cls.params = {**cls.params, **{k: v for k, v in MODEL_ERRORS.items() if k not in cls.params}}
     default_duration: float = 1.0
 
     def resolve(self, overrides: dict | None = None) -> Params:
@@ -391,6 +413,8 @@ class Scenario:
         from osc.validation.metrics import max_torque_rate, torque_rate
 
         st = self.setup(params, duration)
+        if not st.delay and params.get("delay", 0):
+            st.delay = int(params["delay"])
         log = st.run(duration, progress=progress)
         metrics = self.evaluate(st, log, params)
         info = timing_info(log, st.controller)

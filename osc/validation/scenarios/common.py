@@ -64,12 +64,19 @@ def make_controller(robot, stack, p: dict, *, rate_limit: bool = True) -> Contro
     peers' stacks, kept as the peers run them)."""
     import tasks
 
+    from osc.validation.faults import with_model_errors
+
     kw = {k: p[k] for k in ("formulation", "solver") if k in p}
     stack = list(stack)
     if rate_limit and getattr(robot, "torque_rate_limit", None) is not None and \
             not any(isinstance(t, tasks.TorqueRateLimit) for t in stack):
         stack.append(tasks.TorqueRateLimit())
-    return Controller(robot, stack, dt=p["dt"], **kw)
+    # the model errors of the run (MODEL_ERRORS): the controller's model only, MuJoCo simulates the true robot
+    believed = with_model_errors(robot, p.get("mass_error", 0.0),
+                                 p.get("payload_error", 0.0) if robot.payload is not None else 0.0,
+                                 p.get("com_error", 0.0))
+    observer = p.get("observer", 0.0)
+    return Controller(believed, stack, dt=p["dt"], disturbance_observer=observer or None, **kw)
 
 
 def make_simulation(robot, scene, p: dict, q0=None) -> Simulation:

@@ -349,6 +349,7 @@ void bind_controller(nb::module_& m) {
       .def_rw("torque_rate", &ControllerConfig::torque_rate)
       .def_rw("time_budget", &ControllerConfig::time_budget)
       .def_rw("quaternion_tol", &ControllerConfig::quaternion_tol)
+      .def_rw("observer_gain", &ControllerConfig::observer_gain)
       .def_rw("external_solver", &ControllerConfig::external_solver)
       .def_rw("solver", &ControllerConfig::solver);
 
@@ -483,6 +484,8 @@ Attributes:
                    [](Tick& tk) -> nb::object {
                      return tk.core->data->has_tau_prev ? copy_vec(tk.core->data->tau_prev) : nb::none();
                    })
+      .def_prop_ro("disturbance", [](Tick& tk) { return copy_vec(tk.core->disturbance()); },
+                   "The disturbance observer's estimate r (nv) [N·m or N]: the unmodelled generalised force.")
       .def_prop_ro("last_t", [](Tick& tk) -> nb::object {
         return tk.core->has_t ? nb::object(nb::float_(tk.core->last_t)) : nb::none();
       })
