@@ -102,6 +102,12 @@ class ForceTask(Compiled, Task):
         compensate_tangential: pin λ's tangential part to the measured tangential force,
         tangential_filter: low-passed with this time constant [s] (0: the raw reading, which makes
             a regularised Coulomb friction chatter at standstill: it cancels its own damping one tick late).
+        tare_filter: explicit law: at the start of each search (no force felt, the push in the first half
+            of its rise) the compensated reading should be zero; what it shows — the bias of a wrong payload
+            mass or a sensor offset — is low-passed with this time constant [s] and taken off the readings
+            until the next search (0, the default: no tare; 0.05 s in the Panda's pressing scenarios). It
+            assumes the search starts free and the tool keeps its orientation (the bias of a payload error
+            turns with it), and a robot at rest (a balancing humanoid's first transients would be tared).
         ramp_time: explicit law: at the first contact the reference ramps from the force then felt to
             ``f_d`` in this time [s] (0: a step, which overshoots).
         integral_band: explicit law: until the force first reaches ``f_d``, the integrator runs only
@@ -113,7 +119,8 @@ class ForceTask(Compiled, Task):
                  speed_limit: float = 0.1, k_speed: float = 50.0, search_distance: float = 0.1,
                  contact_threshold: float = 0.5, k_e: float | None = None, kpf: float = 400.0,
                  kvf: float = 30.0, derivative: str = "velocity", compensate_tangential: bool = True,
-                 tangential_filter: float = 0.02, ramp_time: float = 0.2, integral_band: float = 0.2, weight: float = 1.0, hard: bool = False, name: str | None = None) -> None:
+                 tangential_filter: float = 0.02, ramp_time: float = 0.2, integral_band: float = 0.2,
+                 tare_filter: float = 0.0, weight: float = 1.0, hard: bool = False, name: str | None = None) -> None:
         name = name or f"ForceTask:{frame}"
         self._frame = frame
         self._contact = PointContact(frame, pinned=True, rigid=False, name=f"{name}:wrench")
@@ -134,6 +141,7 @@ class ForceTask(Compiled, Task):
         self.compensate_tangential = compensate_tangential
         self.tangential_filter = tangential_filter
         self.ramp_time = ramp_time
+        self.tare_filter = tare_filter
         self.integral_band = integral_band
         self.set_force_reference(f_d)
 
@@ -157,6 +165,9 @@ class ForceTask(Compiled, Task):
                                   lambda task, value: check_bool(f"{task.name} compensate_tangential", value))
     tangential_filter = Param("Time constant [s] of the low-pass on the tangential force fed forward (0: raw).",
                               nonnegative("tangential_filter"))
+    tare_filter = Param("Explicit law: time constant [s] of the tare of the reading at the start of a search "
+                        "(0: no tare).", nonnegative("tare_filter"))
+    bias = property(lambda self: self._impl.bias, doc="The tared force bias [N] (world axes).")
     ramp_time = Param("Explicit law: the reference ramps from the force felt at first contact to f_d in this "
                       "time [s] (0: a step).", nonnegative("ramp_time"))
     integral_band = Param("Explicit law: before the force first reaches f_d (at most ramp_time after the ramp), "

@@ -17,22 +17,23 @@ def _check(result, bounds=None):
     return result
 
 
-# (name, overrides, regression bounds {metric: (measured today, bound)}); specs: f_ss 0.1 N, pos_err 1e-2 m,
+# (name, overrides, regression bounds {metric: (measured today, bound)}; the force task's tare at the start of
+# its search — a bias estimated over its first 0.1 s — sets the 2e-2 N / 5e-5 N floors); specs: f_ss 0.1 N, pos_err 1e-2 m,
 # e_ss 0.1 N, oscillation 0.2 N (~1e-7 N today: + 1e-6 N), force_dev 1 N, force_final 1 %, pos_final 5e-4 m,
 # max_torque_ratio 1 (pos_err of the link-mass errors, ~4–6 mm, and pos_dev are within 3× of their specs)
 CASES = [
-    ("fault-mass", {"part": "links", "error": "0.2"}, {"f_ss": (4.13e-3, 1.2e-2), "max_torque_ratio": (0.287, 0.8)}),
-    ("fault-mass", {"part": "links", "error": "-0.2"}, {"f_ss": (1.55e-5, 4e-5), "max_torque_ratio": (0.289, 0.8)}),
+    ("fault-mass", {"part": "links", "error": "0.2"}, {"f_ss": (1.88e-2, 5e-2), "max_torque_ratio": (0.287, 0.8)}),
+    ("fault-mass", {"part": "links", "error": "-0.2"}, {"f_ss": (1.81e-2, 5e-2), "max_torque_ratio": (0.289, 0.8)}),
     ("fault-mass", {"part": "payload", "error": "0.2"},
-     {"f_ss": (3.04e-4, 9e-4), "pos_err": (1.46e-4, 4e-4), "max_torque_ratio": (0.284, 0.8)}),
+     {"f_ss": (1.79e-2, 5e-2), "pos_err": (1.46e-4, 4e-4), "max_torque_ratio": (0.284, 0.8)}),
     ("fault-mass", {"part": "payload", "error": "-0.2"},
-     {"f_ss": (2.43e-5, 7e-5), "pos_err": (1.6e-4, 5e-4), "max_torque_ratio": (0.291, 0.8)}),
+     {"f_ss": (2.25e-2, 6e-2), "pos_err": (1.6e-4, 5e-4), "max_torque_ratio": (0.291, 0.8)}),
     ("fault-delay", {"delay": "1"},
-     {"e_ss": (1.41e-7, 1.2e-6), "oscillation": (8.96e-8, 1.2e-6), "max_torque_ratio": (0.292, 0.8)}),
+     {"e_ss": (4.6e-5, 1.5e-4), "oscillation": (8.96e-8, 1.2e-6), "max_torque_ratio": (0.292, 0.8)}),
     ("fault-delay", {"delay": "2"},
-     {"e_ss": (2.28e-7, 1.5e-6), "oscillation": (1.49e-7, 1.2e-6), "max_torque_ratio": (0.304, 0.8)}),
+     {"e_ss": (4.61e-5, 1.5e-4), "oscillation": (1.49e-7, 1.2e-6), "max_torque_ratio": (0.304, 0.8)}),
     # (overshoot 0.38 today: its criterion 0.5 is the bound)
-    ("fault-stiff", {}, {"e_ss": (4.86e-8, 1.2e-6), "oscillation": (3.5e-8, 1.2e-6), "max_torque_ratio": (0.323, 0.9)}),
+    ("fault-stiff", {}, {"e_ss": (4.18e-5, 1.5e-4), "oscillation": (3.5e-8, 1.2e-6), "max_torque_ratio": (0.323, 0.9)}),
     ("fault-push", {}, {"force_dev": (9.25e-2, 0.25), "force_final": (2.07e-6, 1e-4), "pos_final": (2.27e-6, 6e-6),
                         "max_torque_ratio": (0.291, 0.8)}),
 ]
@@ -56,7 +57,7 @@ def test_contact_loss_stops_and_reports():
 def test_sensor_dropout_does_not_trigger_the_hold():
     # specs: e_mean 0.2 N, force_std 0.25 N, dropout_dev 1 N
     r = _check(scenarios.get("fault-sensor")(),
-               {"e_mean": (2.11e-2, 6e-2), "force_std": (7.15e-2, 0.18), "dropout_dev": (0.199, 0.5),
+               {"e_mean": (6.74e-2, 0.15), "force_std": (7.15e-2, 0.18), "dropout_dev": (0.199, 0.5),
                 "max_torque_ratio": (0.292, 0.8)})
     assert r.metrics["dropped_ticks"].measured == 50 and r.metrics["hold_ticks"].measured == 0
 

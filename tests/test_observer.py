@@ -148,3 +148,17 @@ def test_the_scenarios_hold_up_with_a_wrong_mass_model(name, metric, error):
 
     res = scenarios.get(name)({"mass_error": error, "observer": "30"})
     assert res.passed, "\n" + res.table()
+
+
+@pytest.mark.slow
+def test_a_wrong_payload_mass_is_tared_before_the_contact():
+    """A payload 20 % heavier in the model biases the compensated F/T reading by 0.2 m_p g ≈ 1.5 N: the force
+    task's tare at the start of its search takes it off (force_rms < 0.5 N); without the tare the wipe
+    regulates the biased force."""
+    from osc.validation import scenarios
+
+    sc = scenarios.get("panda-wipe")
+    tared = sc({"payload_error": "0.2"})
+    assert tared.passed, "\n" + tared.table()
+    untared = sc({"payload_error": "0.2", "tare": "0"})
+    assert untared.metrics["force_rms"].measured > 1.0 > 20 * tared.metrics["force_rms"].measured

@@ -116,8 +116,8 @@ CASES = [
     ("panda-push-free", {}, {"final_speed": (2.32e-12, 1.2e-6)}),
     ("panda-push-free", {"f_d": "30", "speed_limit": "0.05"}, {"final_speed": (1.82e-8, 5e-8)}),
     # specs 0.1 N, 0.2 N; ~1e-8 N today: + 1e-6 N
-    ("panda-force-pi", {}, {"e_ss": (1.45e-8, 1.2e-6), "oscillation": (9.62e-9, 1.2e-6)}),
-    ("panda-force-pi", {"f_d": "20", "k_e": "10000"}, {"e_ss": (1.52e-8, 1.2e-6), "oscillation": (1.01e-8, 1.2e-6)}),
+    ("panda-force-pi", {}, {"e_ss": (4.59e-5, 1.5e-4), "oscillation": (9.62e-9, 1.2e-6)}),
+    ("panda-force-pi", {"f_d": "20", "k_e": "10000"}, {"e_ss": (8.59e-5, 2.5e-4), "oscillation": (1.01e-8, 1.2e-6)}),
 ]
 
 

@@ -52,7 +52,7 @@ _ROWS_READ_ONLY = {"A_qdd", "A_tau", "A_lam", "lam_blocks", "b", "lower", "upper
 _TASK = _ROWS_READ_ONLY | {"name"}  # the name is fixed once the task belongs to a controller
 _FRAME = _TASK | {"frame", "frame_id", "kp", "kd", "reference", "reference_velocity", "reference_acceleration"}
 _FORCE = _TASK | {"frame", "contact", "contacts", "direction", "d", "status", "f_d", "fdot_d", "fddot_d",
-                  "command", "force", "limited", "f_ref"}
+                  "command", "force", "limited", "f_ref", "bias"}
 _IMPEDANCE = _TASK | {"frame", "contacts", "uses_wrench", "D", "k", "shaping", "reference", "frame_id"}
 _CONTACT = {"name", "dim", "frame", "frame_id", "lam_slice", "last_lambda", "normal", "basis", "radius", "pinned",
             "facets", "rigid", "ramp_force", "normal_row_index"}
@@ -169,6 +169,8 @@ SLIDING = [{"wrench": np.array([tx, ty, -3.0, 0.1, -0.05, 0.02])} for tx, ty in 
 #: per tick: 9.9 N (the ramp from it to 10 N ends at the next tick with ramp_time 0.05 s), then 5 N: off the ramp,
 #: 5 N from the reference (outside the band of 0.2 · 10 N, inside that of 1 · 10 N) before f_d was reached
 OFF_THE_RAMP = [{"wrench": np.array([1.0, -0.5, -fz, 0.1, -0.05, 0.02])} for fz in (9.9, 5.0, 5.0)]
+#: per tick: a bias under the contact threshold at the start of the search (0.2 N, then 0.3 N along −z)
+FREE_BIAS = [{"wrench": np.array([0.1, -0.1, -fz, 0.0, 0.0, 0.0])} for fz in (0.2, 0.3, 0.3)]
 
 
 def _near_the_upper_limit(joint=0, dq=0.01, v=0.5):
@@ -341,6 +343,10 @@ def _force_param_cases():
         ("tangential_filter(0)", lambda f: setattr(f, "tangential_filter", 0.0), {"tangential_filter": 0.0}, {},
          STATES, SLIDING),
         # on the ramp from 3 N (started at tick 0 whatever ramp_time): + 10 N · dt / ramp_time a tick
+        # the tare at the start of the search: a reading of 0.2 N (under the contact threshold) is its first value
+        # at tick 0, then it moves with dt/(T + dt) towards the 0.3 N read next
+        ("tare_filter", lambda f: setattr(f, "tare_filter", 0.2), {"tare_filter": 0.2}, {"tare_filter": 0.05},
+         STATES, FREE_BIAS),
         ("ramp_time", lambda f: setattr(f, "ramp_time", 0.05), {"ramp_time": 0.05}, {}, STATES, WRENCH),
         ("ramp_time(0)", lambda f: setattr(f, "ramp_time", 0.0), {"ramp_time": 0.0}, {}, STATES, WRENCH),
         # tick 0 on the ramp (no integration whatever the band), tick 1 off it, 5 N from f_d: integrated with a

@@ -44,7 +44,7 @@ class ArmPress(Scenario):
         "table_z": Param(0.3, "m", "table height (rest position of the surface)", bounds=ANY),
         "gap": Param(0.01, "m", "start height of the tool above the table", bounds=NONNEGATIVE),
         # the ForceTask's own defaults (the table scenarios of the Panda damp twice as much)
-        **explicit_force_params(force_damping=50.0),
+        **explicit_force_params(force_damping=50.0, tare=0.0),
         "average": AVERAGE,
         "dt": DT,
     }

@@ -113,6 +113,8 @@ def explicit_force_params(**defaults) -> dict:
         "speed_limit": Param(0.1, "m/s", "runaway protection: max speed along the push", bounds=POSITIVE),
         "search_distance": Param(0.1, "m", "travel without contact before stopping", bounds=POSITIVE),
         "compensate_tangential": Param(True, "", "feed the measured tangential (friction) force forward"),
+        "tare": Param(0.05, "s", "time constant of the tare of the F/T reading at the start of the search "
+                      "(ForceTask.tare_filter; 0: none)", bounds=NONNEGATIVE),
     }
     for k, v in defaults.items():
         p[k] = p[k].with_default(v)
@@ -123,7 +125,7 @@ def explicit_force_options(p: dict) -> dict:
     """``HybridTask(force_options=…)`` of the explicit law from :func:`explicit_force_params`."""
     return {"law": "explicit", "kp": p["force_kp"], "ki": p["force_ki"], "damping": p["force_damping"],
             "speed_limit": p["speed_limit"], "search_distance": p["search_distance"],
-            "compensate_tangential": bool(p["compensate_tangential"])}
+            "compensate_tangential": bool(p["compensate_tangential"]), "tare_filter": p["tare"]}
 
 
 # --------------------------------------------------------------------------- references and records

@@ -20,11 +20,13 @@ the one of the fault-free runs.
   0.1 s after it < 10 % of ``f_d``; no safe hold ([hold_ticks] = 0); [dropped_ticks] =
   dropout / dt (the dropout happened).
 * ``fault-mass`` — the controller's model has its link masses (``part=links``) or the F/T
-  payload's (``part=payload``) wrong by ``error`` (±20 %). The payload error biases the
-  wrench compensation by ``error · m_p g`` along the push, so the steady force is predicted
-  ``f_d − error · m_p g`` ([f_ss], within 1 % of ``f_d``); the integral absorbs the rest.
-  The x–y position loop is a PD without integral: its offset scales with
-  ``error · ‖J M⁻¹ g‖ / K_P`` (≈ 5 mm at 20 %); [pos_err] ≤ 1 cm after ``settle``.
+  payload's (``part=payload``) wrong by ``error`` (±20 %), with the controller's disturbance
+  observer (``observer`` = 30 1/s). The payload error biases the wrench compensation by
+  ``error · m_p g`` along the push; the force task tares that bias at the start of its search
+  (``tare``), so the steady force is ``f_d`` ([f_ss], within 1 % of ``f_d``; without the tare
+  ``f_d − error · m_p g``). The observer takes the link-mass error out of the x–y position loop
+  (a PD: without it its offset scales with ``error · ‖J M⁻¹ g‖ / K_P``, ≈ 5 mm at 20 %);
+  [pos_err] ≤ 1 cm after ``settle``.
 * ``fault-delay`` — ``delay`` ticks of actuation delay (1 or 2), on a 20000 N/m table.
   Pass: [e_ss] < 1 % of ``f_d``; [oscillation] (half peak-to-peak over the last 0.5 s) < 2 %.
 * ``fault-stiff`` — a very stiff table (``k_e`` = 1e5 N/m), approached with twice the motion
@@ -157,6 +159,10 @@ class FaultMass(Scenario):
         "error": Param(0.2, "", "relative mass error of the controller's model (+0.2 = 20 % too heavy)",
                        bounds=Bounds.above(-1.0)),
         "part": Param("links", "", "which masses are wrong", ("links", "payload")),
+        # the controller's disturbance observer takes the link-mass error (without it, +20 % lifts the tool
+        # off its search: the gravity it over-compensates outweighs the search push)
+        "observer": Param(30.0, "1/s", "K_O of the controller's disturbance observer (0: none)",
+                          bounds=NONNEGATIVE),
         "settle": Param(1.0, "s", "metrics start here", bounds=NONNEGATIVE),
         "average": AVERAGE,
     }
@@ -168,8 +174,9 @@ class FaultMass(Scenario):
 
     def evaluate(self, st: Setup, log, p: dict) -> dict:
         f_d = p["f_d"]
-        g = float(np.linalg.norm(st.robot.model.gravity.linear))
-        f_pred = f_d - p["error"] * st.robot.payload.mass * g
+        # the payload's weight error biases the compensated reading by error · m_p g; the force task tares it away
+        # before the contact (tare_filter), so the steady force is f_d (without the tare: f_d − error · m_p g)
+        f_pred = f_d
         ss = log.last(p["average"])
         mask = log.after(p["settle"])
         return {

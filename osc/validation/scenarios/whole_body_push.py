@@ -261,7 +261,7 @@ class G1WallPush(Scenario):
         "hand_orientation_kp": Param(100.0, "1/s^2", "hybrid task orientation gain",
                                      aliases=("kp_hand_rot",), bounds=POSITIVE),
         "hand_weight": Param(1.0, "", "hybrid task weight", aliases=("w_hand",), bounds=POSITIVE),
-        **explicit_force_params(speed_limit=0.05, search_distance=0.05),
+        **explicit_force_params(speed_limit=0.05, search_distance=0.05, tare=0.0),
     }
 
     def min_duration(self, p: dict) -> float:

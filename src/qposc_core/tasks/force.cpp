@@ -24,6 +24,8 @@ void ForceTask::reset() {
   has_f_ref = ramping = reached = has_f_lp = in_contact = false;
   search_level = 0.0;
   below_ticks = 0;
+  bias.setZero();
+  has_bias = false;
   command = force = 0.0;
 }
 
@@ -58,7 +60,20 @@ void ForceTask::compute_from(const TickData& d, const Matrix6Xd& J6, const Vecto
     throw std::invalid_argument(name + ": force control needs the measured wrench (pass the F/T sensors to step)");
   const Vector3d& n = direction;
   const double vel = n.dot(twist.head<3>());
-  const Vector3d f_vec = d.wrench.value.head<3>();
+  // the tare (explicit law): at the start of a search — no force felt, the push still rising (its first half) —
+  // the reading should be zero; what it shows then (the bias a wrong payload mass or a sensor offset puts in the
+  // compensated wrench) is low-passed and taken off, and kept once the search is under way (a soft surface's
+  // slowly rising force is not tared away)
+  if (law == LAW_EXPLICIT && tare_filter > 0.0 && !in_contact && search_level < 0.5 && state != FORCE_NO_CONTACT &&
+      d.wrench.stale == 0) {
+    if (!has_bias) {
+      bias = d.wrench.value.head<3>();
+      has_bias = true;
+    } else {
+      bias += (d.dt / (tare_filter + d.dt)) * (d.wrench.value.head<3>() - bias);
+    }
+  }
+  const Vector3d f_vec = d.wrench.value.head<3>() - (has_bias ? bias : Vector3d::Zero());
   const double f = n.dot(f_vec);
   force = f;
   const double e_f = f_d - f;

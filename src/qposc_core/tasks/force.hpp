@@ -34,6 +34,7 @@ class ForceTask : public Task {
   bool derivative_velocity = true;    // ḟ = k_e d·ẋ (true) or the difference of the measured force
   bool compensate_tangential = true;  // pin λ's tangential part to the measured tangential force,
   double tangential_filter = 0.02;    // low-passed with this time constant [s] (0: the raw reading)
+  double tare_filter = 0.0;           // [s] explicit law: the reading's bias at a search's start (0: no tare)
   // the law's state
   double integral = 0.0;
   int state = FORCE_CONTACT;
@@ -47,6 +48,8 @@ class ForceTask : public Task {
   double settle_time = 0.0;   // [s] in contact since the ramp ended (the integral band's time)
   bool has_f_lp = false, in_contact = false;
   int below_ticks = 0;
+  Vector3d bias = Vector3d::Zero();  // the tared force bias [N] (world axes)
+  bool has_bias = false;
   Vector3d hold = Vector3d::Zero();
   Vector3d tangential = Vector3d::Zero();  // the filtered tangential force fed forward [N, robot on environment]
   bool has_tangential = false;
