@@ -347,7 +347,7 @@ void Controller::finish(StepOutput& out) {
     data->tau_prev = out.tau;
     data->has_tau_prev = true;
   }
-  if (out.lam.size() == lam_prev_.size()) lam_prev_ = out.lam;
+  if (cfg.observer_gain > 0.0 && out.lam.size() == lam_prev_.size()) lam_prev_ = out.lam;
   out.t_total = steady_seconds() - t_start_;
 }
 
