@@ -228,10 +228,8 @@ class Controller:
         cfg.robot_name = robot.name
         cfg.time_budget = self.time_budget
         cfg.observer_gain = self.disturbance_observer or 0.0
-        if np.all(np.isfinite(rate)):
+        if np.all(np.isfinite(rate)):  # (a TorqueRateLimit limits every joint: all finite, or none)
             cfg.torque_rate = rate
-        elif np.any(np.isfinite(rate)):  # a limit on some joints only: the others unlimited
-            cfg.torque_rate = np.where(np.isfinite(rate), rate, 1e300)
         proxsuite = isinstance(self._solver, ProxQPSolver)
         cfg.external_solver = not proxsuite
         if proxsuite:

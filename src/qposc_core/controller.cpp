@@ -1,17 +1,14 @@
 #include "controller.hpp"
 
+#include "clock.hpp"
+
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <stdexcept>
 
 namespace qposc {
-
-static double steady_seconds() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 static bool finite(const Eigen::Ref<const VectorXd>& x) { return std::isfinite(x.squaredNorm()); }
 
@@ -208,10 +205,11 @@ void Controller::use(const VectorXd& x, StepOutput& out) {
   finish(out);
 }
 
-// τ clamped to τ_prev ± torque_rate·dt (when the robot has a rate limit and there was a previous tick), then
-// to ±τ_max; out.torque_ratio = max |τ_k| / τ_max,k before the clamp; returns the largest change
-double Controller::clamp_torque(StepOutput& out) const {
-  double clip = 0.0, ratio = 0.0;
+// τ clamped to τ_prev ± torque_rate·dt (with a rate limit and a previous tick), then to ±τ_max; out.torque_ratio =
+// max |τ_k| / τ_max,k before the clamp; returns the largest change, and in rate_change the largest the rate
+// band made beyond the clamp to ±τ_max alone
+double Controller::clamp_torque(StepOutput& out, double* rate_change) const {
+  double clip = 0.0, ratio = 0.0, by_rate = 0.0;
   const bool rate = cfg.torque_rate.size() != 0 && data->has_tau_prev;
   for (int k = 0; k < tau_max.size(); ++k) {
     ratio = std::max(ratio, std::abs(out.tau[k]) / tau_max[k]);
@@ -221,10 +219,12 @@ double Controller::clamp_torque(StepOutput& out) const {
       c = std::min(prev + step, std::max(prev - step, c));
     }
     c = std::min(tau_max[k], std::max(-tau_max[k], c));
+    if (rate) by_rate = std::max(by_rate, std::abs(c - std::min(tau_max[k], std::max(-tau_max[k], out.tau[k]))));
     clip = std::max(clip, std::abs(c - out.tau[k]));
     out.tau[k] = c;
   }
   out.torque_ratio = ratio;
+  if (rate_change != nullptr) *rate_change = by_rate;
   return clip;
 }
 
@@ -319,15 +319,10 @@ void Controller::hold(const std::string& reason, StepOutput& out) {
     out.tau.setZero(s.na);
     why += " (hold torque not finite: zero torque)";
   }
-  const VectorXd wanted = out.tau;
-  clamp_torque(out);
-  if (cfg.torque_rate.size() && data->has_tau_prev) {
-    // the hold's own clamp to ±τ_max is its definition; a change the rate limit made is said
-    double d_rate = 0.0;
-    for (int k = 0; k < s.na; ++k)
-      d_rate = std::max(d_rate, std::abs(out.tau[k] - std::min(tau_max[k], std::max(-tau_max[k], wanted[k]))));
-    if (d_rate > cfg.residual_tol) why += fmt(" (rate-limited: %.3g N·m from the hold torque)", d_rate);
-  }
+  // the hold's own clamp to ±τ_max is its definition; a change the rate limit made is said
+  double d_rate = 0.0;
+  clamp_torque(out, &d_rate);
+  if (d_rate > cfg.residual_tol) why += fmt(" (rate-limited: %.3g N·m from the hold torque)", d_rate);
   out.qdd.setZero(s.nv);
   out.lam.setZero(form.nlam);
   out.status = Status::HOLD;

@@ -124,7 +124,7 @@ class Controller {
   bool refuse(const std::string& reason, StepOutput& out);
   void use(const VectorXd& x, StepOutput& out);
   void finish(StepOutput& out);
-  double clamp_torque(StepOutput& out) const;
+  double clamp_torque(StepOutput& out, double* rate_change = nullptr) const;
   void check_state(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v, double t) const;
   void observe();
   // the observer's state: p(0), ∫(β + r) dt, r; the λ of the last tick; Ṁ v and β buffers

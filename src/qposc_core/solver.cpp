@@ -3,9 +3,9 @@
 #include <proxsuite/proxqp/dense/dense.hpp>
 
 #include "active_set_guess.hpp"
+#include "clock.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
 namespace qposc {
@@ -44,10 +44,6 @@ static std::string status_name(pq::QPSolverOutput s) {
   }
 }
 
-static double now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
 // ProxSuite's loops capped at about `total` inner iterations in all: max_iter outer loops of at most
 // max_iter_in + 1 inner ones each, within the settings' own caps
 static void cap_iterations(pq::Settings<double>& s, const SolverSettings& cfg, double total) {
@@ -70,7 +66,7 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
                    const Eigen::Ref<const RowMatrixXd>& A, const Eigen::Ref<const VectorXd>& b,
                    const Eigen::Ref<const RowMatrixXd>& C, const Eigen::Ref<const VectorXd>& l,
                    const Eigen::Ref<const VectorXd>& u, double time_limit) {
-  const double t_start = std::isfinite(time_limit) ? now() : 0.0;
+  const double t_start = std::isfinite(time_limit) ? steady_seconds() : 0.0;
   Impl& k = *impl_;
   const int n = static_cast<int>(H.rows()), m_eq = static_cast<int>(A.rows()), m_in = static_cast<int>(C.rows());
   const bool has_eq = m_eq > 0, has_in = m_in > 0;
@@ -167,18 +163,20 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
   double this_qp = 0.0;  // the time of one iteration on this very QP (after its first solve)
   const double prior = 2e-9 * double(n + m_eq + m_in) * double(n + m_eq + m_in) + 1e-7;
   auto iterations_left = [&] {
+    if (!limited) return std::numeric_limits<double>::infinity();
     const bool measured = sec_per_iter > 0.0 || this_qp > 0.0;
     // (85 %: an iteration's time varies — a factorisation when the active set changes — and must not overrun)
-    const double k = 0.85 * (time_limit - (now() - t_start)) / (measured ? std::max(sec_per_iter, this_qp) : prior);
+    const double per_iter = measured ? std::max(sec_per_iter, this_qp) : prior;
+    const double k = 0.85 * (time_limit - (steady_seconds() - t_start)) / per_iter;
     return measured ? k : std::min(k, double(kFirstSolveIterations));
   };
   // one ProxSuite solve within the time left; false if not even one iteration fits
   long total_iter = 0;
   auto solve_capped = [&](double iters) {
     cap_iterations(qp->settings, settings, iters);
-    const double t0 = now();
+    const double t0 = steady_seconds();
     qp->solve();
-    const double dt = now() - t0;
+    const double dt = steady_seconds() - t0;
     const double it = static_cast<double>(qp->results.info.iter);
     total_iter += static_cast<long>(it);
     if (it >= 1.0) {  // the time of one iteration, the solve's fixed cost shared out (an over-estimate: safe)
@@ -187,29 +185,25 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
       sec_per_iter = sec_per_iter > 0.0 ? 0.8 * sec_per_iter + 0.2 * measured : measured;
     }
   };
-  auto run = [&](double iters) {
-    if (!limited) {
-      solve_capped(std::numeric_limits<double>::infinity());
-      return true;
-    }
+  auto run = [&](double iters) {  // (unlimited: iters is infinite, the settings' own caps)
     if (!(iters >= 1.0)) return false;
     solve_capped(iters);
     return true;
   };
   bool ok = false;
-  if (run(limited ? iterations_left() : 0.0)) {
+  if (run(iterations_left())) {
     ok = qp->results.info.status == pq::QPSolverOutput::PROXQP_SOLVED;
     status_ = status_name(qp->results.info.status);
   } else {
     status_ = "TIME_BUDGET_EXCEEDED";
   }
   if (guessed && ok && qp->results.info.iter == 0) ++guess_hits;
-  if (!ok && settings.warm_start && (!limited || iterations_left() >= kMinRetryIterations)) {
+  if (!ok && settings.warm_start && iterations_left() >= kMinRetryIterations) {
     // a warm start far from the answer can end in a false "primal infeasible": retry once cold
     const std::string first = status_;
     qp->settings.initial_guess = Guess::NO_INITIAL_GUESS;
     qp->settings.check_duality_gap = true;
-    const bool ran = run(limited ? iterations_left() : 0.0);
+    const bool ran = run(iterations_left());
     qp->settings.initial_guess = warm;
     ++cold_retries;
     ok = ran && qp->results.info.status == pq::QPSolverOutput::PROXQP_SOLVED;

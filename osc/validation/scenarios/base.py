@@ -420,10 +420,12 @@ class Scenario:
         info = timing_info(log, st.controller)
         # every scenario: the commanded torque's rate, checked against the robot interface's limit if it has one
         period = getattr(st.robot, "torque_rate_period", None)
-        info["max_torque_rate"] = torque_rate(log, period=period)
         limit = getattr(st.robot, "torque_rate_limit", None)
         if limit is not None and "max_torque_rate" not in metrics:
             metrics["max_torque_rate"] = max_torque_rate(log, float(np.min(limit)), period=period)
+            info["max_torque_rate"] = metrics["max_torque_rate"].measured
+        else:
+            info["max_torque_rate"] = torque_rate(log, period=period)
         return ScenarioResult(self.name, params, metrics, log, info)
 
     def __call__(self, overrides: dict | None = None, duration: float | None = None, progress: bool = False):

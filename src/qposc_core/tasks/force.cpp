@@ -7,6 +7,17 @@
 
 namespace qposc {
 
+// a first-order low-pass x ← x + dt/(T + dt) (value − x) of time constant T; its first value (or T ≤ 0) is value
+template <class V>
+static void low_pass(V& x, bool& started, const V& value, double T, double dt) {
+  if (!started || T <= 0.0) {
+    x = value;
+    started = true;
+  } else {
+    x += (dt / (T + dt)) * (value - x);
+  }
+}
+
 ForceTask::ForceTask(std::shared_ptr<Contact> pinned_contact) : contact(std::move(pinned_contact)) {
   dim = 4;
   contact->pinned = true;
@@ -15,7 +26,7 @@ ForceTask::ForceTask(std::shared_ptr<Contact> pinned_contact) : contact(std::mov
 void ForceTask::reset() {
   integral = 0.0;
   state = FORCE_CONTACT;
-  limited = has_search_start = has_hold = has_f_prev = has_vel_prev = false;
+  limited = has_search_start = has_f_prev = has_vel_prev = false;
   search_start = f_prev = vel_prev = 0.0;
   hold.setZero();
   tangential.setZero();
@@ -65,14 +76,8 @@ void ForceTask::compute_from(const TickData& d, const Matrix6Xd& J6, const Vecto
   // compensated wrench) is low-passed and taken off, and kept once the search is under way (a soft surface's
   // slowly rising force is not tared away)
   if (law == LAW_EXPLICIT && tare_filter > 0.0 && !in_contact && search_level < 0.5 && state != FORCE_NO_CONTACT &&
-      d.wrench.stale == 0) {
-    if (!has_bias) {
-      bias = d.wrench.value.head<3>();
-      has_bias = true;
-    } else {
-      bias += (d.dt / (tare_filter + d.dt)) * (d.wrench.value.head<3>() - bias);
-    }
-  }
+      d.wrench.stale == 0)
+    low_pass(bias, has_bias, Vector3d(d.wrench.value.head<3>()), tare_filter, d.dt);
   const Vector3d f_vec = d.wrench.value.head<3>() - (has_bias ? bias : Vector3d::Zero());
   const double f = n.dot(f_vec);
   force = f;
@@ -101,13 +106,7 @@ void ForceTask::compute_from(const TickData& d, const Matrix6Xd& J6, const Vecto
   // read one tick late cancels its own damping: the tool chatters at standstill (the Panda's joint torques
   // alternate by ±1.9 N·m a tick). Filtered with T = 20 ms, the loop gain at the tick rate is dt/T.
   if (compensate_tangential) {
-    const Vector3d ft = f_vec - f * n;
-    if (!has_tangential || tangential_filter <= 0.0) {
-      tangential = ft;
-      has_tangential = true;
-    } else {
-      tangential += (d.dt / (tangential_filter + d.dt)) * (ft - tangential);
-    }
+    low_pass(tangential, has_tangential, Vector3d(f_vec - f * n), tangential_filter, d.dt);
     b.segment<3>(1) = -ff * n - tangential;
   } else {
     b.segment<3>(1) = -ff * n;
@@ -126,8 +125,7 @@ void ForceTask::explicit_law(const TickData& d, const Vector3d& x, double vel, d
   }
   // contact detection on the force low-passed (kContactFilter) with hysteresis and a release delay: a noisy
   // reading around the threshold would otherwise switch the law (search push ↔ contact ramp) every tick
-  f_lp = has_f_lp ? f_lp + (dt / (kContactFilter + dt)) * (f - f_lp) : f;
-  has_f_lp = true;
+  low_pass(f_lp, has_f_lp, f, kContactFilter, dt);
   if (f_lp >= contact_threshold) {
     in_contact = true;
     below_ticks = 0;
@@ -147,7 +145,6 @@ void ForceTask::explicit_law(const TickData& d, const Vector3d& x, double vel, d
   if (!touching && travelled > search_distance) {  // nothing to push against: stop the search
     state = FORCE_NO_CONTACT;
     hold = x;
-    has_hold = true;
     integral = 0.0;
     command = ff;
     a = -kHoldDamping * vel;

@@ -39,7 +39,7 @@ class ForceTask : public Task {
   double integral = 0.0;
   int state = FORCE_CONTACT;
   bool limited = false;
-  bool has_search_start = false, has_hold = false, has_f_prev = false, has_vel_prev = false;
+  bool has_search_start = false, has_f_prev = false, has_vel_prev = false;
   double search_start = 0.0, f_prev = 0.0, vel_prev = 0.0;
   double f_ref = 0.0;  // the ramped reference [N]
   bool has_f_ref = false, ramping = false, reached = false;

@@ -24,39 +24,24 @@ void JointVelocityLimit::update(TickData& d) {
   upper = (v_max - d.vj()) * inv;
 }
 
-TorqueLimit::TorqueLimit() {
+TorqueRows::TorqueRows() {
   constant = true;
   tau_identity = true;
   relaxable = false;
 }
 
-void TorqueLimit::bind(const ModelSizes& m) {
-  dim = m.na;
-  A.resize(0, 0);
-  A_tau.setIdentity(m.na, m.na);
-  error.resize(0);
-  lower = -tau_max;
-  upper = tau_max;
-}
-
-void TorqueLimit::update(TickData&) {
-  lower = -tau_max;
-  upper = tau_max;
-}
-
-TorqueRateLimit::TorqueRateLimit() {
-  constant = true;
-  tau_identity = true;
-  relaxable = false;
-}
-
-void TorqueRateLimit::bind(const ModelSizes& m) {
+void TorqueRows::bind(const ModelSizes& m) {
   dim = m.na;
   A.resize(0, 0);
   A_tau.setIdentity(m.na, m.na);
   error.resize(0);
   lower.setConstant(m.na, -std::numeric_limits<double>::infinity());
   upper.setConstant(m.na, std::numeric_limits<double>::infinity());
+}
+
+void TorqueLimit::update(TickData&) {
+  lower = -tau_max;
+  upper = tau_max;
 }
 
 void TorqueRateLimit::update(TickData& d) {

@@ -33,19 +33,22 @@ class JointVelocityLimit : public JointLimitRows {
   void update(TickData& d) override;
 };
 
-class TorqueLimit : public Constraint {
+// rows τ itself (A_tau = I, constant), hardware: kept hard by the relaxed QP; bounds set by update
+class TorqueRows : public Constraint {
  public:
-  TorqueLimit();
-  VectorXd tau_max;  // na
+  TorqueRows();
   void bind(const ModelSizes& m) override;
+};
+
+class TorqueLimit : public TorqueRows {
+ public:
+  VectorXd tau_max;  // na
   void update(TickData& d) override;
 };
 
-class TorqueRateLimit : public Constraint {
+class TorqueRateLimit : public TorqueRows {
  public:
-  TorqueRateLimit();
   VectorXd rate;  // na [N·m/s or N/s]
-  void bind(const ModelSizes& m) override;
   void update(TickData& d) override;
 };
 
