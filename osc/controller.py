@@ -94,6 +94,17 @@ class Controller:
             wrist of a robot with an F/T sensor the measured wrench, so a measured interaction force is
             not cancelled; an unmeasured push is (an impedance without force sensing turns stiff under
             it). ``ctrl.disturbance`` is the estimate. 20–50 1/s suit the library's stacks.
+        com_offset_filter: time constant ``T`` [s] of an estimate of where the true centre of mass is,
+            from the measured contact wrench (``sensors["contact_wrench"]``: foot F/T sensors or force
+            plates); ``None``: none. The CoM lies on the line of action of the external force
+            ``f`` (contacts plus a measured wrist wrench), quasi-statically ``n_O = c × f``; at the
+            model CoM's height ``z`` that gives ``c_x = (z f_x − n_y)/f_z``, ``c_y = (n_x + z f_y)/f_z``,
+            and the offset ``δ = c − c_model`` (x, y) follows it through a first-order low-pass of time
+            constant ``T``, updated while the contacts carry at least half the weight. Every
+            :class:`~tasks.CoMTask` then regulates ``c_model + δ`` (``ctrl.com_offset``). It corrects a
+            wrong link CoM or mass distribution that neither the joint encoders nor the disturbance
+            observer can see with the feet on the ground; it cannot see the CoM height, and the
+            centroidal angular momentum rate it neglects averages out over ``T`` (0.2–1 s).
 
     Changing a task between hard and soft (``task.hard = …``, ``task.configure(…)``) rebuilds the
     QP's layout at once; every other setter and attribute takes effect at the next tick.
@@ -115,6 +126,7 @@ class Controller:
         wrench_timeout: float = 0.1,
         time_budget: float = 5e-3,
         disturbance_observer: float | None = None,
+        com_offset_filter: float | None = None,
     ) -> None:
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be finite and > 0 [s], got {dt!r}")
@@ -129,6 +141,9 @@ class Controller:
         if disturbance_observer is not None and not (math.isfinite(disturbance_observer) and disturbance_observer > 0):
             raise ValueError(f"disturbance_observer must be None or a gain K_O finite and > 0 [1/s], "
                              f"got {disturbance_observer!r}")
+        if com_offset_filter is not None and not (math.isfinite(com_offset_filter) and com_offset_filter > 0):
+            raise ValueError(f"com_offset_filter must be None or a time constant finite and > 0 [s], "
+                             f"got {com_offset_filter!r}")
         if not (math.isfinite(time_budget) and time_budget > 0):
             raise ValueError(f"time_budget must be finite and > 0 [s], got {time_budget!r}")
         if not hasattr(robot, "frame_id"):  # a plain pinocchio model
@@ -148,6 +163,7 @@ class Controller:
         self.wrench_timeout = float(wrench_timeout)
         self.time_budget = float(time_budget)
         self.disturbance_observer = None if disturbance_observer is None else float(disturbance_observer)
+        self.com_offset_filter = None if com_offset_filter is None else float(com_offset_filter)
         self.formulation = formulation
         self.regularization = float(regularization)
         self._solver = make_solver(solver)
@@ -228,6 +244,7 @@ class Controller:
         cfg.robot_name = robot.name
         cfg.time_budget = self.time_budget
         cfg.observer_gain = self.disturbance_observer or 0.0
+        cfg.com_offset_filter = self.com_offset_filter or 0.0
         if np.all(np.isfinite(rate)):  # (a TorqueRateLimit limits every joint: all finite, or none)
             cfg.torque_rate = rate
         proxsuite = isinstance(self._solver, ProxQPSolver)
@@ -320,6 +337,12 @@ class Controller:
         return self._tick.disturbance
 
     @property
+    def com_offset(self) -> np.ndarray:
+        """The estimated offset ``δ`` (3,) [m, world axes] of the true centre of mass from the model's, as
+        of the last tick (zeros without ``com_offset_filter`` or a measured contact wrench)."""
+        return self._tick.com_offset
+
+    @property
     def torque_rate(self) -> np.ndarray:
         """Torque-rate limits every returned τ respects [N·m/s or N/s] (``inf``: none; a copy): those of
         the stack's :class:`~tasks.TorqueRateLimit` (whose default is ``robot.torque_rate_limit``)."""
@@ -353,7 +376,10 @@ class Controller:
             sensors: readings for tasks that use them: the raw wrist F/T reading
                 ``{"ft_force": f, "ft_torque": m}`` (sensor frame; payload compensated here) or an
                 already compensated ``{"wrench": [f; m]}`` (robot on environment, world axes at the
-                tool frame origin); ``None`` if there are none.
+                tool frame origin); and, for ``com_offset_filter``, ``{"contact_wrench": [f; n]}``: the
+                total wrench the environment applies on the robot through its support contacts (world
+                axes, moment about the world origin; a non-finite entry counts as a dropout);
+                ``None`` if there are none.
             t: controller time [s] (contact ramps, integrators); default: the previous tick's time
                 plus ``dt`` (0 at the first tick). It must be finite and must not decrease
                 (:meth:`reset` starts a new run).

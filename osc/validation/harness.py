@@ -97,12 +97,47 @@ class Simulation:
         self._xfrc_friction = total
         d.xfrc_applied += total
 
-    def read_sensors(self) -> dict:
-        """What the robot's sensors report now: the raw wrist F/T reading (sensor frame)."""
-        if self.mj.ft_adr is None:
-            return {}
-        f, m = self.mj.read_ft(self.data)
-        return {"ft_force": f, "ft_torque": m}
+    def read_sensors(self, contact_wrench: bool = False) -> dict:
+        """What the robot's sensors report now: the raw wrist F/T reading (sensor frame) if the robot has
+        one and, with ``contact_wrench``, the feet's total wrench (:meth:`contact_wrench`: what foot F/T
+        sensors or force plates measure)."""
+        out = {}
+        if self.mj.ft_adr is not None:
+            f, m = self.mj.read_ft(self.data)
+            out = {"ft_force": f, "ft_torque": m}
+        if contact_wrench:
+            out["contact_wrench"] = self.contact_wrench()
+        return out
+
+    def foot_geoms(self) -> list[np.ndarray]:
+        """MuJoCo geom ids of each foot's contact spheres (in ``robot.feet`` order)."""
+        if getattr(self, "_foot_geoms", None) is None:
+            robot, model = self.robot, self.model
+            self._foot_geoms = [
+                np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"contact_sphere_{k}")
+                          for k, s in enumerate(robot.contact_spheres) if s.body == (foot.body or foot.frame)],
+                         dtype=int)
+                for foot in robot.feet]
+        return self._foot_geoms
+
+    def contact_wrench(self) -> np.ndarray:
+        """The total wrench ``[f; n]`` the environment applies on the robot through its feet's contacts now
+        (MuJoCo's contact forces, world axes, moment about the world origin)."""
+        feet = {int(g) for ids in self.foot_geoms() for g in ids}
+        d, m = self.data, self.model
+        w, f6 = np.zeros(6), np.zeros(6)
+        for i in range(d.ncon):
+            con = d.contact[i]
+            g1, g2 = int(con.geom1), int(con.geom2)
+            if g1 not in feet and g2 not in feet:
+                continue
+            mujoco.mj_contactForce(m, d, i, f6)  # contact frame (rows: normal, tangents): geom1 on geom2
+            frame = con.frame.reshape(3, 3).T
+            sign = 1.0 if g2 in feet else -1.0
+            f, tq = sign * (frame @ f6[:3]), sign * (frame @ f6[3:])
+            w[:3] += f
+            w[3:] += np.cross(con.pos, f) + tq
+        return w
 
     def surface_forces(self) -> np.ndarray:
         """Normal force on each compliant surface [N], positive pushing into it (MuJoCo contacts)."""

@@ -70,6 +70,7 @@ Controller::Controller(std::shared_ptr<Kinematics> kin_, std::shared_ptr<TickDat
   rows_buf_.resize(std::max(form.m_eq, form.m_in));
   prev_v_.setZero(sizes.nv);
   if (!(cfg.observer_gain >= 0.0)) throw std::invalid_argument("observer_gain must be >= 0 [1/s]");
+  if (!(cfg.com_offset_filter >= 0.0)) throw std::invalid_argument("com_offset_filter must be >= 0 [s]");
   obs_r_.setZero(sizes.nv);
   lam_prev_.setZero(form.nlam);
 }
@@ -107,6 +108,8 @@ bool Controller::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<cons
     read_sensors(*sensors);
   else if (needs_wrench && d.wrench.valid)
     ++d.wrench.stale;
+  if (sensors != nullptr && sensors->has_contact_wrench && cfg.com_offset_filter > 0.0 && needs_com)
+    estimate_com_offset(sensors->contact_wrench);
   form.update_contacts(*kin);
   if (cfg.observer_gain > 0.0) observe();  // every tick, the holds' included: h − r from here on
   const double t1 = steady_seconds();
@@ -282,6 +285,40 @@ void Controller::observe() {
   kin->shift_h(obs_r_);
 }
 
+// The centre of mass the measured contact wrench gives, against the model's (a CoM offset the joint
+// encoders cannot see: with the feet on the ground the total contact wrench, not the joint torques, carries
+// where the weight acts). The external wrench [f; n_O] on the robot (world axes, about the world origin:
+// the support contacts' measured wrench plus, with a wrist F/T sensor, the measured interaction wrench)
+// balances gravity and the centroidal momentum rate: n_O = c × f + k̇_G. Quasi-statically (k̇_G ≈ 0; the
+// horizontal CoM acceleration is in f) the CoM lies on the line of action of f at the model CoM's height z:
+//
+//     c_x = (z f_x − n_y) / f_z,   c_y = (n_x + z f_y) / f_z,
+//
+// and the offset δ = c − c_model (x, y; z is not observable this way) follows it through a first-order
+// low-pass of time constant T = com_offset_filter, updated only while the contacts carry at least half the
+// model's weight (f_z ≥ m g / 2; else δ is held). The CoM task then regulates c_model + δ. It is exact for
+// a mass error too (the line of action does not depend on the mass); what it cannot see: the CoM height,
+// and k̇_G (its error averages out over T while the robot balances).
+void Controller::estimate_com_offset(const Vector6d& w_contacts) {
+  Vector6d w = w_contacts;
+  if (has_wrist && data->wrench.valid && !data->wrench.stale) {  // robot on environment at the tool frame origin
+    Matrix3d R;
+    Vector3d p;
+    kin->placement(wrist.tool_fid, R, p);
+    const Vector3d f = -data->wrench.value.head<3>();
+    w.head<3>() += f;
+    w.tail<3>() += -data->wrench.value.tail<3>() + p.cross(f);
+  }
+  const double fz = w(2);
+  if (!(fz >= 0.5 * kin->weight())) return;
+  const Vector3d& c = kin->com();
+  const double cx = (c.z() * w(0) - w(4)) / fz, cy = (w(3) + c.z() * w(1)) / fz;
+  const double a = std::min(1.0, cfg.dt / cfg.com_offset_filter);
+  Vector3d& off = data->com_offset;
+  off.x() += a * (cx - c.x() - off.x());
+  off.y() += a * (cy - c.y() - off.y());
+}
+
 void Controller::continue_from(const Controller& o) {
   next_t = o.next_t;
   has_t = o.has_t;
@@ -303,6 +340,7 @@ void Controller::reset() {
   data->has_tau_prev = false;
   has_prev_v_ = false;
   data->wrench = MeasuredWrench();
+  data->com_offset.setZero();
   obs_started_ = false;
   obs_r_.setZero();
   lam_prev_.setZero();

@@ -43,6 +43,10 @@ struct SensorReading {
   enum Kind { NONE = 0, FT = 1, WRENCH = 2 } kind = NONE;
   Vector3d force = Vector3d::Zero(), torque = Vector3d::Zero();  // FT: raw reading, sensor frame
   Vector6d wrench = Vector6d::Zero();                            // WRENCH: already compensated
+  // the total wrench the environment applies on the robot through its support contacts (the feet), [f; n]
+  // in world axes about the world origin (foot F/T sensors or force plates), if measured
+  bool has_contact_wrench = false;
+  Vector6d contact_wrench = Vector6d::Zero();
 };
 
 struct WristSensor {
@@ -69,6 +73,9 @@ struct ControllerConfig {
   // [1/s] K_O of the generalised-momentum disturbance observer (0: none); its estimate r enters the QP's
   // dynamics as h − r (see Controller::observe)
   double observer_gain = 0.0;
+  // [s] time constant of the CoM-offset estimate from the measured contact wrench (0: none), see
+  // Controller::estimate_com_offset
+  double com_offset_filter = 0.0;
   bool external_solver = false;  // the QP is solved outside (osc/solvers.py) and handed to accept()
   SolverSettings solver;
 };
@@ -127,6 +134,7 @@ class Controller {
   double clamp_torque(StepOutput& out, double* rate_change = nullptr) const;
   void check_state(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v, double t) const;
   void observe();
+  void estimate_com_offset(const Vector6d& contact_wrench);
   // the observer's state: p(0), ∫(β + r) dt, r; the λ of the last tick; Ṁ v and β buffers
   VectorXd obs_p0_, obs_int_, obs_r_, lam_prev_, obs_mdv_, obs_beta_;
   bool obs_started_ = false;

@@ -34,6 +34,7 @@ struct Kinematics::Impl {
   Vector3d acom = Vector3d::Zero();
   Vector6d hg = Vector6d::Zero(), dhg = Vector6d::Zero();
   pin::Data::Matrix6x J6;
+  double mass = 0.0;
   std::unique_ptr<pin::Data> obs;  // the disturbance observer's own data (its Coriolis matrix)
 };
 
@@ -86,12 +87,14 @@ Kinematics::Kinematics(const std::vector<JointSpec>& joints, const std::vector<F
   k.v = VectorXd::Zero(m.nv);
   k.h = VectorXd::Zero(m.nv);
   k.J6.setZero(6, m.nv);
+  k.mass = pin::computeTotalMass(m);
 }
 
 Kinematics::~Kinematics() = default;
 int Kinematics::nq() const { return impl_->model.nq; }
 int Kinematics::nv() const { return impl_->model.nv; }
 int Kinematics::nframes() const { return static_cast<int>(impl_->model.nframes); }
+double Kinematics::weight() const { return impl_->mass * impl_->model.gravity.linear().norm(); }
 
 void Kinematics::compute(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v, bool com_terms) {
   Impl& k = *impl_;

@@ -58,6 +58,7 @@ class Kinematics {
   int nq() const;
   int nv() const;
   int nframes() const;
+  double weight() const;  // total mass × |gravity| [N]
 
   // The pinocchio pass of a tick: placements, velocities, zero-q̈ accelerations, joint Jacobians, M (made
   // symmetric) and h = nle + damping ∘ v; with com_terms also the CoM, its Jacobian and the centroidal

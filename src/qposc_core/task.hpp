@@ -50,6 +50,9 @@ struct TickData {
   double t = 0.0;
   double dt = 1e-3;
   MeasuredWrench wrench;
+  // the estimated offset of the true centre of mass from the model's, world axes [m] (zero without a CoM
+  // estimator, see Controller::estimate_com_offset): the CoM task regulates com() + com_offset
+  Vector3d com_offset = Vector3d::Zero();
   // the torque the controller returned at the previous tick (na) and whether there was one
   VectorXd tau_prev;
   bool has_tau_prev = false;

@@ -331,7 +331,24 @@ MODEL_ERRORS: dict[str, Param] = {
     "delay": Param(0, "ticks", "actuation delay (the torque of tick k is applied at tick k + delay)",
                    bounds=Bounds.at_least(0)),
     "observer": Param(0.0, "1/s", "K_O of the controller's disturbance observer (0: none)", bounds=NONNEGATIVE),
+    "com_filter": Param(0.0, "s", "time constant of the controller's CoM-offset estimate from the feet's measured "
+                        "wrench (0: none; legged robots: the run then simulates foot force sensors)",
+                        bounds=NONNEGATIVE),
 }
+
+
+def with_foot_sensors(st: Setup) -> Callable:
+    """The sensors callback of ``st`` (its own, or the wrist F/T reading when a task uses it) plus the
+    feet's measured total wrench (``"contact_wrench"``, :meth:`~osc.validation.harness.Simulation.contact_wrench`)."""
+    inner = st.sensors
+    wrist = inner is None and st.sim.mj.ft_adr is not None and getattr(st.controller, "needs_wrench", False)
+
+    def sensors(sim):
+        out = dict(inner(sim)) if inner is not None else (sim.read_sensors() if wrist else {})
+        out["contact_wrench"] = sim.contact_wrench()
+        return out
+
+    return sensors
 
 
 class Scenario:
@@ -415,6 +432,8 @@ class Scenario:
         st = self.setup(params, duration)
         if not st.delay and params.get("delay", 0):
             st.delay = int(params["delay"])
+        if params.get("com_filter", 0) and getattr(st.robot, "feet", None):
+            st.sensors = with_foot_sensors(st)
         log = st.run(duration, progress=progress)
         metrics = self.evaluate(st, log, params)
         info = timing_info(log, st.controller)

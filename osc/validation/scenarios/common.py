@@ -75,8 +75,9 @@ def make_controller(robot, stack, p: dict, *, rate_limit: bool = True) -> Contro
     believed = with_model_errors(robot, p.get("mass_error", 0.0),
                                  p.get("payload_error", 0.0) if robot.payload is not None else 0.0,
                                  p.get("com_error", 0.0))
-    observer = p.get("observer", 0.0)
-    return Controller(believed, stack, dt=p["dt"], disturbance_observer=observer or None, **kw)
+    observer, com_filter = p.get("observer", 0.0), p.get("com_filter", 0.0)
+    return Controller(believed, stack, dt=p["dt"], disturbance_observer=observer or None,
+                      com_offset_filter=com_filter or None, **kw)
 
 
 def make_simulation(robot, scene, p: dict, q0=None) -> Simulation:

@@ -81,14 +81,7 @@ def balance_stack(robot, p: dict):
 
 def foot_geoms(sim) -> list[np.ndarray]:
     """MuJoCo geom ids of each foot's contact spheres (in ``robot.feet`` order)."""
-    robot, model = sim.robot, sim.model
-    out = []
-    for foot in robot.feet:
-        body = foot.body or foot.frame
-        ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"contact_sphere_{k}")
-               for k, s in enumerate(robot.contact_spheres) if s.body == body]
-        out.append(np.array(ids, dtype=int))
-    return out
+    return sim.foot_geoms()
 
 
 def contact_recorder(sim, extra=None):

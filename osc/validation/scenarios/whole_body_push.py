@@ -219,10 +219,14 @@ class G1WallPush(Scenario):
     front sole corners are nearly unloaded and their ‖f_t‖/f_n reaches 0.3; 0.25 leaves
     the CoM 3 cm behind the toes should the wall vanish.
 
-    Simulation choices: the hand–wall friction is MuJoCo's own (``wall_friction_model``
-    ``"mujoco"``): the scene-side regularised Coulomb friction (``"coulomb"``), applied
-    explicitly once per physics step, is a stiff damper ``μN/v_ε`` on the light G1 hand and
-    makes it chatter at 500 Hz for ``v_ε`` ≤ 2 cm/s (measured; still occasionally at 5 cm/s).
+    Simulation choices: the hand–wall friction is the scene-side regularised Coulomb friction
+    (``wall_friction_model`` ``"coulomb"``, viscous below ``wall_friction_eps``), applied once per
+    physics step. MuJoCo's own frictional contact (``"mujoco"``) drops the hand–wall contact for
+    single ticks during the first 0.1 s of touch (the normal-force chatter of frictional contacts,
+    google-deepmind/mujoco#1768; 1–8 ticks with a 10–20 % model error, none with the exact model).
+    The force task's low-passed friction feed-forward keeps the hand from chattering on the
+    regularised friction (measured: the same τ second difference, 0.038 N·m RMS, with
+    ``v_ε`` = 2 and 5 cm/s as with MuJoCo's friction).
     The floor's ``impratio`` is 100 instead of ``g1-stand``'s 10: MuJoCo's soft friction lets a
     sole creep at a speed proportional to a *sustained* tangential load (~15 N per sole here:
     ≈ 0.4–0.9 mm/s with 10, ten times less with 100).
@@ -249,7 +253,7 @@ class G1WallPush(Scenario):
         "k_e": Param(5000.0, "N/m", "wall stiffness", bounds=POSITIVE),
         "wall_friction": Param(0.1, "", "hand–wall Coulomb friction (scene-side, see robots.scene)",
                                bounds=NONNEGATIVE),
-        "wall_friction_model": Param("mujoco", "", "hand–wall friction: scene-side Coulomb or MuJoCo's contact",
+        "wall_friction_model": Param("coulomb", "", "hand–wall friction: scene-side Coulomb or MuJoCo's contact",
                                      ("coulomb", "mujoco")),
         "wall_friction_eps": Param(0.05, "m/s", "hand–wall friction is viscous below this sliding speed",
                                    bounds=POSITIVE),

@@ -63,6 +63,12 @@ static SensorReading parse_sensors(const Tick& tk, nb::handle sensors) {
     if (!PySequence_Contains(sensors.ptr(), key)) return nb::object();
     return sensors[nb::handle(key)];
   };
+  if (nb::object c = get(QPOSC_NAME("contact_wrench")); c.is_valid()) {
+    if (!read_converted(c, 6, s.contact_wrench).is_valid())
+      throw nb::value_error(
+          ("sensors['contact_wrench'] must have shape (6,), got " + shape_text(as_float_array(c))).c_str());
+    s.has_contact_wrench = std::isfinite(s.contact_wrench.squaredNorm());  // a dropout: the estimate is held
+  }
   if (nb::object f = get(QPOSC_NAME("ft_force")); f.is_valid()) {
     nb::object m = get(QPOSC_NAME("ft_torque"));
     const bool ok_f = read_converted(f, 3, s.force).is_valid();
@@ -350,6 +356,7 @@ void bind_controller(nb::module_& m) {
       .def_rw("time_budget", &ControllerConfig::time_budget)
       .def_rw("quaternion_tol", &ControllerConfig::quaternion_tol)
       .def_rw("observer_gain", &ControllerConfig::observer_gain)
+      .def_rw("com_offset_filter", &ControllerConfig::com_offset_filter)
       .def_rw("external_solver", &ControllerConfig::external_solver)
       .def_rw("solver", &ControllerConfig::solver);
 
@@ -486,6 +493,8 @@ Attributes:
                    })
       .def_prop_ro("disturbance", [](Tick& tk) { return copy_vec(tk.core->disturbance()); },
                    "The disturbance observer's estimate r (nv) [N·m or N]: the unmodelled generalised force.")
+      .def_prop_ro("com_offset", [](Tick& tk) { return copy_vec(VectorXd(tk.core->data->com_offset)); },
+                   "The estimated offset of the true CoM from the model's (3,) [m], world axes.")
       .def_prop_ro("last_t", [](Tick& tk) -> nb::object {
         return tk.core->has_t ? nb::object(nb::float_(tk.core->last_t)) : nb::none();
       })

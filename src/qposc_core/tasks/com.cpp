@@ -18,7 +18,7 @@ void CoMTask::bind(const ModelSizes& m) { size_rows(m.nv); }
 
 void CoMTask::update(TickData& d) {
   Kinematics& k = *d.kin;
-  const Vector3d e = c_ref - k.com();
+  const Vector3d e = c_ref - (k.com() + d.com_offset);
   const Vector3d de = v_ref - k.com_velocity();
   const Vector3d acc = a_ref - k.com_drift();
   const Matrix3Xd& Jc = k.com_jacobian();
