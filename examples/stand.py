@@ -14,7 +14,7 @@ import osc
 import robots
 import tasks
 from osc.validation.harness import Simulation, run_closed_loop
-from osc.validation.scenarios.whole_body import resting_start
+from osc.validation.harness import resting_start
 
 talos = robots.load("talos")
 soles = [tasks.SurfaceContact(f.frame, f.half_length, f.half_width, mu=0.3, f_min=5.0, kp=10.0) for f in talos.feet]

@@ -10,11 +10,20 @@ when a MuJoCo model or a scene is used (:mod:`robots.mujoco_model`, :mod:`robots
 """
 
 from .catalog import available, load
+from .loaders import DescriptionError, URDFError, from_urdf, srdf_pose
+from .mjcf import MJCFError, check_against_mujoco, from_mjcf
 from .robot import ContactSphere, Foot, Robot
 
 __all__ = [
     "load",
     "available",
+    "from_urdf",
+    "from_mjcf",
+    "srdf_pose",
+    "check_against_mujoco",
+    "DescriptionError",
+    "URDFError",
+    "MJCFError",
     "Robot",
     "Foot",
     "MujocoRobot",

@@ -5,17 +5,14 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-import pinocchio as pin
 
 from .descriptions import cartesian2d_urdf, slider1d_urdf
+from .loaders import from_urdf, srdf_pose
 from .robot import ContactSphere, Foot, Robot
 from .urdf import (
     add_frame,
     example_robot_data_dir,
-    lock_joints,
     read_example_robot_urdf,
-    strip_geometry,
-    strip_joint_friction,
 )
 
 __all__ = ["available", "load"]
@@ -32,35 +29,29 @@ def _panda(**kw) -> Robot:
     joint (libfranka's ``kMaxTorqueRate``).
     """
     _no_kwargs("panda", kw)
-    urdf = read_example_robot_urdf("panda_description/urdf/panda.urdf")
-    urdf = strip_geometry(lock_joints(urdf, ["panda_finger_joint1", "panda_finger_joint2"]))
-    return Robot(
-        "panda",
-        urdf,
+    return from_urdf(
+        _erd("panda_description/urdf/panda.urdf"),
+        name="panda",
         tool_frame="panda_hand_tcp",
+        locked_joints=["panda_finger_joint1", "panda_finger_joint2"],
         q_home=[0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398],
-        contact_spheres=[ContactSphere("panda_hand_tcp", TOOL_RADIUS)],
-        ft_sensor_link="panda_link8",
+        tool_radius=TOOL_RADIUS,
+        ft_frame="panda_link8",
         # libfranka's kMaxTorqueRate: the interface rejects a commanded torque changing faster
         torque_rate_limit=1000.0,
         torque_rate_period=1e-3,  # checked on every 1 kHz command
         description="Franka Emika Panda (example-robot-data), fingers fixed",
+        verbose=False,
+        check=False,
     )
 
 
 def _ur5(**kw) -> Robot:
     """Universal Robots UR5 from example-robot-data (``ur5_robot.urdf``), tool frame ``tool0``."""
     _no_kwargs("ur5", kw)
-    urdf = strip_geometry(read_example_robot_urdf("ur_description/urdf/ur5_robot.urdf"))
-    return Robot(
-        "ur5",
-        urdf,
-        tool_frame="tool0",
-        q_home=[0.0, -1.3, 1.6, -1.87, -1.57, 0.0],
-        contact_spheres=[ContactSphere("tool0", TOOL_RADIUS)],
-        ft_sensor_link="tool0",
-        description="Universal Robots UR5 (example-robot-data)",
-    )
+    return from_urdf(_erd("ur_description/urdf/ur5_robot.urdf"), name="ur5", tool_frame="tool0",
+                     q_home=[0.0, -1.3, 1.6, -1.87, -1.57, 0.0], tool_radius=TOOL_RADIUS, ft_frame="tool0",
+                     description="Universal Robots UR5 (example-robot-data)", verbose=False, check=False)
 
 
 def _xarm7(**kw) -> Robot:
@@ -68,10 +59,9 @@ def _xarm7(**kw) -> Robot:
     flange ``link_eef`` (massless, fixed to ``link7``), a 1 cm contact sphere there; the URDF's Coulomb joint
     friction (1 N·m, which the controller's model lacks) removed, its viscous damping kept."""
     _no_kwargs("xarm7", kw)
-    urdf = strip_joint_friction(strip_geometry(read_example_robot_urdf("xarm_description/urdf/xarm7.urdf")))
-    return Robot("xarm7", urdf, tool_frame="link_eef", q_home=[0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0],
-                 contact_spheres=[ContactSphere("link_eef", TOOL_RADIUS)], ft_sensor_link="link_eef",
-                 description="UFactory xArm7 (example-robot-data)")
+    return from_urdf(_erd("xarm_description/urdf/xarm7.urdf"), name="xarm7", tool_frame="link_eef",
+                     q_home=[0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0], tool_radius=TOOL_RADIUS, ft_frame="link_eef",
+                     description="UFactory xArm7 (example-robot-data)", verbose=False, check=False)
 
 
 def _slider1d(mass: float = 1.0, **kw) -> Robot:
@@ -103,52 +93,6 @@ def _cartesian2d(m1: float = 1.0, m2: float = 1.0, **kw) -> Robot:
 
 
 # ---------------------------------------------------------------- floating base
-SOLE_SPHERE_RADIUS = 0.005  # [m] the four corner spheres of a sole in MuJoCo
-
-
-def _sole_spheres(feet) -> list[ContactSphere]:
-    """MuJoCo contact geometry matching the controller's contact model: four spheres at the
-    corners of each sole rectangle, their lowest points on the sole plane (sole frame z = 0),
-    so the sole's centre-of-pressure polygon is exactly the support of the simulated contacts;
-    one sphere centred on each point foot's frame."""
-    out = []
-    for f in feet:
-        if f.kind == "surface":
-            r = SOLE_SPHERE_RADIUS
-            for sx in (1.0, -1.0):
-                for sy in (1.0, -1.0):
-                    out.append(ContactSphere(f.body or f.frame, r, (sx * f.half_length, sy * f.half_width, r)))
-        else:  # a sphere centred on the foot frame
-            out.append(ContactSphere(f.body or f.frame, f.radius))
-    return out
-
-
-def _standing(urdf: str, joints: dict[str, float], feet, base_rpy=(0.0, 0.0, 0.0)) -> np.ndarray:
-    """q of the robot standing on the ground z = 0: the joint angles ``joints`` (others zero),
-    the base at x = y = 0 and at the height that puts the lowest foot on the ground (a sole
-    frame on z = 0, a point foot's sphere touching it)."""
-    model = pin.buildModelFromXML(urdf, pin.JointModelFreeFlyer())
-    q = pin.neutral(model)
-    q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(np.array(base_rpy))).coeffs()
-    for name, value in joints.items():
-        if not model.existJointName(name):
-            raise KeyError(f"standing pose names unknown joint {name!r}")
-        q[model.idx_qs[model.getJointId(name)]] = value
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, q)
-    clearance = [data.oMf[model.getFrameId(f.frame)].translation[2] - f.radius for f in feet]
-    q[2] = -min(clearance)
-    return q
-
-
-def _srdf_pose(urdf: str, srdf: str, name: str) -> dict[str, float]:
-    """Joint values of the SRDF ``group_state`` ``name`` (example-robot-data)."""
-    import os
-
-    model = pin.buildModelFromXML(urdf, pin.JointModelFreeFlyer())
-    pin.loadReferenceConfigurations(model, os.path.join(example_robot_data_dir(), srdf), False)
-    q = model.referenceConfigurations[name]
-    return {model.names[j]: float(q[model.idx_qs[j]]) for j in range(2, model.njoints)}
 
 
 TALOS_FOOT = (0.10, 0.065)  # [m] half length, half width of Talos' sole (TSID's talos configuration)
@@ -163,14 +107,14 @@ def _talos(**kw) -> Robot:
     (the controller's dynamics model has no dry friction); its viscous damping is kept.
     """
     _no_kwargs("talos", kw)
-    urdf = strip_joint_friction(strip_geometry(read_example_robot_urdf("talos_data/robots/talos_reduced.urdf")))
+    path = _erd("talos_data/robots/talos_reduced.urdf")
     lx, ly = TALOS_FOOT
     feet = [Foot("leg_left_sole_fix_joint", "surface", lx, ly, body="left_sole_link"),
             Foot("leg_right_sole_fix_joint", "surface", lx, ly, body="right_sole_link")]
-    q_home = _standing(urdf, _srdf_pose(urdf, "talos_data/srdf/talos.srdf", "half_sitting"), feet)
-    return Robot("talos", urdf, tool_frame="arm_left_7_link", q_home=q_home, feet=feet,
-                 contact_spheres=_sole_spheres(feet), floating_base=True,
-                 description="PAL Talos (example-robot-data talos_reduced), free flyer, 32 joints")
+    return from_urdf(path, name="talos", floating_base=True, feet=feet, tool_frame="arm_left_7_link", tool_radius=0.0,
+                     q_home=srdf_pose(path, _erd("talos_data/srdf/talos.srdf"), "half_sitting"),
+                     description="PAL Talos (example-robot-data talos_reduced), free flyer, 32 joints",
+                     verbose=False, check=False)
 
 
 G1_FOOT = (0.085, 0.025)  # [m] half length, half width: the rectangle of the description's four sole spheres
@@ -187,7 +131,7 @@ def _g1(**kw) -> Robot:
     bent 0.4 rad, feet flat.
     """
     _no_kwargs("g1", kw)
-    urdf = strip_geometry(read_example_robot_urdf("g1_description/urdf/g1_29dof_rev_1_0.urdf"))
+    urdf = read_example_robot_urdf("g1_description/urdf/g1_29dof_rev_1_0.urdf")
     for side in ("left", "right"):
         urdf = add_frame(urdf, f"{side}_sole", f"{side}_ankle_roll_link", (0.035, 0.0, -0.035))
         urdf = add_frame(urdf, f"{side}_hand_contact", f"{side}_rubber_hand", (0.08, 0.0, 0.0))
@@ -197,11 +141,10 @@ def _g1(**kw) -> Robot:
     for side, roll in (("left", 0.2), ("right", -0.2)):
         pose.update({f"{side}_hip_pitch_joint": -0.2, f"{side}_knee_joint": 0.4, f"{side}_ankle_pitch_joint": -0.2,
                      f"{side}_shoulder_roll_joint": roll, f"{side}_elbow_joint": 0.9})
-    q_home = _standing(urdf, pose, feet)
     hands = [ContactSphere("left_hand_contact", 0.02), ContactSphere("right_hand_contact", 0.02)]
-    return Robot("g1", urdf, tool_frame="left_hand_contact", q_home=q_home, feet=feet,
-                 contact_spheres=_sole_spheres(feet) + hands, ft_sensor_link="left_wrist_yaw_link",
-                 floating_base=True, description="Unitree G1 29-DoF (example-robot-data), free flyer")
+    return from_urdf(urdf, name="g1", floating_base=True, feet=feet, tool_frame="left_hand_contact", tool_radius=0.0,
+                     contact_spheres=hands, ft_frame="left_wrist_yaw_link", q_home=pose,
+                     description="Unitree G1 29-DoF (example-robot-data), free flyer", verbose=False, check=False)
 
 
 GO2_FOOT_RADIUS = 0.022  # [m]
@@ -216,11 +159,12 @@ def _go2(**kw) -> Robot:
     start posture: the SRDF ``standing``.
     """
     _no_kwargs("go2", kw)
-    urdf = strip_geometry(read_example_robot_urdf("go2_description/urdf/go2.urdf"))
+    path = _erd("go2_description/urdf/go2.urdf")
     feet = [Foot(f"{leg}_foot", "point", radius=GO2_FOOT_RADIUS) for leg in ("FL", "FR", "RL", "RR")]
-    q_home = _standing(urdf, _srdf_pose(urdf, "go2_description/srdf/go2.srdf", "standing"), feet)
-    return Robot("go2", urdf, tool_frame="FL_foot", q_home=q_home, feet=feet, contact_spheres=_sole_spheres(feet),
-                 floating_base=True, description="Unitree Go2 (example-robot-data), free flyer, rolling point feet")
+    return from_urdf(path, name="go2", floating_base=True, feet=feet, tool_frame="FL_foot", tool_radius=0.0,
+                     q_home=srdf_pose(path, _erd("go2_description/srdf/go2.srdf"), "standing"),
+                     description="Unitree Go2 (example-robot-data), free flyer, rolling point feet",
+                     verbose=False, check=False)
 
 
 _CATALOG: dict[str, Callable[..., Robot]] = {
@@ -233,6 +177,13 @@ _CATALOG: dict[str, Callable[..., Robot]] = {
     "g1": _g1,
     "go2": _go2,
 }
+
+
+def _erd(relative_path: str) -> str:
+    """The path of ``robots/<relative_path>`` in example-robot-data."""
+    import os
+
+    return os.path.join(example_robot_data_dir(), relative_path)
 
 
 def _no_kwargs(name: str, kw: dict) -> None:

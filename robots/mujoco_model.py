@@ -9,6 +9,7 @@ MuJoCo's ``qpos`` / ``qvel`` (see :mod:`robots.robot` for the conventions).
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -18,7 +19,7 @@ import numpy as np
 from .robot import Robot
 from .urdf import add_mujoco_compiler_block
 
-__all__ = ["MujocoRobot", "build_mujoco", "mujoco_spec"]
+__all__ = ["MujocoRobot", "build_mujoco", "mujoco_spec", "mjcf_spec"]
 
 
 @dataclass
@@ -85,18 +86,29 @@ class MujocoRobot:
         data.ctrl[self.actuator_ids] = tau
 
 
-def mujoco_spec(robot) -> mujoco.MjSpec:
-    """A fresh ``MjSpec`` of the robot: URDF + motors + contact spheres, nothing else.
+def mujoco_spec(robot, visual: bool = False) -> mujoco.MjSpec:
+    """A fresh ``MjSpec`` of the robot: URDF + motors + contact spheres, nothing else; with ``visual`` its
+    visual meshes too (``robot.visual_urdf``, or an MJCF's geoms), which do not collide and weigh nothing
+    (the inertias stay the description's: the dynamics are the same with and without them).
 
     Each call returns a new spec, so scenes added to it never leak into another model.
     """
-    if robot.urdf is None:
+    if getattr(robot, "mjcf", None) is not None:
+        spec = mjcf_spec(robot.mjcf)
+    elif robot.urdf is None:
         raise ValueError(f"robot {robot.name!r} was made from a pinocchio model and has no description to simulate")
-    spec = mujoco.MjSpec.from_string(add_mujoco_compiler_block(robot.urdf))
+    else:
+        text = robot.urdf
+        if visual and getattr(robot, "visual_urdf", None) is not None:
+            text = robot.visual_urdf.replace("</robot>", VISUAL_COMPILER_BLOCK + "</robot>")
+        spec = mujoco.MjSpec.from_string(add_mujoco_compiler_block(text))
+        for g in spec.geoms:  # the visual meshes: drawn (group 2), never in contact, massless
+            g.contype, g.conaffinity, g.group = 0, 0, 2
+            g.mass, g.density = 0.0, 0.0
+        if robot.floating_base:
+            spec.worldbody.first_body().add_freejoint(name="root_joint")
     spec.option.timestep = 5e-4
     spec.modelname = robot.name
-    if robot.floating_base:
-        spec.worldbody.first_body().add_freejoint(name="root_joint")
     for jname, effort in zip(robot.actuated_joints, robot.effort_limit):
         act = spec.add_actuator(name=f"{jname}_motor", target=jname, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         # A pure torque source: force = gain * ctrl with gain 1, no bias.
@@ -124,7 +136,31 @@ def mujoco_spec(robot) -> mujoco.MjSpec:
         )
     return spec
 
-def build_mujoco(robot, scene: Sequence = (), timestep: float = 5e-4) -> MujocoRobot:
+#: MuJoCo's URDF import with the visual meshes: kept, and no inertia from them (the URDF's own inertias)
+VISUAL_COMPILER_BLOCK = ('<mujoco><compiler fusestatic="false" discardvisual="false" balanceinertia="false" '
+                         'strippath="false" inertiafromgeom="false"/></mujoco>')
+
+
+def mjcf_spec(source) -> mujoco.MjSpec:
+    """The ``MjSpec`` of an MJCF robot (:class:`~robots.robot.MJCFSource`) as the simulation uses it: its own
+    actuators, keyframes and contact pairs removed (a torque motor per joint is added by :func:`mujoco_spec`),
+    its geoms kept for rendering but out of the collisions (the contact spheres of the controller's contact
+    model collide), its free joint named ``root_joint``, and with ``strip_friction`` no joint friction."""
+    spec = mujoco.MjSpec.from_file(source.path)
+    for el in list(spec.actuators) + list(spec.keys) + list(spec.pairs) + list(spec.excludes):
+        spec.delete(el)
+    for g in spec.geoms:
+        g.contype = 0
+        g.conaffinity = 0
+    for j in spec.joints:
+        if j.type == mujoco.mjtJoint.mjJNT_FREE:
+            j.name = "root_joint"
+        elif source.strip_friction:
+            j.frictionloss = 0.0
+    return spec
+
+
+def build_mujoco(robot, scene: Sequence = (), timestep: float = 5e-4, visual: bool = False) -> MujocoRobot:
     """Compile the robot with the given scene objects (see :mod:`robots.scene`).
 
     ``timestep`` is MuJoCo's integration step [s]; the default 0.5 ms (two physics steps
@@ -132,8 +168,10 @@ def build_mujoco(robot, scene: Sequence = (), timestep: float = 5e-4) -> MujocoR
     """
     if not timestep > 0:
         raise ValueError(f"timestep must be positive [s], got {timestep!r}")
-    spec = mujoco_spec(robot)
+    spec = mujoco_spec(robot, visual)
     spec.option.timestep = float(timestep)
+    for d in getattr(robot, "simulation_differences", ()):  # the simulated robot is not the controller's model
+        print(f"MuJoCo's {robot.name} differs from the controller's model: {d}", file=sys.stderr)
     added = [obj.add_to(spec, robot) for obj in scene]
     model = spec.compile()
     return _bind(robot, model, added)

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["ContactSphere", "Foot", "Robot", "close_matches_message"]
+__all__ = ["ContactSphere", "Foot", "MJCFSource", "Robot", "close_matches_message"]
 
 
 def close_matches_message(kind: str, name: str, candidates: Iterable[str]) -> str:
@@ -58,6 +58,15 @@ class ContactSphere:
     body: str
     radius: float
     pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class MJCFSource:
+    """An MJCF file a robot's MuJoCo model is built from (:func:`robots.from_mjcf`), and what the loader
+    changes in it each time: ``strip_friction`` sets every joint's ``frictionloss`` to 0."""
+
+    path: str
+    strip_friction: bool = True
 
 
 @dataclass(frozen=True)
@@ -117,11 +126,15 @@ class Robot:
         model: pin.Model | None = None,
         torque_rate_limit: float | Sequence[float] | None = None,
         torque_rate_period: float | None = None,
+        mjcf: "MJCFSource | None" = None,
+        payload=None,
     ) -> None:
         self.name = name
         self.description = description
-        #: the geometry-free URDF text (``None`` for a robot made from a pinocchio model: no simulation)
+        #: the geometry-free URDF text (``None`` for a robot made from an MJCF file or a pinocchio model)
         self.urdf = urdf
+        #: the MJCF file MuJoCo builds this robot from and what the loader changes in it (``None`` for a URDF)
+        self.mjcf = mjcf
         self.floating_base = bool(floating_base)
         if model is not None:
             self.model = model
@@ -154,8 +167,9 @@ class Robot:
         #: joint position limits (one per joint, base excluded)
         self.q_lower = np.array(model.lowerPositionLimit, dtype=float)[self.q_joints].copy()
         self.q_upper = np.array(model.upperPositionLimit, dtype=float)[self.q_joints].copy()
-        if np.any(self.effort_limit <= 0):
-            raise ValueError(f"robot {name!r}: every actuated joint needs a positive URDF effort limit, got {self.effort_limit}")
+        if not np.all(np.isfinite(self.effort_limit) & (self.effort_limit > 0)):
+            raise ValueError(f"robot {name!r}: every actuated joint needs a finite positive effort limit, "
+                             f"got {self.effort_limit}")
         #: the robot interface's torque-rate limit [N·m/s or N/s] per actuated joint (``None``: not known);
         #: a :class:`~tasks.TorqueRateLimit` in a controller's stack keeps every returned τ within it
         self.torque_rate_limit: np.ndarray | None = None
@@ -192,9 +206,18 @@ class Robot:
             from .payload import payload_beyond
 
             self.frame_id(ft_sensor_link)
-            if urdf is None:
+            if payload is not None:
+                self.payload = payload
+            elif urdf is None:
                 raise ValueError(f"robot {name!r}: a wrist F/T sensor needs the URDF (its payload's inertia)")
-            self.payload = payload_beyond(urdf, ft_sensor_link)
+            else:
+                self.payload = payload_beyond(urdf, ft_sensor_link)
+        #: what the loader changed in the description or what the two models differ in (see robots.loaders)
+        self.model_notes: list[str] = []
+        #: the description with its visual meshes only (paths resolved), for rendering; ``None``: none
+        self.visual_urdf: str | None = None
+        #: where the simulated robot differs from the controller's model (printed when a simulation is built)
+        self.simulation_differences: list[str] = []
         self._mj_model = None
 
     @classmethod
@@ -220,7 +243,10 @@ class Robot:
             raise TypeError(f"frame name must be a str, got {type(name).__name__}")
         if not self.model.existFrame(name):
             raise KeyError(close_matches_message("frame", name, self.frame_names()))
-        return self.model.getFrameId(name)
+        try:
+            return self.model.getFrameId(name)
+        except ValueError:  # a link and a joint of the same name (z1's gripperStator): the link's frame
+            return self.model.getFrameId(name, pin.FrameType.BODY)
 
     def joint_index(self, name: str) -> int:
         """Index of joint ``name`` among the joints (= its index in ``q[q_joints]``, ``v[v_joints]``,
@@ -235,18 +261,20 @@ class Robot:
         return float(sum(inertia.mass for inertia in self.model.inertias))
 
     # ------------------------------------------------------------------ MuJoCo (validation side)
-    def mujoco_spec(self):
-        """A fresh ``mujoco.MjSpec`` of the robot: URDF + motors + contact spheres (:mod:`robots.mujoco_model`)."""
+    def mujoco_spec(self, visual: bool = False):
+        """A fresh ``mujoco.MjSpec`` of the robot: URDF + motors + contact spheres (:mod:`robots.mujoco_model`);
+        ``visual``: with the visual meshes (rendering only: they do not collide)."""
         from .mujoco_model import mujoco_spec
 
-        return mujoco_spec(self)
+        return mujoco_spec(self, visual)
 
-    def build_mujoco(self, scene: Sequence = (), timestep: float = 5e-4):
+    def build_mujoco(self, scene: Sequence = (), timestep: float = 5e-4, visual: bool = False):
         """Compile the robot with the given scene objects into a :class:`~robots.mujoco_model.MujocoRobot`
-        (see :mod:`robots.scene`); ``timestep`` is MuJoCo's integration step [s]."""
+        (see :mod:`robots.scene`); ``timestep`` is MuJoCo's integration step [s]; ``visual``: with the
+        visual meshes (rendering only)."""
         from .mujoco_model import build_mujoco
 
-        return build_mujoco(self, scene, timestep)
+        return build_mujoco(self, scene, timestep, visual)
 
     @property
     def mj_model(self):

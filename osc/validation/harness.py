@@ -27,8 +27,9 @@ from typing import Callable
 
 import mujoco
 import numpy as np
+import pinocchio as pin
 
-__all__ = ["Simulation", "Log", "run_closed_loop"]
+__all__ = ["Simulation", "Log", "run_closed_loop", "resting_start", "static_torque"]
 
 
 class Simulation:
@@ -40,15 +41,17 @@ class Simulation:
         dt: control period [s].
         substeps: physics steps per control tick.
         q0, v0: initial state (pinocchio convention); default ``robot.q_home`` at rest.
+        visual: with the robot's visual meshes (for rendering; they do not collide, the dynamics are the same).
     """
 
-    def __init__(self, robot, scene=(), *, dt: float = 1e-3, substeps: int = 2, q0=None, v0=None) -> None:
+    def __init__(self, robot, scene=(), *, dt: float = 1e-3, substeps: int = 2, q0=None, v0=None,
+                 visual: bool = False) -> None:
         if substeps < 1:
             raise ValueError(f"substeps must be >= 1, got {substeps}")
         self.robot = robot
         self.dt = float(dt)
         self.substeps = int(substeps)
-        self.mj = robot.build_mujoco(scene, timestep=self.dt / self.substeps)
+        self.mj = robot.build_mujoco(scene, timestep=self.dt / self.substeps, visual=visual)
         self.model = self.mj.model
         self.data = self.mj.make_data()
         self.surfaces = [s for s in self.mj.scene if hasattr(s, "normal_force")]
@@ -296,3 +299,47 @@ def run_closed_loop(
     if bar is not None:
         bar.close()
     return log
+
+
+def static_torque(robot, q: np.ndarray) -> np.ndarray:
+    """Joint torques holding ``robot`` at rest at ``q`` on all its feet: the minimum-norm feet
+    wrenches ``λ`` balancing the base rows (``J_uᵀ λ = g_u``), then ``τ = (g − J_cᵀ λ)_a``."""
+    m = robot.model
+    d = m.createData()
+    pin.computeJointJacobians(m, d, q)
+    pin.updateFramePlacements(m, d)
+    g = pin.computeGeneralizedGravity(m, d, q)
+    J = np.vstack([pin.getFrameJacobian(m, d, robot.frame_id(f.frame), pin.LOCAL_WORLD_ALIGNED)[:6 if f.kind == "surface" else 3]
+                   for f in robot.feet])
+    nu = robot.nv_base
+    lam = np.linalg.lstsq(J[:, :nu].T, g[:nu], rcond=None)[0]
+    return (g - J.T @ lam)[nu:]
+
+
+def resting_start(sim, q: np.ndarray | None = None) -> np.ndarray:
+    """A floating-base robot's start at rest on MuJoCo's floor: ``q`` (default ``robot.q_home``) lowered
+    into MuJoCo's soft floor until the floor carries the robot's weight under the static torques (:func:`static_torque`), so a run starts at rest in
+    equilibrium instead of dropping onto zero-penetration contacts (bisection on the base
+    height, to 1 µm). ``sim`` is reset to it."""
+    robot, mj, d = sim.robot, sim.mj, sim.data
+    q = (robot.q_home if q is None else np.asarray(q, dtype=float)).copy()
+    tau = static_torque(robot, q)
+    weight = robot.mass * 9.81
+
+    def floor_force(delta: float) -> float:
+        qq = q.copy()
+        qq[2] -= delta
+        mj.set_state(d, qq)
+        mj.set_torque(d, tau)
+        mujoco.mj_forward(sim.model, d)
+        return float(sim.contact_wrench()[2])  # the floor's force on the feet
+
+    lo, hi = 0.0, 5e-3
+    if floor_force(hi) < weight:
+        raise RuntimeError(f"{robot.name}: the floor does not carry the weight even 5 mm deep")
+    while hi - lo > 1e-6:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if floor_force(mid) < weight else (lo, mid)
+    q[2] -= hi
+    sim.reset(q)
+    return q

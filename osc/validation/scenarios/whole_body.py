@@ -22,7 +22,8 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-import pinocchio as pin
+
+from ..harness import resting_start, static_torque  # noqa: F401 (re-exported)
 
 import tasks
 
@@ -163,53 +164,3 @@ def floor_recorder(sim):
     return extra
 
 
-def static_torque(robot, q: np.ndarray) -> np.ndarray:
-    """Joint torques holding ``robot`` at rest at ``q`` on all its feet: the minimum-norm feet
-    wrenches ``λ`` balancing the base rows (``J_uᵀ λ = g_u``), then ``τ = (g − J_cᵀ λ)_a``."""
-    m = robot.model
-    d = m.createData()
-    pin.computeJointJacobians(m, d, q)
-    pin.updateFramePlacements(m, d)
-    g = pin.computeGeneralizedGravity(m, d, q)
-    J = np.vstack([pin.getFrameJacobian(m, d, robot.frame_id(f.frame), pin.LOCAL_WORLD_ALIGNED)[:6 if f.kind == "surface" else 3]
-                   for f in robot.feet])
-    nu = robot.nv_base
-    lam = np.linalg.lstsq(J[:, :nu].T, g[:nu], rcond=None)[0]
-    return (g - J.T @ lam)[nu:]
-
-
-def resting_start(sim, q: np.ndarray | None = None) -> np.ndarray:
-    """``q`` (default ``robot.q_home``) lowered into MuJoCo's soft floor until the floor carries the
-    robot's weight under the static torques (:func:`static_torque`), so a run starts at rest in
-    equilibrium instead of dropping onto zero-penetration contacts (bisection on the base
-    height, to 1 µm). ``sim`` is reset to it."""
-    robot, mj, d = sim.robot, sim.mj, sim.data
-    q = (robot.q_home if q is None else np.asarray(q, dtype=float)).copy()
-    tau = static_torque(robot, q)
-    weight = robot.mass * 9.81
-    geoms = {int(g) for ids in foot_geoms(sim) for g in ids}
-    f6 = np.zeros(6)
-
-    def floor_force(delta: float) -> float:
-        qq = q.copy()
-        qq[2] -= delta
-        mj.set_state(d, qq)
-        mj.set_torque(d, tau)
-        mujoco.mj_forward(sim.model, d)
-        total = 0.0
-        for i in range(d.ncon):
-            c = d.contact[i]
-            if int(c.geom1) in geoms or int(c.geom2) in geoms:
-                mujoco.mj_contactForce(sim.model, d, i, f6)
-                total += f6[0]
-        return total
-
-    lo, hi = 0.0, 5e-3
-    if floor_force(hi) < weight:
-        raise RuntimeError(f"{robot.name}: the floor does not carry the weight even 5 mm deep")
-    while hi - lo > 1e-6:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if floor_force(mid) < weight else (lo, mid)
-    q[2] -= hi
-    sim.reset(q)
-    return q
