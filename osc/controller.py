@@ -106,8 +106,22 @@ class Controller:
             observer can see with the feet on the ground; it cannot see the CoM height, and the
             centroidal angular momentum rate it neglects averages out over ``T`` (0.2–1 s).
 
-    Changing a task between hard and soft (``task.hard = …``, ``task.configure(…)``) rebuilds the
-    QP's layout at once; every other setter and attribute takes effect at the next tick.
+    **Strict priorities** (``task.priority``; 0 is ``hard=True``): the soft tasks of the lowest priority
+    number are solved first, as one weighted QP (the physics, hard tasks and constraints included); the next
+    level is then optimised only among the solutions that keep every task row of the levels above at its
+    optimum (lexicographic least squares: ``A_i x`` of a least-squares optimum is unique, so the levels below
+    keep ``A_i x = A_i x_i``), in the null space of those rows and of the tick's equalities, with the
+    inequalities (friction cones, torque and joint limits) hard at every level; and so on. What strict
+    guarantees: a level never changes what the levels above achieve, not even by ε; a level whose rows
+    are already fixed by those above is skipped. Tasks of one level are weighted against each other as
+    in a one-level stack; a stack whose soft tasks share one priority is exactly one QP (the same answer
+    and speed). Hard tasks are constraints of every level. If the first level fails, the failure policy
+    runs as for one QP; if a level below fails, the last level solved is kept and ``result.levels`` /
+    ``result.level_failure`` say which level gave way and why. Solved by the compiled tick's ProxSuite
+    (one warm-started solver per level; ``solver="proxsuite"`` only).
+
+    Changing a task between hard and soft (``task.hard = …``, ``task.configure(…)``) or its ``priority``
+    rebuilds the QP's layout at once; every other setter and attribute takes effect at the next tick.
     """
 
     HOLD_DAMPING = 20.0  # [1/s] joint damping of the safe hold torque
@@ -421,16 +435,34 @@ class Controller:
         return {c.name: result.lam[c.lam_slice] for c in self.contacts}
 
     # ----------------------------------------------------------------- status
+    @property
+    def levels(self) -> list[int]:
+        """The strict priority levels of the soft tasks, in the order they are solved (``[1]``: one QP)."""
+        return sorted({t.priority for t in self._tasks if not t.hard}) or [1]
+
     def status(self) -> str:
-        """One line per task: its mode and error norm (like PlaCo's ``dump_status``)."""
-        lines = [f"{'task':<32} {'mode':<14} {'|error|':>12}  status"]
-        for t in self._tasks:
-            mode = "hard" if t.hard else f"soft w={t.weight:g}"
+        """One line per task: its mode and error norm (like PlaCo's ``dump_status``); with strict priority
+        levels, the tasks grouped by level (hard tasks and constraints first: they hold at every level)."""
+        lines = [f"{'task':<32} {'mode':<18} {'|error|':>12}  status"]
+
+        def line(t, mode):
             e = t.error
             err = float(np.linalg.norm(e)) if e is not None and np.size(e) else 0.0
-            lines.append(f"{t.name:<32} {mode:<14} {err:12.3e}  {getattr(t, 'status', '')}".rstrip())
+            return f"{t.name:<32} {mode:<18} {err:12.3e}  {getattr(t, 'status', '')}".rstrip()
+
+        levels = self.levels
+        strict = len(levels) > 1
+        for t in self._tasks:
+            if t.hard:
+                lines.append(line(t, "hard"))
         for c in self._constraints:
-            lines.append(f"{c.name:<32} {'constraint':<14} {'':>12}")
+            lines.append(f"{c.name:<32} {'constraint':<18} {'':>12}")
+        for lv in levels:
+            if strict:
+                lines.append(f"-- level {lv}")
+            for t in self._tasks:
+                if not t.hard and t.priority == lv:
+                    lines.append(line(t, f"soft w={t.weight:g}"))
         return "\n".join(lines)
 
     def dump_status(self) -> None:

@@ -197,11 +197,21 @@ def available() -> list[str]:
 
 
 def load(name: str, **params) -> Robot:
-    """Load robot ``name`` (see :func:`available`); ``params`` go to its builder (e.g. ``mass=2.0``).
+    """Load robot ``name`` (see :func:`available`); ``params`` go to its builder (e.g. ``mass=2.0``). A path to
+    a ``.urdf`` or MJCF ``.xml`` file is loaded with :func:`robots.from_urdf` / :func:`robots.from_mjcf`
+    (``params`` are theirs).
 
     Returns a :class:`~robots.robot.Robot` holding the pinocchio model and building MuJoCo
-    models from the same URDF text.
+    models from the same description.
     """
+    import os
+
+    if isinstance(name, (str, os.PathLike)) and (os.fspath(name).endswith((".urdf", ".xml")) or os.path.isfile(name)):
+        if os.fspath(name).endswith(".xml"):
+            from .mjcf import from_mjcf
+
+            return from_mjcf(name, **params)
+        return from_urdf(name, **params)
     try:
         builder = _CATALOG[name]
     except KeyError:

@@ -406,7 +406,8 @@ class Task(_Rows):
             raise AttributeError(f"{self.name!r} is part of {self._part_of!r}, whose rows it writes: set the {what} "
                                  f"of {self._part_of!r}")
 
-    def __init__(self, name: str, weight: float = 1.0, hard: bool = False, *, _impl=None) -> None:
+    def __init__(self, name: str, weight: float = 1.0, hard: bool = False, *, priority: int = 1,
+                 _impl=None) -> None:
         if _impl is None:  # a user's task: its rows are its own attributes, copied by the trampoline
             _impl = _core.PyTask(self, False)
             self.b: np.ndarray = np.zeros(0)
@@ -415,6 +416,43 @@ class Task(_Rows):
         self.name = name
         self.weight = weight
         self._impl.hard = check_bool(f"task {self.name!r}: hard", hard)
+        level = self._check_priority(priority)
+        if level == 0:
+            self._impl.hard = True
+        elif priority != 1:
+            if hard:
+                raise ValueError(f"task {self.name!r}: hard=True is priority 0, got priority={priority}")
+            self._impl.level = level
+
+    def _check_priority(self, value) -> int:
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 0:
+            raise ValueError(f"task {self.name!r}: priority must be an int >= 0 (0: hard, 1, 2, …: strict levels), "
+                             f"got {given(value)}")
+        return int(value)
+
+    @property
+    def priority(self) -> int:
+        """Strict priority: 0 is a hard constraint (``hard=True``), 1, 2, 3 … are levels solved one after the other
+        (level k is optimised only among the solutions that keep every level < k at its optimum: lexicographic
+        least squares, the physics and hard tasks constraints of every level; see :class:`osc.Controller`).
+        Tasks of one level are weighted against each other by ``weight``. A stack whose soft tasks all have the
+        same priority is one QP. Changing it re-layouts the owning controller's QP."""
+        return 0 if self._impl.hard else self._impl.level
+
+    @priority.setter
+    def priority(self, value: int) -> None:
+        self._not_a_part("priority")
+        level = self._check_priority(value)
+        if level == self.priority:
+            return
+        if level == 0:
+            self._impl.hard = True
+        else:
+            self._impl.hard = False
+            self._impl.level = level
+        ctrl = self._owner()
+        if ctrl is not None:
+            ctrl.rebuild()
 
     @property
     def weight(self) -> float:
@@ -453,7 +491,8 @@ class Task(_Rows):
         return self
 
     def __repr__(self) -> str:
-        mode = "hard" if self.hard else f"soft w={self.weight:g}"
+        mode = "hard" if self.hard else f"soft w={self.weight:g}" + (f" priority {self.priority}" if self.priority != 1
+                                                                       else "")
         return f"{type(self).__name__}({self.name!r}, dim={self.dim}, {mode})"
 
 

@@ -32,13 +32,14 @@ class CoMTask(Compiled, Task):
         axes: world axes to control, e.g. ``"xyz"`` (default) or ``"xy"``.
     """
 
-    def __init__(self, *, kp=10.0, kd=None, weight: float = 1.0, hard: bool = False, reference=None,
+    def __init__(self, *, kp=10.0, kd=None, weight: float = 1.0, hard: bool = False, priority: int = 1,
+                 reference=None,
                  axes: str = "xyz", name: str = "com") -> None:
         if not isinstance(axes, str):
             raise TypeError(f"{name}: axes must be a str of distinct letters of 'xyz' (e.g. 'xy'), got {given(axes)}")
         if not axes or any(a not in _AXES for a in axes) or len(set(axes)) != len(axes):
             raise ValueError(f"{name}: axes must be distinct letters of 'xyz', got {axes!r}")
-        super().__init__(name, weight, hard, _impl=_core.CoMTask([_AXES[a] for a in axes]))
+        super().__init__(name, weight, hard, priority=priority, _impl=_core.CoMTask([_AXES[a] for a in axes]))
         self.set_gains(kp, kd)
         self._has_reference = False
         if reference is not None:

@@ -120,11 +120,12 @@ class ForceTask(Compiled, Task):
                  contact_threshold: float = 0.5, k_e: float | None = None, kpf: float = 400.0,
                  kvf: float = 30.0, derivative: str = "velocity", compensate_tangential: bool = True,
                  tangential_filter: float = 0.02, ramp_time: float = 0.2, integral_band: float = 0.2,
-                 tare_filter: float = 0.0, weight: float = 1.0, hard: bool = False, name: str | None = None) -> None:
+                 tare_filter: float = 0.0, weight: float = 1.0, hard: bool = False, priority: int = 1,
+                 name: str | None = None) -> None:
         name = name or f"ForceTask:{frame}"
         self._frame = frame
         self._contact = PointContact(frame, pinned=True, rigid=False, name=f"{name}:wrench")
-        super().__init__(name, weight, hard, _impl=_core.ForceTask(self.contact._impl))
+        super().__init__(name, weight, hard, priority=priority, _impl=_core.ForceTask(self.contact._impl))
         d = check_vector(f"{self.name} direction", direction, 3)
         nrm = np.linalg.norm(d)
         if nrm < 1e-9:
@@ -250,11 +251,12 @@ class ContactForceTask(Compiled, Task):
     produce it, so the cost prefers a centred CoP. ``error`` is ``λ_ref − λ`` of the last tick.
     """
 
-    def __init__(self, contact, reference=None, weight: float = 1e-3, name: str | None = None, scale=None) -> None:
+    def __init__(self, contact, reference=None, weight: float = 1e-3, name: str | None = None, scale=None,
+                 priority: int = 1) -> None:
         n = contact.dim
         name = name or f"force_ref:{contact.name}"
         scale = np.ones(n) if scale is None else check_gain(f"{name} scale", scale, n, positive=True)
-        super().__init__(name, weight, False, _impl=_core.ContactForceTask(contact._impl, scale))
+        super().__init__(name, weight, False, priority=priority, _impl=_core.ContactForceTask(contact._impl, scale))
         self._contact = contact
         self.set_reference(np.zeros(n) if reference is None else reference)
 

@@ -51,10 +51,12 @@ class _FrameMotionTask(Compiled, Task):
         kd: float | np.ndarray | None = None,
         weight: float = 1.0,
         hard: bool = False,
+        priority: int = 1,
         name: str | None = None,
     ) -> None:
         check_name(f"{type(self).__name__}: frame", frame)
         super().__init__(f"{type(self).__name__}:{frame}" if name is None else name, weight, hard,
+                         priority=priority,
                          _impl=_core.FrameTask(*self._rows))
         self._frame = frame
         self._has_reference = False

@@ -66,6 +66,7 @@ class HybridTask(Compiled, Task):
     def __init__(self, frame: str, *, force_axis: int = 2, rotation=None, f_d: float = 10.0,
                  kp: float = 400.0, kd: float | None = None, orientation_kp: float | None = 400.0,
                  orientation_kd: float | None = None, weight: float = 1.0, hard: bool = False,
+                 priority: int = 1,
                  name: str | None = None, force_options: dict | None = None) -> None:
         name = name or f"HybridTask:{frame}"
         R = np.eye(3) if rotation is None else check_rotation(f"{name} task frame rotation", rotation)
@@ -79,7 +80,8 @@ class HybridTask(Compiled, Task):
         self._force = ForceTask(frame, direction=R[:, force_axis], f_d=f_d, name=f"{name}:force", **force_options)
         self._force._part_of = name
         hold = orientation_kp is not None
-        super().__init__(name, weight, hard, _impl=_core.HybridTask(self.force._impl, R, int(force_axis), hold))
+        super().__init__(name, weight, hard, priority=priority,
+                         _impl=_core.HybridTask(self.force._impl, R, int(force_axis), hold))
         self.set_gains(kp, kd)
         if hold:
             self.set_orientation_gains(orientation_kp, orientation_kd)

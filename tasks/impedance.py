@@ -89,6 +89,7 @@ class ImpedanceTask(Compiled, Task):
 
     def __init__(self, frame: str, stiffness, *, damping=None, damping_ratio: float | None = None,
                  inertia=None, rotation=None, axes=(0, 1, 2), weight: float = 1.0, hard: bool = False,
+                 priority: int = 1,
                  name: str | None = None) -> None:
         check_name(f"{type(self).__name__}: frame", frame)
         name = f"{type(self).__name__}:{frame}" if name is None else check_name(f"{type(self).__name__}: name", name)
@@ -98,7 +99,7 @@ class ImpedanceTask(Compiled, Task):
         self._frame = frame
         shaping = inertia is not None
         self._contacts = [PointContact(frame, pinned=True, rigid=False, name=f"{name}:wrench")] if shaping else []
-        super().__init__(name, weight, hard,
+        super().__init__(name, weight, hard, priority=priority,
                          _impl=_core.ImpedanceTask(D, self._contacts[0]._impl if shaping else None))
         self.stiffness = stiffness
         self.damping = damping
@@ -201,9 +202,9 @@ class JointImpedanceTask(Compiled, Task):
     inertias you have (``2 ζ √(K_P M_ii)``).
     """
 
-    def __init__(self, *, stiffness=50.0, damping=None, weight: float = 1.0, hard: bool = False,
+    def __init__(self, *, stiffness=50.0, damping=None, weight: float = 1.0, hard: bool = False, priority: int = 1,
                  reference=None, name: str = "joint_impedance") -> None:
-        super().__init__(name, weight, hard, _impl=_core.JointImpedanceTask())
+        super().__init__(name, weight, hard, priority=priority, _impl=_core.JointImpedanceTask())
         self._robot = None
         self._gains_in = self._ref_in = None
         # checked now as far as they can be without the robot, and copied (sizes, joint limits: at bind)

@@ -35,13 +35,14 @@ _ROWS = {"linear": (0, 3), "angular": (3, 3), "both": (0, 6)}
 class MomentumTask(Compiled, Task):
     """Regulate centroidal momentum: ``ḣ = ḣ_r + K_D (h_r − h)`` on ``components``."""
 
-    def __init__(self, *, kd=10.0, weight: float = 1e-2, hard: bool = False, components: str = "angular",
+    def __init__(self, *, kd=10.0, weight: float = 1e-2, hard: bool = False, priority: int = 1,
+                 components: str = "angular",
                  name: str = "momentum") -> None:
         if not isinstance(components, str):
             raise TypeError(f"{name}: components must be one of {sorted(_ROWS)}, got {given(components)}")
         if components not in _ROWS:
             raise ValueError(f"{name}: components must be one of {sorted(_ROWS)}, got {components!r}")
-        super().__init__(name, weight, hard, _impl=_core.MomentumTask(*_ROWS[components]))
+        super().__init__(name, weight, hard, priority=priority, _impl=_core.MomentumTask(*_ROWS[components]))
         self._components = components
         self.kd = kd
 

@@ -57,10 +57,11 @@ class PostureTask(Compiled, Task):
         kd: float | np.ndarray | None = None,
         weight: float = 1e-3,
         hard: bool = False,
+        priority: int = 1,
         reference: np.ndarray | None = None,
         name: str = "posture",
     ) -> None:
-        super().__init__(name, weight, hard, _impl=_core.PostureTask())
+        super().__init__(name, weight, hard, priority=priority, _impl=_core.PostureTask())
         self._robot = None
         self._gains_in = self._ref_in = None
         self._has_reference = False

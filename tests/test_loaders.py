@@ -326,3 +326,11 @@ def test_unaligned_revolute_and_prismatic_axes_agree_with_mujoco():
     tau, res = osc.Controller(robot, [tasks.PostureTask(kp=10.0), tasks.TorqueLimit()]).step(robot.q_home, np.zeros(2))
     g = pin.computeGeneralizedGravity(robot.model, robot.model.createData(), robot.q_home)
     np.testing.assert_allclose(tau, g, atol=1e-9)  # holding still at the reference: gravity compensation
+
+
+def test_load_takes_a_path_too():
+    ur3 = robots.load(_erd("ur_description/urdf/ur3_robot.urdf"), tool_frame="tool0", verbose=False)
+    assert ur3.na == 6 and ur3.tool_frame == "tool0"
+    assert robots.load(MJCF, verbose=False).na == 7
+    with pytest.raises(FileNotFoundError, match="no URDF file"):
+        robots.load("/nowhere/robot.urdf")

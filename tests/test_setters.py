@@ -96,7 +96,7 @@ def _construction_only(prop: property) -> bool:
 #: settable until the task joins a controller, fixed afterwards (in CONSTRUCTION_ONLY)
 FIXED_ONCE_OWNED = {"name"}
 #: the settings of a HybridTask's inner ForceTask's own rows (weight, hard ↔ soft): the hybrid's rows carry it
-HYBRID_FORCE_ROWS = {"weight", "hard", "configure"}
+HYBRID_FORCE_ROWS = {"weight", "hard", "configure", "priority"}
 #: setters a class refuses with an error of its own (each has a test below)
 REFUSED = {"OrientationTask.set_position_reference", "PositionTask.set_orientation_reference", "StiffnessTask.inertia"}
 
@@ -530,6 +530,17 @@ def _generic_cases(c: dict[str, Case]) -> None:
         c[f"{n}.hard"] = Case(make, lambda t: setattr(t, "hard", True), fresh={"hard": True}, sensors=s, settles=True)
         c[f"{n}.configure"] = Case(make, lambda t: t.configure("soft", 7.0), fresh={"weight": 7.0, "hard": False},
                                    old={"hard": True}, sensors=s, settles=True)
+        # a level of its own changes the torque only against a rival in the same stack (one level alone is one QP)
+        c[f"{n}.priority"] = Case(_with_rival(make), lambda t: setattr(t, "priority", 2), fresh={"priority": 2},
+                                  sensors=s, settles=True)
+
+
+def _with_rival(make):
+    """``make`` with a posture task pulling elsewhere at weight 1 (what a lower level gives way to)."""
+    def made(ctor):
+        stack, task = make(ctor)
+        return [*stack, tasks.PostureTask(kp=50.0, weight=1.0, reference=_panda().q_home + 0.3, name="rival")], task
+    return made
 
 
 def _imp_generic(c: dict[str, Case]) -> None:
@@ -548,6 +559,8 @@ def _imp_generic(c: dict[str, Case]) -> None:
         c[f"{n}.hard"] = Case(make, lambda t: setattr(t, "hard", True), fresh={"hard": True}, sensors=s, settles=True)
         c[f"{n}.configure"] = Case(make, lambda t: t.configure("soft", 7.0), fresh={"weight": 7.0, "hard": False},
                                    old={"hard": True}, sensors=s, settles=True)
+        c[f"{n}.priority"] = Case(make, lambda t: setattr(t, "priority", 2), fresh={"priority": 2}, sensors=s,
+                                  settles=True)
 
 
 def _contact_force_generic(c: dict[str, Case]) -> None:
@@ -560,6 +573,12 @@ def _contact_force_generic(c: dict[str, Case]) -> None:
     # no hard keyword: hard from the start is configure("hard") before the first tick
     c["ContactForceTask.hard"] = Case(make, lambda t: setattr(t, "hard", True), settles=True)
     c["ContactForceTask.configure"] = Case(make, lambda t: t.configure("hard", 3.0), settles=True)
+    def rivalled(ctor):  # a second reference on the same wrench (what a lower level gives way to)
+        stack, fref = make(ctor)
+        return [*stack, tasks.ContactForceTask(stack[0], reference=[-2.0, 3.0, 5.0], weight=1e-3, name="rival")], fref
+
+    c["ContactForceTask.priority"] = Case(rivalled, lambda t: setattr(t, "priority", 2), fresh={"priority": 2},
+                                          settles=True)
 
 
 def all_cases() -> dict[str, Case]:
@@ -852,7 +871,7 @@ def test_the_check_catches_a_setter_that_does_not_write_through(monkeypatch):
 @pytest.mark.parametrize("name", sorted(HYBRID_FORCE_ROWS))
 def test_the_row_settings_of_a_hybrids_force_task_take_effect_or_refuse(name):
     change = {"weight": lambda f: setattr(f, "weight", 7.0), "hard": lambda f: setattr(f, "hard", True),
-              "configure": lambda f: f.configure("hard", 7.0)}[name]
+              "configure": lambda f: f.configure("hard", 7.0), "priority": lambda f: setattr(f, "priority", 2)}[name]
     case = Case(_hybrid_make, lambda h: change(h.force), sensors=WRENCH)
     try:
         changed, _ = _run(case, {}, change_first=False, change_at_tick=True)

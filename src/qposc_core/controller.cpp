@@ -68,6 +68,14 @@ Controller::Controller(std::shared_ptr<Kinematics> kin_, std::shared_ptr<TickDat
     needs_com = needs_com || (t->needs() & NEEDS_COM);
   }
   rows_buf_.resize(std::max(form.m_eq, form.m_in));
+  if (form.nlevels > 1) {
+    if (cfg.external_solver)
+      throw std::invalid_argument("strict priority levels are solved by the compiled tick's ProxSuite only "
+                                  "(solver='proxsuite')");
+    // every level's Hessian is ⪰ ε I (ε > 0): never unbounded, however few rows a level has
+    if (cfg.regularization > 0.0) solver.settings.detect_dual_infeasible = false;
+    for (int k = 1; k < form.nlevels; ++k) level_solvers_.emplace_back(new ProxQP(solver.settings));
+  }
   prev_v_.setZero(sizes.nv);
   if (!(cfg.observer_gain >= 0.0)) throw std::invalid_argument("observer_gain must be >= 0 [1/s]");
   if (!(cfg.com_offset_filter >= 0.0)) throw std::invalid_argument("com_offset_filter must be >= 0 [s]");
@@ -147,8 +155,145 @@ bool Controller::step(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<cons
   out.t_solve = steady_seconds() - t2;
   out.solver_status = solver.status();
   out.iterations = solver.iterations();
+  out.levels = 0;
+  out.level_failure.clear();
   if (!ok) return refuse("QP not solved (status " + solver.status() + ")", out);
+  if (form.nlevels > 1 && residual_of(solver.x(), form.A, form.b) <= cfg.residual_tol) {
+    out.level_times.assign(1, steady_seconds() - t2);
+    const VectorXd& x = solve_levels(solver.x(), out);
+    out.t_solve = steady_seconds() - t2;
+    return accept(x, out);
+  }
+  out.levels = 1;
   return accept(solver.x(), out);
+}
+
+// constraint residual max(‖A x − b‖∞, max(l − C x, C x − u, 0)) of x for the equalities (A, b) and the tick's
+// inequalities
+double Controller::residual_of(const VectorXd& x, const RowMatrixXd& A, const VectorXd& b) {
+  if (!finite(x)) return std::numeric_limits<double>::infinity();
+  double r = 0.0;
+  if (A.rows()) {
+    if (rows_buf_.size() < A.rows()) rows_buf_.resize(A.rows());
+    auto Ax = rows_buf_.head(A.rows());
+    Ax.noalias() = A * x;
+    r = (Ax - b).cwiseAbs().maxCoeff();
+  }
+  if (form.m_in) {
+    auto c = rows_buf_.head(form.m_in);
+    c.noalias() = form.C * x;
+    const double ri = (c - form.u).cwiseMax(form.l - c).maxCoeff();
+    if (!(ri <= r)) r = ri;
+  }
+  return r;
+}
+
+// Strict priorities (lexicographic least squares): x1 solves the first level's QP. Level k (k ≥ 2) then solves
+//
+//     min ½ xᵀ H_k x + g_kᵀ x   s.t.  the tick's equalities and inequalities,  A_i x = A_i x_{k−1}  (every task
+//                                     row A_i of the levels above),
+//
+// (a least-squares optimum over a convex set is unique in A_i x, so keeping A_i x keeps each level above at its
+// optimum). It is solved in the null space of those equalities: x = x_{k−1} + N_k z, N_k an orthonormal basis of
+// the directions the tick's equalities (dynamics, contacts, hard tasks) and the rows above leave free
+// (rank-revealing QR, nested: N_k = N_{k−1} null(R_{k−1} N_{k−1})), so the equalities hold by construction and
+// z = 0 is feasible (x_{k−1} is: the inequality bounds are widened to include it, by at most residual_tol):
+//
+//     min ½ zᵀ (N_kᵀ H_k N_k + ε I) z + (N_kᵀ (H_k x_{k−1} + g_k))ᵀ z   s.t.   l − C x_{k−1} ≤ C N_k z ≤ u − C x_{k−1}.
+//
+// ε ‖z‖² (the formulation's regularisation) keeps the smallest change in the directions level k does not use.
+// Physics (dynamics, contacts, friction cones, torque limits) and hard tasks hold at every level. A level with
+// no free direction left is skipped; one whose solve fails, or whose solution breaks an inequality by more than
+// residual_tol, gives way: the last level solved is the answer (out.levels, out.level_failure). Each level has
+// its own warm-started ProxSuite solver; all share the tick's solve budget.
+const VectorXd& Controller::solve_levels(const VectorXd& x1, StepOutput& out) {
+  const int n = form.n;
+  const double eps = form.regularization;
+  level_x_ = x1;
+  out.levels = 1;
+  // the directions the tick's equalities leave free
+  if (form.m_eq) {
+    level_qr_.setThreshold(1e-10);
+    level_qr_.compute(form.A.transpose());
+    const int r0 = static_cast<int>(level_qr_.rank());
+    level_N_.setZero(n, n - r0);  // the last n − r0 columns of the QR's Q
+    level_N_.bottomRows(n - r0).setIdentity();
+    level_N_.applyOnTheLeft(level_qr_.householderQ());
+  } else {
+    level_N_.setIdentity(n, n);
+  }
+  form.rows_times(0, level_N_, level_RN_);  // the first level's rows on them
+  for (int k = 1; k < form.nlevels; ++k) {
+    const double t_level = steady_seconds();
+    struct Stamp {  // the level's time, however it ends
+      StepOutput& o;
+      double t0;
+      ~Stamp() { o.level_times.push_back(steady_seconds() - t0); }
+    } stamp{out, t_level};
+    // the free directions of level k: those of level k − 1 that level k − 1's rows (R N) leave free
+    const int d_prev = static_cast<int>(level_N_.cols());
+    int d = 0;
+    if (d_prev > 0) {
+      level_qr_.setThreshold(1e-10);
+      level_qr_.compute(level_RN_.transpose());
+      d = d_prev - static_cast<int>(level_qr_.rank());
+    }
+    if (d == 0) {  // x is fixed: nothing is left for this level and the ones below
+      out.levels = form.nlevels;
+      break;
+    }
+    level_W_.setZero(d_prev, d);  // the last d columns of the QR's Q
+    level_W_.bottomRows(d).setIdentity();
+    level_W_.applyOnTheLeft(level_qr_.householderQ());
+    level_Nk_.noalias() = level_N_ * level_W_;
+    level_N_.swap(level_Nk_);
+    const MatrixXd& N = level_N_;  // n × d
+    // the inequality rows on N: by rows at the first level below the top, then C N_k = (C N_{k−1}) W
+    if (k == 1) {
+      form.rows_times(-1, N, level_CN_);
+    } else {
+      level_CNk_.noalias() = level_CN_ * level_W_;
+      level_CN_.swap(level_CNk_);
+    }
+    // level k's cost on z: ½ ‖s ∘ (R (x + N z) − r)‖² + ½ ε ‖x + N z‖²
+    const RowMatrixXd& R = form.R_lvl[k];
+    const VectorXd& sw = form.s_lvl[k];
+    form.rows_times(k, N, level_RN_);  // (also what the next level's null space needs)
+    level_SRN_ = sw.asDiagonal() * level_RN_;
+    level_Hz_.noalias() = level_SRN_.transpose() * level_SRN_;
+    level_Hz_.diagonal().array() += eps;
+    level_res_ = form.r_lvl[k];
+    level_res_.noalias() -= R * level_x_;
+    level_res_ = -(sw.array() * level_res_.array()).matrix();  // s ∘ (R x − r)
+    level_gz_.noalias() = level_SRN_.transpose() * level_res_;
+    level_gz_.noalias() += eps * (N.transpose() * level_x_);
+    level_Cz_ = level_CN_;
+    level_cx_.noalias() = form.C * level_x_;
+    level_lz_ = (form.l - level_cx_).cwiseMin(0.0);
+    level_uz_ = (form.u - level_cx_).cwiseMax(0.0);
+    ProxQP& s = *level_solvers_[k - 1];
+    const double limit = kSolveShare * cfg.time_budget - (steady_seconds() - t_start_);
+    level_A0_.resize(0, d);
+    level_b0_.resize(0);
+    const bool ok = s.solve(level_Hz_, level_gz_, level_A0_, level_b0_, level_Cz_, level_lz_, level_uz_, limit);
+    out.iterations += s.iterations();
+    const std::string who = "level " + std::to_string(form.level_values[k]) + " (" + form.level_tasks[k] + ")";
+    if (!ok) {
+      out.level_failure = who + " gave way: QP not solved (status " + s.status() + ")";
+      break;
+    }
+    level_xk_ = level_x_;
+    level_xk_.noalias() += N * s.x();
+    const double res = residual_of(level_xk_, form.A, form.b);
+    if (!(res <= cfg.residual_tol)) {
+      out.level_failure = who + " gave way: " + fmt("constraint residual %.3g", res) +
+                          fmt(" > residual_tol %g", cfg.residual_tol);
+      break;
+    }
+    level_x_.swap(level_xk_);
+    out.levels = k + 1;
+  }
+  return level_x_;
 }
 
 bool Controller::refuse(const std::string& reason, StepOutput& out) {

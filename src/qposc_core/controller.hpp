@@ -35,6 +35,10 @@ struct StepOutput {
   bool clipped = false;
   double torque_ratio = 0.0;  // max_k |τ_k| / τ_max,k of the solution's torque, before the clamp
   double residual = 0.0;
+  // strict priority levels: how many were solved (0: a fallback or another solver), and which gave way
+  int levels = 0;
+  std::string level_failure;
+  std::vector<double> level_times;  // [s] each level's share of t_solve (strict levels only)
   double t_model = 0.0, t_assembly = 0.0, t_solve = 0.0, t_total = 0.0;
 };
 
@@ -134,6 +138,8 @@ class Controller {
   double clamp_torque(StepOutput& out, double* rate_change = nullptr) const;
   void check_state(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v, double t) const;
   void observe();
+  double residual_of(const VectorXd& x, const RowMatrixXd& A, const VectorXd& b);
+  const VectorXd& solve_levels(const VectorXd& x1, StepOutput& out);
   void estimate_com_offset(const Vector6d& contact_wrench);
   // the observer's state: p(0), ∫(β + r) dt, r; the λ of the last tick; Ṁ v and β buffers
   VectorXd obs_p0_, obs_int_, obs_r_, lam_prev_, obs_mdv_, obs_beta_;
@@ -142,6 +148,13 @@ class Controller {
   VectorXd prev_v_, qdd_est_;
   bool has_prev_v_ = false;
   VectorXd rows_buf_;
+  // the strict levels below the first: one solver each, the stacked rows they keep, their equalities
+  std::vector<std::unique_ptr<ProxQP>> level_solvers_;
+  // (their buffers: the free directions N (n × d), the QR that finds them, the QP in z)
+  MatrixXd level_N_, level_Nk_, level_W_, level_RN_, level_SRN_, level_CN_, level_CNk_;
+  RowMatrixXd level_Hz_, level_Cz_, level_A0_;
+  VectorXd level_res_, level_gz_, level_cx_, level_lz_, level_uz_, level_b0_, level_x_, level_xk_;
+  Eigen::ColPivHouseholderQR<MatrixXd> level_qr_;
   double t_start_ = 0.0;
 };
 

@@ -2,6 +2,8 @@
 
 #include "model.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace qposc {
@@ -49,6 +51,33 @@ Formulation::Formulation(const ModelSizes& m, std::vector<std::shared_ptr<Task>>
     it.rhs.setZero(t->dim);
     items.push_back(std::move(it));
   }
+  // strict levels of the soft tasks
+  for (const Item& it : items)
+    if (it.role == ROLE_SOFT) {
+      const int lv = it.task->level;
+      if (lv < 1) throw std::invalid_argument(it.task->name + ": a soft task's level must be >= 1");
+      if (std::find(level_values.begin(), level_values.end(), lv) == level_values.end()) level_values.push_back(lv);
+    }
+  std::sort(level_values.begin(), level_values.end());
+  nlevels = std::max<int>(1, static_cast<int>(level_values.size()));
+  item_level.assign(items.size(), -1);
+  level_tasks.assign(nlevels, std::string());
+  std::vector<int> level_rows(nlevels, 0);
+  for (size_t i = 0; i < items.size(); ++i)
+    if (items[i].role == ROLE_SOFT) {
+      const int k = static_cast<int>(std::find(level_values.begin(), level_values.end(), items[i].task->level) -
+                                     level_values.begin());
+      item_level[i] = k;
+      items[i].row = level_rows[k];
+      level_rows[k] += items[i].task->dim;
+      level_tasks[k] += (level_tasks[k].empty() ? "" : ", ") + items[i].task->name;
+    }
+  if (nlevels > 1)
+    for (int k = 0; k < nlevels; ++k) {
+      R_lvl.emplace_back(RowMatrixXd::Zero(level_rows[k], n));
+      r_lvl.emplace_back(VectorXd::Zero(level_rows[k]));
+      s_lvl.emplace_back(VectorXd::Zero(level_rows[k]));
+    }
   m_eq = r_eq;
   m_in = r_in;
   H.setZero(n, n);
@@ -70,9 +99,17 @@ Formulation::Formulation(const ModelSizes& m, std::vector<std::shared_ptr<Task>>
   }
   if (!reduced)  // the dynamics rows' τ columns: −Sᵀ
     for (int j = 0; j < m.na; ++j) A(m.nu + j, m.nv + j) = -1.0;
-  // constant equality and inequality rows, once
-  for (Item& it : items) {
-    if (!it.constant || it.role == ROLE_SOFT) continue;
+  // constant equality and inequality rows (and the constant rows of the strict levels), once
+  for (size_t i = 0; i < items.size(); ++i) {
+    Item& it = items[i];
+    if (!it.constant) continue;
+    if (it.role == ROLE_SOFT) {
+      const int k = item_level[i];
+      if (nlevels == 1) continue;
+      blocks(it, nullptr, scratch_);
+      for (const Block& bl : scratch_) R_lvl[k].block(it.row, bl.col, bl.B->rows(), bl.B->cols()) += *bl.B;
+      continue;
+    }
     blocks(it, nullptr, scratch_);
     RowMatrixXd& Q = it.role == ROLE_HARD ? A : C;
     for (const Block& bl : scratch_) Q.block(it.row, bl.col, bl.B->rows(), bl.B->cols()) += *bl.B;
@@ -103,17 +140,40 @@ void Formulation::blocks(Item& it, Kinematics* kin, std::vector<Block>& out) {
   }
   for (const LambdaBlock& L : t.lam) out.push_back({lam_off + L.contact->lam0, &L.B});
   if (t.A_lam.size()) out.push_back({lam_off, &t.A_lam});
+  it.c0 = n;
+  it.c1 = 0;
+  for (const Block& bl : out) {
+    it.c0 = std::min(it.c0, bl.col);
+    it.c1 = std::max(it.c1, bl.col + static_cast<int>(bl.B->cols()));
+  }
+  if (it.c1 <= it.c0) it.c0 = it.c1 = 0;
+}
+
+void Formulation::rows_times(int level, const MatrixXd& N, MatrixXd& out) const {
+  const RowMatrixXd& Q = level < 0 ? C : R_lvl[level];
+  out.resize(Q.rows(), N.cols());
+  for (size_t i = 0; i < items.size(); ++i) {
+    const Item& it = items[i];
+    if (level < 0 ? it.role != ROLE_CONSTRAINT : item_level[i] != level) continue;
+    const int dim = it.task->dim;
+    if (it.c1 > it.c0)
+      out.middleRows(it.row, dim).noalias() = Q.block(it.row, it.c0, dim, it.c1 - it.c0) * N.middleRows(it.c0, it.c1 - it.c0);
+    else
+      out.middleRows(it.row, dim).setZero();
+  }
 }
 
 void Formulation::stack_constants() {
   H_const_ = regularization * RowMatrixXd::Identity(n, n);
-  for (Item& it : items) {
-    if (!it.constant || it.role != ROLE_SOFT) continue;
+  for (size_t i = 0; i < items.size(); ++i) {
+    Item& it = items[i];
+    if (!it.constant || it.role != ROLE_SOFT || item_level[i] != 0) continue;
+    RowMatrixXd& Hc = H_const_;
     const double w = it.task->weight;
     blocks(it, nullptr, scratch_);
     for (const Block& bi : scratch_)
       for (const Block& bj : scratch_)
-        H_const_.block(bi.col, bj.col, bi.B->cols(), bj.B->cols()).noalias() += w * bi.B->transpose() * *bj.B;
+        Hc.block(bi.col, bj.col, bi.B->cols(), bj.B->cols()).noalias() += w * bi.B->transpose() * *bj.B;
     it.weight_seen = w;
   }
 }
@@ -129,27 +189,55 @@ void Formulation::assemble(Kinematics& kin) {
   const MatrixXd& M = kin.M();
   const VectorXd& h = kin.h();
   const int nv = sizes.nv, na = sizes.na;
-  for (const Item& it : items)
-    if (it.constant && it.role == ROLE_SOFT && it.task->weight != it.weight_seen) {
+  for (size_t i = 0; i < items.size(); ++i)  // (levels below the first read their weights each tick)
+    if (items[i].constant && items[i].role == ROLE_SOFT && item_level[i] == 0 &&
+        items[i].task->weight != items[i].weight_seen) {
       stack_constants();
       break;
     }
   H = H_const_;
   g.setZero();
-  for (Item& it : items) {
+  for (size_t i = 0; i < items.size(); ++i) {
+    Item& it = items[i];
     Task& t = *it.task;
     if (it.role != ROLE_CONSTRAINT && t.hard != (it.role == ROLE_HARD))  // the layout would be wrong
       throw std::logic_error(t.name + ": switched between hard and soft without a new layout (osc.Controller "
                                       "re-layouts when task.hard is set)");
     const bool corr = it.tau_rows && reduced;  // the rhs loses A_τ h_a
     if (it.role == ROLE_SOFT) {
-      if (it.constant) {  // w AᵀA is in H_const
+      const int k = item_level[i];
+      if (k > 0) {  // a level below the first: its rows, right-hand side and √weight (its cost is built per level)
+        if (!it.constant) {
+          blocks(it, &kin, scratch_);
+          auto rows = R_lvl[k].middleRows(it.row, t.dim);
+          rows.setZero();
+          for (const Block& bl : scratch_) rows.middleCols(bl.col, bl.B->cols()) += *bl.B;
+        }
+        auto r = r_lvl[k].segment(it.row, t.dim);
+        r = t.b;
+        if (corr) {
+          if (t.tau_identity)
+            r -= h.tail(na);
+          else
+            r.noalias() -= t.A_tau * h.tail(na);
+        }
+        s_lvl[k].segment(it.row, t.dim).setConstant(std::sqrt(t.weight));
+        continue;
+      }
+      RowMatrixXd& Hk = H;
+      VectorXd& gk = g;
+      if (it.constant) {  // w AᵀA is in H_const (and its rows in R_lvl)
         blocks(it, nullptr, scratch_);
         for (const Block& bl : scratch_)
-          g.segment(bl.col, bl.B->cols()).noalias() -= t.weight * bl.B->transpose() * t.b;
+          gk.segment(bl.col, bl.B->cols()).noalias() -= t.weight * bl.B->transpose() * t.b;
         continue;
       }
       blocks(it, &kin, scratch_);
+      if (nlevels > 1) {  // the rows the levels below must keep
+        auto rows = R_lvl[0].middleRows(it.row, t.dim);
+        rows.setZero();
+        for (const Block& bl : scratch_) rows.middleCols(bl.col, bl.B->cols()) += *bl.B;
+      }
       const double w = t.weight;
       if (corr) {
         it.rhs = t.b;
@@ -159,17 +247,17 @@ void Formulation::assemble(Kinematics& kin) {
           it.rhs.noalias() -= t.A_tau * h.tail(na);
       }
       const VectorXd& rhs = corr ? it.rhs : t.b;
-      for (size_t i = 0; i < scratch_.size(); ++i) {
-        const Block& bi = scratch_[i];
+      for (size_t a = 0; a < scratch_.size(); ++a) {
+        const Block& bi = scratch_[a];
         const int ni = static_cast<int>(bi.B->cols());
-        H.block(bi.col, bi.col, ni, ni).noalias() += w * bi.B->transpose() * *bi.B;
-        for (size_t j = i + 1; j < scratch_.size(); ++j) {
-          const Block& bj = scratch_[j];
+        Hk.block(bi.col, bi.col, ni, ni).noalias() += w * bi.B->transpose() * *bi.B;
+        for (size_t c = a + 1; c < scratch_.size(); ++c) {
+          const Block& bj = scratch_[c];
           const int nj = static_cast<int>(bj.B->cols());
-          H.block(bi.col, bj.col, ni, nj).noalias() += w * bi.B->transpose() * *bj.B;
-          H.block(bj.col, bi.col, nj, ni).noalias() += w * bj.B->transpose() * *bi.B;
+          Hk.block(bi.col, bj.col, ni, nj).noalias() += w * bi.B->transpose() * *bj.B;
+          Hk.block(bj.col, bi.col, nj, ni).noalias() += w * bj.B->transpose() * *bi.B;
         }
-        g.segment(bi.col, ni).noalias() -= w * bi.B->transpose() * rhs;
+        gk.segment(bi.col, ni).noalias() -= w * bi.B->transpose() * rhs;
       }
       continue;
     }

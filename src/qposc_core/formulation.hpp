@@ -15,6 +15,13 @@
 // Equalities: the dynamics rows, then the hard tasks in order; inequalities: the constraints in order.
 // Rows whose blocks never change (Task::constant: posture, limits, force references) are stacked once;
 // a soft one's w AᵀA is kept in H_const (refreshed when its weight changes).
+//
+// Strict priorities: soft tasks carry a level (Task::level, 1, 2, …). With one level the QP above is the
+// whole story. With L > 1 the distinct levels, in increasing order, are solved one after the other
+// (lexicographic least squares, see Controller::solve_levels): H, g are the first level's cost; every level's
+// task rows are stacked in R_k (the rows A_i, which the levels below k keep at level k's optimum), and below the
+// first also their right-hand sides r_k and the square roots of their weights s_k: level k's cost is
+// ½ ‖s_k ∘ (R_k x − r_k)‖² + ½ ε ‖x‖².
 #pragma once
 
 #include "contact.hpp"
@@ -41,6 +48,9 @@ class Formulation {
                Eigen::Ref<VectorXd> lam) const;
   // τ of a solution (the actuated rows of the dynamics, or the τ columns)
   void torque(const VectorXd& x, Kinematics& kin, Eigen::Ref<VectorXd> tau) const;
+  // out = Q N for the inequality rows C (level < 0) or a strict level's rows R_lvl[level], each item's rows
+  // times the rows of N in the columns it can be non-zero in (friction cones: their contact's λ only)
+  void rows_times(int level, const MatrixXd& N, MatrixXd& out) const;
 
   bool reduced;
   ModelSizes sizes;
@@ -57,11 +67,20 @@ class Formulation {
     bool constant = false;   // mapped rows never change
     bool tau_rows = false;   // has τ rows (A_tau or tau_identity)
     double weight_seen = 0;  // the weight baked into H_const (constant soft rows)
+    int c0 = 0, c1 = 0;      // the columns of x its rows can be non-zero in (set by blocks())
     // scratch of the mapped rows
     MatrixXd Aq, Alam;
     VectorXd rhs;
   };
   std::vector<Item> items;
+  // strict levels (see above): their number, each soft item's level index (0 = first), every level's rows,
+  // and the right-hand sides and √weights of levels 1…L−1 (index k: level k)
+  int nlevels = 1;
+  std::vector<int> level_values;  // the Task::level of each level index
+  std::vector<int> item_level;    // per item (−1: not soft)
+  std::vector<RowMatrixXd> R_lvl;
+  std::vector<VectorXd> r_lvl, s_lvl;
+  std::vector<std::string> level_tasks;  // the names of each level's tasks, for messages
   std::vector<std::shared_ptr<Contact>> contacts;
   // rows the relaxed QP of a failed tick may violate (Task::relaxable; the dynamics rows never)
   std::vector<bool> eq_relaxable, in_relaxable;

@@ -108,6 +108,7 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
     s.verbose = false;
     s.compute_timings = false;
     if (settings.eps_infeasible >= 0) s.eps_primal_inf = s.eps_dual_inf = settings.eps_infeasible;
+    if (!settings.detect_dual_infeasible) s.eps_dual_inf = 0.0;
     s.eps_duality_gap_abs = settings.eps_abs;  // the duality gap test of cold solves (below)
     s.eps_duality_gap_rel = 0.0;
     s.initial_guess = warm;

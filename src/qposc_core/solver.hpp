@@ -27,6 +27,9 @@ struct SolverSettings {
   bool warm_start = true;
   bool update_preconditioner = false;
   double eps_infeasible = -1.0;  // < 0: ProxSuite's default
+  // false: never report dual infeasibility (a Hessian ⪰ ε I cannot be unbounded; on an ill-conditioned one — a
+  // strict level with few rows — ProxSuite's test can fire falsely)
+  bool detect_dual_infeasible = true;
   int active_set_guess = -1;     // -1: auto (QPs of at most kActiveSetGuessAutoMaxN variables), 0 off, 1 on
   bool confirm_with_proxsuite = false;  // hand an accepted guess to ProxSuite as its warm start (slower)
 };

@@ -77,6 +77,7 @@ class Task {
   std::string name;
   double weight = 1.0;    // w of the cost w ‖A x − b‖² (soft tasks)
   bool hard = false;      // an equality A x = b instead of a cost
+  int level = 1;          // strict priority level of a soft task (1 first; see Formulation, levels)
   bool relaxable = true;  // the relaxed QP of a failed tick may violate these rows (false: physics, hardware)
 
   int dim = 0;

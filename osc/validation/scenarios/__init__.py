@@ -10,6 +10,7 @@ from . import (  # noqa: F401
     panda_impedance,
     panda_reach,
     peer_scenarios,
+    priority,
     slider_force,
     slider_stiffness,
     stand,

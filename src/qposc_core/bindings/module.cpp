@@ -375,6 +375,8 @@ Attributes:
     torque_ratio: max_k |tau_k| / tau_max_k of the torque the QP (or the hold) gave, before the clamp
         (above 1: the clamp changed it; a stack with TorqueLimit keeps it at most 1 itself).
     residual: constraint residual of the accepted solution (NaN for the hold).
+    levels: strict priority levels solved (all of them unless one gave way; 0 for a fallback or another
+        solver); level_failure: None, or which level gave way and why (the levels above it are kept).
     t_model, t_assembly, t_solve, t_total: the pinocchio pass (with the input checks), the task rows and
         QP assembly, the solver, and the whole tick.)")
       .def_prop_ro("tau", [](StepResult& r) { return cached(r.out.tau, r.tau_); })
@@ -403,6 +405,13 @@ Attributes:
       .def_prop_ro("clipped", [](StepResult& r) { return r.out.clipped; })
       .def_prop_ro("torque_ratio", [](StepResult& r) { return r.out.torque_ratio; })
       .def_prop_ro("residual", [](StepResult& r) { return r.out.residual; })
+      .def_prop_ro("levels", [](StepResult& r) { return r.out.levels; })
+      .def_prop_ro("level_times", [](StepResult& r) { return r.out.level_times; })
+      .def_prop_ro("level_failure",
+                   [](StepResult& r) -> nb::object {
+                     return r.out.level_failure.empty() ? nb::none()
+                                                        : nb::object(nb::str(r.out.level_failure.c_str()));
+                   })
       .def_prop_ro("t_model", [](StepResult& r) { return r.out.t_model; })
       .def_prop_ro("t_assembly", [](StepResult& r) { return r.out.t_assembly; })
       .def_prop_ro("t_solve", [](StepResult& r) { return r.out.t_solve; })

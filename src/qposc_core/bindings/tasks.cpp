@@ -44,6 +44,7 @@ void bind_tasks(nb::module_& m) {
   task.def_rw("name", &Task::name)
       .def_rw("weight", &Task::weight)
       .def_rw("hard", &Task::hard)
+      .def_rw("level", &Task::level)
       .def_rw("relaxable", &Task::relaxable)
       .def_ro("dim", &Task::dim)
       .def_ro("constant", &Task::constant)
