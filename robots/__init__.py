@@ -33,11 +33,13 @@ __all__ = [
     "table",
     "wall",
     "slanted_plane",
+    "SphereObstacle",
+    "RobotShapes",
 ]
 
 # simulation-side names, imported on first use (PEP 562): they need MuJoCo
 _LAZY = {"MujocoRobot": "mujoco_model", "Ground": "scene", "CompliantSurface": "scene", "table": "scene",
-         "wall": "scene", "slanted_plane": "scene"}
+         "wall": "scene", "slanted_plane": "scene", "SphereObstacle": "scene", "RobotShapes": "scene"}
 
 
 def __getattr__(name: str):

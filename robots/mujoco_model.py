@@ -107,6 +107,9 @@ def mujoco_spec(robot, visual: bool = False) -> mujoco.MjSpec:
             g.mass, g.density = 0.0, 0.0
         if robot.floating_base:
             spec.worldbody.first_body().add_freejoint(name="root_joint")
+    # (the URDF's visuals are gone already; at compile time, keep the scene's non-colliding geoms: obstacles,
+    # measuring shapes)
+    spec.compiler.discardvisual = False
     spec.option.timestep = 5e-4
     spec.modelname = robot.name
     for jname, effort in zip(robot.actuated_joints, robot.effort_limit):

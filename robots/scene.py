@@ -22,7 +22,8 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-__all__ = ["Ground", "CompliantSurface", "table", "wall", "slanted_plane", "quat_from_normal"]
+__all__ = ["Ground", "CompliantSurface", "SphereObstacle", "RobotShapes", "table", "wall", "slanted_plane",
+           "quat_from_normal"]
 
 
 def quat_from_normal(normal: np.ndarray, spin: float = 0.0) -> np.ndarray:
@@ -305,3 +306,61 @@ def slanted_plane(position, angle: float, stiffness: float = 1e3, **kw) -> Compl
     """
     normal = (-np.cos(angle), 0.0, np.sin(angle))
     return CompliantSurface(position=tuple(position), normal=normal, stiffness=stiffness, **kw)
+
+
+@dataclass
+class SphereObstacle:
+    """A sphere of ``radius`` [m] in the world (a mocap body, moved with :meth:`move`), for collision-avoidance
+    runs: drawn, never in contact (``contype`` 0), its distance to the robot's shapes measured with MuJoCo's
+    ``mj_geomDistance`` (:class:`RobotShapes`)."""
+
+    position: tuple[float, float, float]
+    radius: float
+    name: str = "obstacle"
+    geom_id: int = field(default=-1, init=False)
+    mocap_id: int = field(default=-1, init=False)
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.radius) and self.radius > 0):
+            raise ValueError(f"SphereObstacle radius must be finite and > 0 [m], got {self.radius!r}")
+
+    def add_to(self, spec: mujoco.MjSpec, robot) -> "SphereObstacle":
+        body = spec.worldbody.add_body(name=self.name, pos=list(map(float, self.position)), mocap=True)
+        body.add_geom(name=f"{self.name}_geom", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[float(self.radius), 0, 0],
+                      contype=0, conaffinity=0, rgba=[0.85, 0.2, 0.2, 0.5])
+        return self
+
+    def resolve(self, model: mujoco.MjModel) -> None:
+        self.geom_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{self.name}_geom")
+        self.mocap_id = int(model.body_mocapid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, self.name)])
+
+    def move(self, data: mujoco.MjData, position) -> None:
+        data.mocap_pos[self.mocap_id] = np.asarray(position, dtype=float)
+
+
+@dataclass
+class RobotShapes:
+    """Capsules ``(body, p0, p1, radius)`` (body frame, [m]) added to the robot's bodies as measuring geometry: never
+    in contact, drawn in group 3; :meth:`min_distance` is MuJoCo's distance from a geom to the nearest of them."""
+
+    capsules: list
+    geom_ids: list = field(default_factory=list, init=False)
+
+    def add_to(self, spec: mujoco.MjSpec, robot) -> "RobotShapes":
+        for k, (body, p0, p1, r) in enumerate(self.capsules):
+            b = spec.body(body)
+            if b is None:
+                raise KeyError(f"RobotShapes: {body!r} is not a body of the MuJoCo model")
+            b.add_geom(name=f"shape_{k}", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[float(r), 0, 0],
+                       fromto=[*map(float, p0), *map(float, p1)], contype=0, conaffinity=0, group=3,
+                       mass=0.0, density=0.0, rgba=[0.2, 0.7, 0.3, 0.3])
+        return self
+
+    def resolve(self, model: mujoco.MjModel) -> None:
+        self.geom_ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"shape_{k}")
+                         for k in range(len(self.capsules))]
+
+    def min_distance(self, model: mujoco.MjModel, data: mujoco.MjData, geom: int, distmax: float = 1.0) -> float:
+        """The smallest distance [m] from ``geom`` to these shapes (MuJoCo's ``mj_geomDistance``, capped at distmax)."""
+        fromto = np.zeros(6)
+        return min(mujoco.mj_geomDistance(model, data, geom, g, distmax, fromto) for g in self.geom_ids)

@@ -1,6 +1,7 @@
 """Task families, one per module: each writes rows of the QP over ``x = [q̈, τ, λ]``."""
 
 from .base import Constraint, Task
+from .collision import Box, Capsule, CollisionAvoidance, Shape, Sphere, link_capsules
 from .com import CoMTask
 from .contact import Contact, PointContact, SurfaceContact
 from .force import ContactForceTask, ForceTask
@@ -33,4 +34,10 @@ __all__ = [
     "JointVelocityLimit",
     "TorqueLimit",
     "TorqueRateLimit",
+    "CollisionAvoidance",
+    "Shape",
+    "Sphere",
+    "Capsule",
+    "Box",
+    "link_capsules",
 ]

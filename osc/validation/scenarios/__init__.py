@@ -3,6 +3,7 @@
 from . import (  # noqa: F401
     arm_press,
     cartesian2d_slope,
+    collision,
     faults,
     go2_lift_leg,
     hold,
