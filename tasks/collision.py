@@ -64,6 +64,8 @@ class Shape:
         self.geometry = geometry
         self.frame = frame
         self.placement = _as_se3(placement)
+        self._R, self._p = self.placement.rotation.copy(), self.placement.translation.copy()  # (numpy, read fast)
+        self._tf = coal.Transform3s()
         self.bounding_radius = float(bounding_radius)
         self.name = name
         self.velocity = np.zeros(3)
@@ -78,21 +80,22 @@ class Shape:
         if p.shape != (3,) or not np.all(np.isfinite(p)):
             raise ValueError(f"shape {self.name!r}: position must be 3 finite numbers, got {position!r}")
         self.placement = pin.SE3(np.eye(3) if rotation is None else np.asarray(rotation, dtype=float), p)
+        self._R, self._p = self.placement.rotation.copy(), self.placement.translation.copy()
         self.velocity = np.asarray(velocity, dtype=float).reshape(3).copy()
         self.acceleration = np.asarray(acceleration, dtype=float).reshape(3).copy()
 
-    def world(self, rd, fid: int):
-        """(R, p): the shape's world rotation and position at this tick, and its coal transform updated."""
-        if self.frame is None:
-            R, p = self.placement.rotation, self.placement.translation
-        else:
-            Rf, pf = rd._placement(fid)
-            R, p = Rf @ self.placement.rotation, Rf @ self.placement.translation + pf
-        if not hasattr(self, "_tf"):
-            self._tf = self._coal.Transform3s()
+    def world(self, placement) -> tuple[np.ndarray, np.ndarray]:
+        """(R, p): the shape's world rotation and position, its frame at ``placement`` ((R_f, p_f), or None for
+        a world shape)."""
+        if placement is None:
+            return self._R, self._p
+        Rf, pf = placement
+        return Rf @ self._R, Rf @ self._p + pf
+
+    def sync(self, R: np.ndarray, p: np.ndarray) -> None:
+        """Place the coal geometry at (R, p)."""
         self._tf.setRotation(R)
         self._tf.setTranslation(p)
-        return R, p
 
 
 class Sphere(Shape):
@@ -195,15 +198,30 @@ class CollisionAvoidance(Constraint):
         self.witness = np.full((self.dim, 2, 3), np.nan)
         self._req = coal.DistanceRequest()
         self._res = coal.DistanceResult()
+        # the distinct shapes, and each pair as two indices into them (the broad phase is one numpy expression)
+        shapes: list[Shape] = []
+        index = {}
+        for pair in self.pairs:
+            for sh in pair:
+                if id(sh) not in index:
+                    index[id(sh)] = len(shapes)
+                    shapes.append(sh)
+        self._shapes = shapes
+        self._ia = np.array([index[id(a)] for a, _ in self.pairs], dtype=int)
+        self._ib = np.array([index[id(b)] for _, b in self.pairs], dtype=int)
+        radii = np.array([sh.bounding_radius for sh in shapes])
+        self._reach = radii[self._ia] + radii[self._ib] + self.activation
+        self._centres = np.zeros((len(shapes), 3))
 
     def _point(self, rd, shape: Shape, p: np.ndarray, cache: dict):
         """(J_p (3 × nv) or None, velocity, J̇_p v) of the material point at p of the shape's frame."""
         if shape.frame is None:
             return None, shape.velocity, shape.acceleration
         fid = self._fid[shape.frame]
-        if fid not in cache:
-            cache[fid] = (rd._placement(fid)[1], rd.frame_jacobian(fid), rd.frame_drift(fid), rd.frame_velocity(fid))
         o, J, a, v = cache[fid]
+        if J is None:
+            J, a, v = rd.frame_jacobian(fid), rd.frame_drift(fid), rd.frame_velocity(fid)
+            cache[fid] = (o, J, a, v)
         r = p - o
         w = v[3:]
         Jp = J[:3] - pin.skew(r) @ J[3:]
@@ -211,17 +229,31 @@ class CollisionAvoidance(Constraint):
 
     def compute(self, rd) -> None:
         band = self.activation - self.margin
+        # every shape's pose once (each frame's placement once)
         cache: dict = {}
-        for k, (sa, sb) in enumerate(self.pairs):
-            _Ra, pa0 = sa.world(rd, self._fid.get(sa.frame))
-            _Rb, pb0 = sb.world(rd, self._fid.get(sb.frame))
-            self.A_qdd[k] = 0.0
-            self.lower[k] = -np.inf
-            # broad phase: bounding spheres
-            c = pb0 - pa0
-            if math.sqrt(c @ c) - sa.bounding_radius - sb.bounding_radius > self.activation:
-                self.error[k] = np.inf
-                continue
+        placements: dict = {}
+        poses = []
+        for j, sh in enumerate(self._shapes):
+            fid = self._fid.get(sh.frame)
+            if fid is not None and fid not in placements:
+                placements[fid] = rd._placement(fid)
+                cache[fid] = (placements[fid][1], None, None, None)
+            pose = sh.world(None if fid is None else placements[fid])
+            poses.append(pose)
+            self._centres[j] = pose[1]
+        # broad phase: the pairs whose bounding spheres are within the activation distance
+        gap = np.linalg.norm(self._centres[self._ib] - self._centres[self._ia], axis=1)
+        near = gap < self._reach
+        self.A_qdd[:] = 0.0
+        self.lower[:] = -np.inf
+        self.error[:] = np.inf
+        synced = set()
+        for k in np.flatnonzero(near):
+            sa, sb = self.pairs[k]
+            for j in (self._ia[k], self._ib[k]):
+                if j not in synced:
+                    self._shapes[j].sync(*poses[j])
+                    synced.add(j)
             self._res.clear()
             d = sa._coal.distance(sa.geometry, sa._tf, sb.geometry, sb._tf, self._req, self._res)
             self.error[k] = d
@@ -234,7 +266,7 @@ class CollisionAvoidance(Constraint):
             n = n / nn if nn > 1e-9 else -np.asarray(self._res.normal)  # touching or penetrating: coal's normal
             Ja, va, aa = self._point(rd, sa, pa, cache)
             Jb, vb, ab = self._point(rd, sb, pb, cache)
-            row = np.zeros(rd.nv)
+            row = self.A_qdd[k]
             if Jb is not None:
                 row += n @ Jb
             if Ja is not None:
@@ -243,5 +275,4 @@ class CollisionAvoidance(Constraint):
             bound = -self.kd * d_dot - self.kp * (d - self.margin) - float(n @ (ab - aa))
             s = min(1.0, max(0.0, (self.activation - d) / (self.fade * band)))
             sigma = s * s * (3.0 - 2.0 * s)
-            self.A_qdd[k] = row
             self.lower[k] = sigma * bound - (1.0 - sigma) * FADE_FLOOR

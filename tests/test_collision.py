@@ -1,0 +1,109 @@
+"""Collision avoidance (``tasks.CollisionAvoidance``): coal's distances against MuJoCo's ``mj_geomDistance`` (an
+independent oracle), the row's Jacobian against a finite difference of the distance, the fade-in's continuity at
+the edge of the band, the checks, and (slow) ``panda-obstacle`` in MuJoCo."""
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import osc
+import robots
+import tasks
+
+LINKS = ["panda_link4", "panda_link5", "panda_link7", "panda_hand_tcp"]
+
+
+@pytest.fixture(scope="module")
+def panda():
+    return robots.load("panda")
+
+
+def _setup(panda, centre, radius=0.04, **kw):
+    caps = tasks.link_capsules(panda, LINKS, 0.04)
+    ob = tasks.Sphere(radius)
+    ob.set_pose(centre)
+    col = tasks.CollisionAvoidance([(c, ob) for c in caps], **kw)
+    ctrl = osc.Controller(panda, [tasks.FrameTask("panda_hand_tcp"), tasks.PostureTask(), col, tasks.TorqueLimit()])
+    return ctrl, col, caps, ob
+
+
+def test_coal_distances_are_mujocos(panda):
+    rng = np.random.default_rng(0)
+    centre = np.array([0.3, 0.1, 0.55])
+    ctrl, col, caps, ob = _setup(panda, centre, activation=1.0)
+    obst = robots.SphereObstacle(tuple(centre), 0.04)
+    shapes = robots.RobotShapes([(c.frame, c.p0, c.p1, c.radius) for c in caps])
+    mj = panda.build_mujoco([obst, shapes])
+    data = mujoco.MjData(mj.model)
+    fromto = np.zeros(6)
+    for _ in range(5):
+        q = panda.q_home + rng.normal(scale=0.3, size=7)
+        ctrl.step(q, np.zeros(7))
+        mj.set_state(data, q)
+        for k, g in enumerate(shapes.geom_ids):
+            d_mj = mujoco.mj_geomDistance(mj.model, data, obst.geom_id, g, 2.0, fromto)
+            assert col.error[k] == pytest.approx(d_mj, abs=1e-6)
+
+
+def test_the_row_is_the_distance_rate(panda):
+    """A q̇ = ḋ: the row against a central difference of the distance along a joint velocity."""
+    centre = np.array([0.307, 0.1, 0.59])
+    ctrl, col, caps, ob = _setup(panda, centre, activation=0.5)
+    rng = np.random.default_rng(1)
+    q, v = panda.q_home + rng.normal(scale=0.05, size=7), rng.normal(size=7)
+    ctrl.step(q, v)
+    rows, d0 = col.A_qdd.copy(), col.error.copy()
+    h = 1e-6
+    dists = []
+    for s in (+1, -1):
+        ctrl.reset()
+        ctrl.step(pin.integrate(panda.model, q, s * h * v), v)
+        dists.append(col.error.copy())
+    fd = (dists[0] - dists[1]) / (2 * h)
+    active = np.isfinite(d0) & (d0 < 0.5)
+    assert active.sum() >= 2
+    np.testing.assert_allclose(rows[active] @ v, fd[active], atol=1e-5)
+
+
+def test_the_row_fades_in_without_a_step(panda):
+    """At the edge of the band the bound is the loose floor; it tightens continuously as the distance shrinks."""
+    ctrl, col, caps, ob = _setup(panda, [0.0, 0.0, 0.0], activation=0.1, margin=0.02)
+    ctrl.step(panda.q_home, np.zeros(7))
+    d = pin.Data(panda.model)
+    pin.framesForwardKinematics(panda.model, d, panda.q_home)
+    p = d.oMf[panda.frame_id("panda_hand_tcp")].translation
+    lows = []
+    for gap in (0.1 - 1e-5, 0.1 - 2e-5, 0.09, 0.08):  # the tool sphere's distance (its 1 mm segment points down)
+        ob.set_pose(p + np.array([0.0, 0.0, -(0.04 + 0.04 + 1e-3 + gap)]))
+        ctrl.step(panda.q_home, np.zeros(7))
+        k = int(np.argmin(col.error))
+        lows.append(col.lower[k])
+    assert lows[0] == pytest.approx(-tasks.collision.FADE_FLOOR, rel=1e-3)
+    assert abs(lows[1] - lows[0]) < 1.0 and lows[2] > lows[1] and lows[3] > lows[2]
+
+
+def test_bad_arguments_are_named(panda):
+    sph = tasks.Sphere(0.1)
+    cap = tasks.Capsule(0.05, [0, 0, 0], [0, 0, 0.1], frame="panda_link7")
+    with pytest.raises(ValueError, match="has no robot shape"):
+        tasks.CollisionAvoidance([(sph, tasks.Sphere(0.1))])
+    with pytest.raises(TypeError, match=r"pairs must be \(Shape, Shape\) tuples"):
+        tasks.CollisionAvoidance([(cap, "table")])
+    with pytest.raises(ValueError, match=r"activation \(0.01 m\) must exceed margin \(0.02 m\)"):
+        tasks.CollisionAvoidance([(cap, sph)], margin=0.02, activation=0.01)
+    with pytest.raises(ValueError, match="only world shapes move"):
+        cap.set_pose([0, 0, 0])
+    with pytest.raises(ValueError, match="Sphere radius"):
+        tasks.Sphere(-1.0)
+    with pytest.raises(KeyError, match="unknown frame 'panda_link99'"):
+        osc.Controller(panda, [tasks.CollisionAvoidance([(tasks.Sphere(0.1, frame="panda_link99"), sph)])])
+
+
+@pytest.mark.slow
+def test_panda_obstacle_keeps_the_margin_in_mujoco():
+    from osc.validation import scenarios
+
+    res = scenarios.get("panda-obstacle")()
+    assert res.passed, "\n" + res.table()
+    assert res.metrics["min_distance"].measured >= 0.02 - 1e-3
