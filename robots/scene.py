@@ -360,6 +360,12 @@ class RobotShapes:
         self.geom_ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"shape_{k}")
                          for k in range(len(self.capsules))]
 
+    def min_pair_distance(self, model: mujoco.MjModel, data: mujoco.MjData, pairs, distmax: float = 1.0) -> float:
+        """The smallest MuJoCo distance [m] over ``pairs`` of indices into :attr:`capsules` (self-collision)."""
+        fromto = np.zeros(6)
+        return min(mujoco.mj_geomDistance(model, data, self.geom_ids[i], self.geom_ids[j], distmax, fromto)
+                   for i, j in pairs)
+
     def min_distance(self, model: mujoco.MjModel, data: mujoco.MjData, geom: int, distmax: float = 1.0) -> float:
         """The smallest distance [m] from ``geom`` to these shapes (MuJoCo's ``mj_geomDistance``, capped at distmax)."""
         fromto = np.zeros(6)

@@ -1,7 +1,7 @@
 """Task families, one per module: each writes rows of the QP over ``x = [q̈, τ, λ]``."""
 
 from .base import Constraint, Task
-from .collision import Box, Capsule, CollisionAvoidance, Shape, Sphere, link_capsules
+from .collision import Box, Capsule, CollisionAvoidance, Shape, Sphere, link_capsules, self_collision_pairs
 from .com import CoMTask
 from .contact import Contact, PointContact, SurfaceContact
 from .force import ContactForceTask, ForceTask
@@ -40,4 +40,5 @@ __all__ = [
     "Capsule",
     "Box",
     "link_capsules",
+    "self_collision_pairs",
 ]

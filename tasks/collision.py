@@ -31,7 +31,8 @@ import pinocchio as pin
 
 from .base import Constraint, check_scalar
 
-__all__ = ["Shape", "Sphere", "Capsule", "Box", "CollisionAvoidance", "link_capsules", "FADE_FLOOR"]
+__all__ = ["Shape", "Sphere", "Capsule", "Box", "CollisionAvoidance", "link_capsules", "self_collision_pairs",
+           "FADE_FLOOR"]
 
 #: [m/s²] the loosest lower bound of a row at the edge of its activation band
 FADE_FLOOR = 1e3
@@ -157,6 +158,43 @@ def link_capsules(robot, frames, radius: float, *, prefix: str = "capsule") -> l
         if np.linalg.norm(p1) < 1e-3:  # (two frames at one point: a sphere, as a 1 mm capsule)
             p1 = np.array([0.0, 0.0, 1e-3])
         out.append(Capsule(radius, np.zeros(3), p1, frame=f, name=f"{prefix}:{f}"))
+    return out
+
+
+def self_collision_pairs(robot, shapes, *, exclude_adjacent: bool = True, clearance: float = 0.0,
+                         q=None) -> list[tuple[Shape, Shape]]:
+    """Every pair of robot shapes that can collide: on different bodies (joints), with ``exclude_adjacent`` not
+    on a parent–child pair of joints, and not closer than ``clearance`` [m] at the configuration ``q`` (default
+    ``robot.q_home``): shapes that overlap there by construction (a hand sphere at the end of its forearm's
+    capsule) are the description's, not a collision (as a collision matrix's "default" pairs)."""
+    import coal
+
+    model = robot.model
+    q = robot.q_home if q is None else np.asarray(q, dtype=float)
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    poses = []
+    for sh in shapes:
+        M = data.oMf[robot.frame_id(sh.frame)]
+        R, p = M.rotation @ sh._R, M.rotation @ sh._p + M.translation
+        t = coal.Transform3s()
+        t.setRotation(R)
+        t.setTranslation(p)
+        poses.append(t)
+    joint = [model.frames[robot.frame_id(s.frame)].parentJoint for s in shapes]
+    req, res = coal.DistanceRequest(), coal.DistanceResult()
+    out = []
+    for i in range(len(shapes)):
+        for j in range(i + 1, len(shapes)):
+            a, b = joint[i], joint[j]
+            if a == b:
+                continue
+            if exclude_adjacent and (model.parents[a] == b or model.parents[b] == a):
+                continue
+            res.clear()
+            if coal.distance(shapes[i].geometry, poses[i], shapes[j].geometry, poses[j], req, res) <= clearance:
+                continue
+            out.append((shapes[i], shapes[j]))
     return out
 
 

@@ -107,3 +107,32 @@ def test_panda_obstacle_keeps_the_margin_in_mujoco():
     res = scenarios.get("panda-obstacle")()
     assert res.passed, "\n" + res.table()
     assert res.metrics["min_distance"].measured >= 0.02 - 1e-3
+
+
+@pytest.mark.slow
+def test_a_moving_obstacle_makes_the_elbow_yield_and_the_tool_hold():
+    from osc.validation import scenarios
+
+    res = scenarios.get("panda-moving-obstacle")()
+    assert res.passed, "\n" + res.table()
+    assert res.metrics["elbow_yield"].measured > 0.05  # the sphere's path crosses the elbow: it had to move
+
+
+def test_self_collision_pairs_skip_neighbours_and_what_overlaps_by_construction():
+    from osc.validation.scenarios.collision import G1_ARM
+
+    g1 = robots.load("g1")
+    shapes = tasks.link_capsules(g1, [f"left_{n}" for n in G1_ARM], 0.035)
+    pairs = tasks.self_collision_pairs(g1, shapes)
+    names = {(a.frame, b.frame) for a, b in pairs}
+    assert ("left_shoulder_yaw_link", "left_elbow_link") not in names  # parent–child joints
+    assert ("left_wrist_roll_link", "left_hand_contact") not in names  # the hand sphere ends its forearm capsule
+    assert ("left_shoulder_yaw_link", "left_wrist_roll_link") in names
+
+
+@pytest.mark.slow
+def test_g1_crossing_its_hands_keeps_its_arms_apart_and_balances():
+    from osc.validation import scenarios
+
+    res = scenarios.get("g1-self-collision")()
+    assert res.passed, "\n" + res.table()

@@ -25,11 +25,11 @@ import robots
 import tasks
 from osc.validation.metrics import max_torque_ratio, reference_at, rms
 
-from .base import ANY, POSITIVE, Metric, Param, Scenario, Setup, register
+from .base import ANY, NONNEGATIVE, POSITIVE, Metric, Param, Scenario, Setup, register
 from .common import make_controller, make_simulation, reference_hook, run_params, tool_down_start, tool_recorder
 from .priority import smootherstep
 
-__all__ = ["PandaObstacle"]
+__all__ = ["PandaObstacle", "PandaMovingObstacle", "G1SelfCollision"]
 
 LINKS = ("panda_link4", "panda_link5", "panda_link7", "panda_hand_tcp")
 
@@ -110,3 +110,193 @@ class PandaObstacle(Scenario):
             "max_torque_ratio": max_torque_ratio(log),
         }
 
+
+
+@register
+class PandaMovingObstacle(Scenario):
+    """``panda-moving-obstacle``: a sphere moves at ``speed`` towards the Panda's elbow while the tool holds its
+    pose; the collision rows make the arm yield in its redundancy (the tool task is soft but its pose is reachable
+    with the elbow moved), then the posture brings it back once the sphere has passed.
+
+    The sphere starts ``start_distance`` from the elbow (``panda_link4``) along world +y and moves along −y past
+    it (the obstacle's velocity enters the rows), then stops ``travel_distance`` further. Metrics (MuJoCo):
+    ``margin_shortfall`` ≤ 1 mm, ``tool_max_error`` (the tool's position error over the run) < 5 mm,
+    ``elbow_return``: the elbow's distance from its start at the end < 5 mm, ``max_torque_ratio`` ≤ 1, the
+    Panda's ``max_torque_rate`` ≤ 1000 N·m/s."""
+
+    name = "panda-moving-obstacle"
+    description = "Panda: a sphere moves towards the elbow at 0.3 m/s; the arm yields in its redundancy, then returns"
+    default_duration = 5.0
+    params = {
+        "speed": Param(0.3, "m/s", "obstacle speed", bounds=POSITIVE),
+        "obstacle_radius": Param(0.05, "m", "obstacle radius", bounds=POSITIVE),
+        "offset_z": Param(0.0, "m", "obstacle path height above the elbow", bounds=ANY),
+        "start_distance": Param(0.4, "m", "obstacle start: this far from the elbow along +y", bounds=POSITIVE),
+        "travel_distance": Param(0.8, "m", "how far it travels (then stops)", bounds=POSITIVE),
+        "capsule_radius": Param(0.06, "m", "radius of the arm's capsules", bounds=POSITIVE),
+        "margin": Param(0.02, "m", "smallest distance kept", bounds=POSITIVE),
+        "activation": Param(0.12, "m", "pairs closer than this enter the QP (faded in)", bounds=POSITIVE),
+        "collision_kp": Param(400.0, "1/s^2", "distance damper stiffness", bounds=POSITIVE),
+        "kp": Param(100.0, "1/s^2", "tool task stiffness", bounds=POSITIVE),
+        "posture_kp": Param(10.0, "1/s^2", "posture stiffness (what brings the elbow back)", bounds=POSITIVE),
+        **run_params(),
+    }
+
+    def setup(self, p: dict, duration: float) -> Setup:
+        robot = robots.load("panda")
+        start, q0 = tool_down_start(robot, 0.45, 0.0, 0.40)
+        links = ("panda_link3", "panda_link4", "panda_link5")  # upper arm and forearm around the elbow
+        shapes = tasks.link_capsules(robot, links, p["capsule_radius"])
+        import pinocchio as pin
+
+        data = robot.model.createData()
+        pin.framesForwardKinematics(robot.model, data, q0)
+        elbow0 = data.oMf[robot.frame_id("panda_link4")].translation.copy()
+        c0 = elbow0 + np.array([0.0, p["start_distance"], p["offset_z"]])
+        obstacle = tasks.Sphere(p["obstacle_radius"], name="obstacle")
+        obstacle.set_pose(c0)
+        avoid = tasks.CollisionAvoidance([(s, obstacle) for s in shapes], margin=p["margin"],
+                                         activation=p["activation"], kp=p["collision_kp"])
+        tool = tasks.FrameTask(robot.tool_frame, kp=p["kp"], name="tool")
+        posture = tasks.PostureTask(kp=p["posture_kp"], weight=1e-3, reference=q0)
+        ctrl = make_controller(robot, [tool, posture, avoid, tasks.TorqueLimit()], p)
+        tool.set_reference(start)
+        obst = robots.SphereObstacle(tuple(c0), p["obstacle_radius"])
+        measured = robots.RobotShapes([(s.frame, s.p0, s.p1, s.radius) for s in shapes])
+        sim = make_simulation(robot, [robots.Ground(), obst, measured], p, q0=q0)
+        t_stop = p["travel_distance"] / p["speed"]
+
+        def obstacle_at(t):
+            s = min(t, t_stop)
+            return c0 + np.array([0.0, -p["speed"] * s, 0.0]), np.array([0.0, -p["speed"] if t < t_stop else 0.0, 0.0])
+
+        def hook(t, _ctrl):
+            c, v = obstacle_at(t)
+            obstacle.set_pose(c, velocity=v)
+            obst.move(sim.data, c)
+
+        tool_rec = tool_recorder(robot.tool_frame)
+
+        def record(s, res):
+            out = tool_rec(s, res)
+            out["distance"] = measured.min_distance(s.model, s.data, obst.geom_id)
+            out["elbow"] = s.data.body("panda_link4").xpos.copy()
+            return out
+
+        return Setup(robot, ctrl, sim, hook, record, context={"tool0": start.translation.copy(), "elbow0": elbow0})
+
+    def evaluate(self, st: Setup, log, p: dict) -> dict:
+        d_min = float(np.min(log.extra["distance"]))
+        tool_err = np.linalg.norm(log.extra["tool_pos"] - st.context["tool0"], axis=1)
+        moved = np.linalg.norm(log.extra["elbow"] - st.context["elbow0"], axis=1)
+        return {
+            "min_distance": Metric(d_min, 0.0, np.inf, "abs", "m"),
+            "margin_shortfall": Metric(p["margin"] - d_min, 1e-3, 0.0, "le", "m"),
+            "elbow_yield": Metric(float(np.max(moved)), 0.0, np.inf, "abs", "m"),
+            "tool_max_error": Metric(float(np.max(tool_err)), 5e-3, 0.0, "le", "m"),
+            "elbow_return": Metric(float(moved[-1]), 5e-3, 0.0, "le", "m"),
+            "max_torque_ratio": max_torque_ratio(log),
+        }
+
+
+G1_ARM = ("shoulder_yaw_link", "elbow_link", "wrist_roll_link", "hand_contact")
+
+
+def _balance() -> dict:
+    from .stand import balance_params
+
+    return balance_params(with_sway=False, com_weight=10.0)  # the CoM over the hands' pull
+
+
+@register
+class G1SelfCollision(Scenario):
+    """``g1-self-collision``: the standing G1 (``g1-stand``'s balance stack, no sway) is asked to cross its hands in
+    front of its chest — each hand's target on the other side — which the arms cannot do without hitting each
+    other or the torso.
+
+    Shapes: a torso capsule (``torso_link``, radius ``torso_radius``) and per arm capsules along shoulder yaw →
+    elbow → wrist → hand contact (:func:`tasks.link_capsules`, radius ``arm_radius``); the pairs are
+    :func:`tasks.self_collision_pairs` (different bodies, parent–child joints excluded). The hand targets move
+    from the start (quintic over ``travel`` seconds) to (``reach_x``, ∓``cross_y``, ``reach_z``). Metrics:
+    ``margin_shortfall`` = ``margin`` − MuJoCo's smallest distance over the pairs ≤ 1 mm; ``g1-stand``'s
+    ``com_rms`` (the CoM held where it started) < 5 mm, ``foot_slip`` < 1 mm, ``friction_ok``,
+    ``max_torque_ratio`` ≤ 1. The CoM task's weight is 10 (``g1-stand``: 1): the hands reaching 25 cm forward
+    would otherwise pull the CoM by ~1 cm."""
+
+    name = "g1-self-collision"
+    description = "Unitree G1 crosses its hands in front of its chest while standing; self-collision rows keep arms apart"
+    default_duration = 3.0
+    params = {
+        "reach_x": Param(0.25, "m", "hand targets x (world)", bounds=ANY),
+        "reach_z": Param(0.85, "m", "hand targets z (world)", bounds=ANY),
+        "cross_y": Param(0.10, "m", "each hand's target this far on the other side of the mid-plane", bounds=ANY),
+        "travel": Param(1.5, "s", "the hand targets' motion time", bounds=POSITIVE),
+        "hand_kp": Param(50.0, "1/s^2", "hand position task stiffness", bounds=POSITIVE),
+        "hand_weight": Param(0.1, "", "hand position task weight", bounds=POSITIVE),
+        "arm_radius": Param(0.035, "m", "radius of the arms' capsules", bounds=POSITIVE),
+        "torso_radius": Param(0.07, "m", "radius of the torso capsule", bounds=POSITIVE),
+        "margin": Param(0.02, "m", "smallest distance kept", bounds=POSITIVE),
+        "activation": Param(0.08, "m", "pairs closer than this enter the QP (faded in)", bounds=POSITIVE),
+        "collision_kp": Param(400.0, "1/s^2", "distance damper stiffness", bounds=POSITIVE),
+        "settle": Param(0.5, "s", "com_rms ignores the first `settle` seconds", bounds=NONNEGATIVE),
+        **_balance(),
+    }
+
+    def setup(self, p: dict, duration: float) -> Setup:
+        import pinocchio as pin
+
+        from .stand import floor
+        from .whole_body import balance_stack, contact_recorder, resting_start
+
+        robot = robots.load("g1")
+        _contacts, com, posture, _forces, stack = balance_stack(robot, p)
+        torso = tasks.Capsule(p["torso_radius"], [0.0, 0.0, 0.02], [0.0, 0.0, 0.22], frame="torso_link", name="torso")
+        shapes = [torso]
+        for side in ("left", "right"):
+            shapes += tasks.link_capsules(robot, [f"{side}_{n}" for n in G1_ARM], p["arm_radius"], prefix=side)
+        pairs = tasks.self_collision_pairs(robot, shapes)
+        avoid = tasks.CollisionAvoidance(pairs, margin=p["margin"], activation=p["activation"], kp=p["collision_kp"])
+        hands = {side: tasks.PositionTask(f"{side}_hand_contact", kp=p["hand_kp"], weight=p["hand_weight"],
+                                          name=f"{side}_hand") for side in ("left", "right")}
+        ctrl = make_controller(robot, [*stack, *hands.values(), avoid], p)
+        measured = robots.RobotShapes([(s.frame, s.p0, s.p1, s.radius) for s in shapes])
+        sim = make_simulation(robot, [floor(p), measured], p)
+        q0 = resting_start(sim)
+        posture.set_reference(q0[robot.q_joints])
+        c0 = pin.centerOfMass(robot.model, robot.model.createData(), q0)
+        com.set_reference(c0)
+        data = robot.model.createData()
+        pin.framesForwardKinematics(robot.model, data, q0)
+        moves = {}
+        for side, sign in (("left", -1.0), ("right", 1.0)):
+            a = data.oMf[robot.frame_id(f"{side}_hand_contact")].translation.copy()
+            b = np.array([p["reach_x"], sign * p["cross_y"], p["reach_z"]])
+            moves[side] = (a, b)
+            hands[side].set_position_reference(a)
+
+        def hook(t, _ctrl):
+            s, ds, dds = smootherstep(t, p["travel"])
+            for side, (a, b) in moves.items():
+                hands[side].set_position_reference(a + s * (b - a), ds * (b - a), dds * (b - a))
+
+        index = {id(s): k for k, s in enumerate(shapes)}
+        pair_idx = [(index[id(a)], index[id(b)]) for a, b in pairs]
+
+        def extra(s, _res):
+            return {"self_distance": measured.min_pair_distance(s.model, s.data, pair_idx)}
+
+        return Setup(robot, ctrl, sim, hook, contact_recorder(sim, extra), context={"C": None, "c0": c0, "dt": p["dt"]})
+
+    def evaluate(self, st: Setup, log, p: dict) -> dict:
+        from osc.validation.metrics import foot_slip, friction_ratio
+
+        d_min = float(np.min(log.extra["self_distance"]))
+        mask = log.after(p["settle"])
+        return {
+            "min_self_distance": Metric(d_min, 0.0, np.inf, "abs", "m"),
+            "margin_shortfall": Metric(p["margin"] - d_min, 1e-3, 0.0, "le", "m"),
+            "com_rms": Metric(rms(st.context["c0"] - log.extra["com"][mask]), 0.0, 5e-3, "abs", "m"),
+            "foot_slip": Metric(foot_slip(log, st.robot), 0.0, 1e-3, "abs", "m"),
+            "friction_ok": Metric(friction_ratio(log, st.robot), p["mu"], 0.0, "le", ""),
+            "max_torque_ratio": max_torque_ratio(log),
+        }
