@@ -172,6 +172,8 @@ def _print_params(sc) -> None:
 
 
 def _validate(args) -> int:
+    if getattr(args, "video", None):  # MuJoCo picks its OpenGL platform when it is first imported: headless EGL
+        os.environ.setdefault("MUJOCO_GL", "egl")
     from .validation import scenarios
 
     if args.list:
@@ -195,13 +197,26 @@ def _validate(args) -> int:
     for old, new in scenarios.former_names(sc.params).items():
         if old in overrides:
             print(f"osc validate: note: parameter {old!r} is now called {new!r}", file=sys.stderr)
+    video = None
+    if args.video:
+        from .validation.video import parse_camera, parse_size
+
+        if not args.video.lower().endswith((".mp4", ".gif")):
+            raise BadInput(f"--video must name a .mp4 or .gif file, got {args.video!r}")
+        try:
+            video = {"path": args.video, "size": parse_size(args.video_size), "camera": parse_camera(args.camera)}
+        except ValueError as exc:
+            raise BadInput(exc.args[0]) from None
     print(f"scenario {sc.name}: {sc.description}")
     changed = {k: v for k, v in params.items() if v != sc.params[k].default}
     if changed:
         print("parameters changed: " + ", ".join(f"{k}={v}" for k, v in changed.items()))
     try:
-        result = sc.run(params, duration, progress=not args.no_progress and sys.stderr.isatty())
+        result = sc.run(params, duration, progress=not args.no_progress and sys.stderr.isatty(),
+                        **({"video": video} if video is not None else {}))
         print(result.table())
+        if video is not None:
+            print(f"video written to {video['path']}")
         info = result.info
         if "tick_median_us" in info:
             print(
@@ -297,6 +312,11 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("--plot", metavar="PATH", help="write a plot of the key signals (.png unless another extension)")
     v.add_argument("--log", metavar="PATH", help="write the per-tick log (.npz, appended if missing)")
     v.add_argument("--no-progress", action="store_true", help="no progress bar")
+    v.add_argument("--video", metavar="PATH", help="render the run to a video (.mp4, or .gif): MuJoCo's offscreen "
+                   "renderer (EGL; MUJOCO_GL=osmesa for OSMesa), the robot's visual meshes, 30 fps")
+    v.add_argument("--video-size", metavar="WxH", default="1280x720", help="video size in pixels (default 1280x720)")
+    v.add_argument("--camera", metavar="AZ,EL[,DIST]", help="camera azimuth, elevation [deg] and distance [m] "
+                   "(default 135,-20 and a distance from the model's extent)")
     b = sub.add_parser("bench", help="time the controller tick of a scenario (see benchmarks/)",
                        description="Time a scenario's controller tick by tick on states recorded from its own "
                                    "MuJoCo closed loop (pinned to one core); or compare QP solvers on its "

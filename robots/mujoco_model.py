@@ -139,9 +139,9 @@ def mujoco_spec(robot, visual: bool = False) -> mujoco.MjSpec:
         )
     return spec
 
-#: MuJoCo's URDF import with the visual meshes: kept, and no inertia from them (the URDF's own inertias)
+#: MuJoCo's URDF import with the visual meshes kept (massless: the inertias stay the URDF's)
 VISUAL_COMPILER_BLOCK = ('<mujoco><compiler fusestatic="false" discardvisual="false" balanceinertia="false" '
-                         'strippath="false" inertiafromgeom="false"/></mujoco>')
+                         'strippath="false"/></mujoco>')
 
 
 def mjcf_spec(source) -> mujoco.MjSpec:

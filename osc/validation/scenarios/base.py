@@ -424,17 +424,29 @@ class Scenario:
         """Metrics of a closed-loop log."""
         raise NotImplementedError
 
-    def run(self, params: dict, duration: float, progress: bool = False) -> ScenarioResult:
-        from .common import timing_info
+    def run(self, params: dict, duration: float, progress: bool = False, video: dict | None = None) -> ScenarioResult:
+        """The closed loop and its metrics; ``video``: ``{"path", "size", "camera"}`` also renders it
+        (:mod:`osc.validation.video`; the simulation then carries the robot's visual meshes)."""
+        from .common import timing_info, visual_simulations
 
         from osc.validation.metrics import max_torque_rate, torque_rate
 
-        st = self.setup(params, duration)
+        if video is not None:
+            from osc.validation.video import VideoRecorder
+
+            with visual_simulations():
+                st = self.setup(params, duration)
+            st.record = VideoRecorder(st.sim, video["path"], video.get("size", (1280, 720)),
+                                      video.get("camera", (135.0, -20.0, None)), inner=st.record)
+        else:
+            st = self.setup(params, duration)
         if not st.delay and params.get("delay", 0):
             st.delay = int(params["delay"])
         if params.get("com_filter", 0) and getattr(st.robot, "feet", None):
             st.sensors = with_foot_sensors(st)
         log = st.run(duration, progress=progress)
+        if video is not None:
+            st.record.close()
         metrics = self.evaluate(st, log, params)
         info = timing_info(log, st.controller)
         # every scenario: the commanded torque's rate, checked against the robot interface's limit if it has one

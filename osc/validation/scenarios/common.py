@@ -3,6 +3,8 @@ the explicit force law's parameters, what to record from MuJoCo and how to summa
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 import mujoco
 import numpy as np
 import pinocchio as pin
@@ -80,11 +82,25 @@ def make_controller(robot, stack, p: dict, *, rate_limit: bool = True) -> Contro
                       com_offset_filter=com_filter or None, **kw)
 
 
+#: whether the simulations built now carry the robots' visual meshes (a video is being recorded)
+_VISUAL = [False]
+
+
+@contextmanager
+def visual_simulations():
+    """Within it, :func:`make_simulation` builds MuJoCo models with the robots' visual meshes (for a video)."""
+    _VISUAL[0] = True
+    try:
+        yield
+    finally:
+        _VISUAL[0] = False
+
+
 def make_simulation(robot, scene, p: dict, q0=None) -> Simulation:
     """MuJoCo's ``robot`` in ``scene`` stepped at ``p["dt"]`` (with ``p["substeps"]`` physics steps
     per tick where the scenario has it, else the harness's default), from ``q0`` at rest."""
     kw = {"substeps": p["substeps"]} if "substeps" in p else {}
-    return Simulation(robot, scene, dt=p["dt"], q0=q0, **kw)
+    return Simulation(robot, scene, dt=p["dt"], q0=q0, visual=_VISUAL[0], **kw)
 
 
 # --------------------------------------------------------------------------- the tool
