@@ -38,6 +38,9 @@ endif()
 list(APPEND CMAKE_PREFIX_PATH "${QPOSC_CMEEL_PREFIX}")
 find_package(pinocchio CONFIG REQUIRED)
 find_package(proxsuite CONFIG REQUIRED COMPONENTS proxsuite)
+# coal (pinocchio's collision library, installed with it): the distances of the collision rows. Its shared library
+# is the one the pin wheel brings (osc imports pinocchio first, which loads it; the RPATH finds it too)
+find_package(coal CONFIG REQUIRED)
 
 execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir OUTPUT_VARIABLE nanobind_ROOT
                 OUTPUT_STRIP_TRAILING_WHITESPACE)
@@ -59,17 +62,19 @@ add_library(qposc_core_lib STATIC
   ${CORE}/tasks/force.cpp
   ${CORE}/tasks/hybrid.cpp
   ${CORE}/tasks/impedance.cpp
-  ${CORE}/tasks/limits.cpp)
+  ${CORE}/tasks/limits.cpp
+  ${CORE}/tasks/collision.cpp)
 set_target_properties(qposc_core_lib PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(qposc_core_lib PUBLIC ${CORE})
 # headers only: the extension links no pinocchio, Boost or ProxSuite library (it rebuilds the model from its
-# parameters), so any pinocchio at run time works with it. pinocchio_headers would also link
+# parameters), so any pinocchio at run time works with it; its one shared library is coal's (the collision rows),
+# the one the installed pin brings. pinocchio_headers would also link
 # Boost::serialization: take its include directories and definitions alone.
 get_target_property(QPOSC_PIN_INCLUDES pinocchio::pinocchio_headers INTERFACE_INCLUDE_DIRECTORIES)
 get_target_property(QPOSC_PIN_DEFINITIONS pinocchio::pinocchio_headers INTERFACE_COMPILE_DEFINITIONS)
 target_include_directories(qposc_core_lib SYSTEM PUBLIC ${QPOSC_PIN_INCLUDES})
 target_compile_definitions(qposc_core_lib PUBLIC ${QPOSC_PIN_DEFINITIONS})
-target_link_libraries(qposc_core_lib PUBLIC Eigen3::Eigen Boost::boost proxsuite::proxsuite)
+target_link_libraries(qposc_core_lib PUBLIC Eigen3::Eigen Boost::boost proxsuite::proxsuite coal::coal)
 # no -march=native: the wheel must run on any x86-64, and SSE2 Eigen code keeps the QP bit-reproducible
 target_compile_options(qposc_core_lib PRIVATE -Wall -Wno-deprecated-declarations)
 target_compile_definitions(qposc_core_lib PUBLIC NDEBUG)
@@ -90,4 +95,6 @@ target_link_libraries(_core PRIVATE qposc_core_lib)
 if(NOT APPLE)
   target_link_options(_core PRIVATE -Wl,--as-needed)
 endif()
+# coal's library sits in the cmeel prefix beside osc in site-packages
+set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib" BUILD_WITH_INSTALL_RPATH ON)
 install(TARGETS _core LIBRARY DESTINATION osc)

@@ -4,8 +4,8 @@ pairs (the arm's 4 capsules against spheres: all far, or one pair within the act
 
     python benchmarks/collision.py [--ticks 2000]
 
-The distance queries are coal's (µs a pair); the rows are a Python task in the compiled tick (see
-tasks/collision.py), so the cost is mostly the per-pair Python work of the pairs the broad phase keeps.
+The rows and coal's distance queries run in the compiled core (src/qposc_core/tasks/collision.cpp): a far pair
+costs its bounding-sphere test, a pair in the band one GJK distance and its row.
 """
 import argparse
 import os

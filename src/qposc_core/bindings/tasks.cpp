@@ -1,5 +1,6 @@
 // Bindings of the task interface, the contacts and the built-in task families (tasks/*.py declare them).
 #include "../geometry.hpp"
+#include "../tasks/collision.hpp"
 #include "../tasks/com.hpp"
 #include "../tasks/force.hpp"
 #include "../tasks/frame.hpp"
@@ -10,6 +11,9 @@
 #include "../tasks/posture.hpp"
 #include "common.hpp"
 #include "py_task.hpp"
+
+#include <nanobind/stl/shared_ptr.h>
+#include <nanobind/stl/vector.h>
 
 #include <cmath>
 
@@ -336,6 +340,32 @@ void bind_tasks(nb::module_& m) {
   auto trate = nb::class_<TorqueRateLimit, Constraint>(m, "TorqueRateLimit");
   trate.def(nb::init<>());
   rw_copy(trate, "rate", &TorqueRateLimit::rate);
+
+  // ------------------------------------------------------------------ collision
+  auto shape = nb::class_<CollisionShape>(m, "CollisionShape", "A convex shape of the collision rows (tasks/collision.py).");
+  shape.def(nb::init<CollisionShape::Kind, const Vector3d&>(), nb::arg("kind"), nb::arg("size"))
+      .def_rw("fid", &CollisionShape::fid)
+      .def_ro("bounding_radius", &CollisionShape::bounding_radius);
+  rw_copy(shape, "R", &CollisionShape::R);
+  rw_copy(shape, "p", &CollisionShape::p);
+  rw_copy(shape, "vel", &CollisionShape::vel);
+  rw_copy(shape, "acc", &CollisionShape::acc);
+  nb::enum_<CollisionShape::Kind>(shape, "Kind")
+      .value("SPHERE", CollisionShape::SPHERE)
+      .value("CAPSULE", CollisionShape::CAPSULE)
+      .value("BOX", CollisionShape::BOX);
+  auto col = nb::class_<CollisionAvoidance, Constraint>(m, "CollisionAvoidance");
+  col.def(nb::init<>())
+      .def_rw("shapes", &CollisionAvoidance::shapes)
+      .def_rw("ia", &CollisionAvoidance::ia)
+      .def_rw("ib", &CollisionAvoidance::ib)
+      .def_rw("margin", &CollisionAvoidance::margin)
+      .def_rw("activation", &CollisionAvoidance::activation)
+      .def_rw("kp", &CollisionAvoidance::kp)
+      .def_rw("kd", &CollisionAvoidance::kd)
+      .def_rw("fade", &CollisionAvoidance::fade)
+      .def_ro_static("FADE_FLOOR", &CollisionAvoidance::kFadeFloor);
+  ro_copy(col, "witness", &CollisionAvoidance::witness);
 }
 
 }  // namespace qposc::py
