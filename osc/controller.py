@@ -417,6 +417,7 @@ class Controller:
             reason = res.fallback if sol.solved else f"QP not solved (status {sol.status})"
         else:
             reason = res.fallback
+        reason += self._collision_note()
         if self.relax:
             # the relaxed QP in what is left of the tick's budget (less a margin for the hold)
             left = tick.time_left() - 1e-4
@@ -429,6 +430,19 @@ class Controller:
             reason += f"; relaxed QP failed ({why})"
         tick.hold(res, f"hold: {reason}")
         return res.tau, res
+
+    def _collision_note(self) -> str:
+        """The collision pairs within their margin band at this tick (what a failed tick was keeping apart)."""
+        close = []
+        for c in self._constraints:
+            pairs = getattr(c, "pairs", None)
+            if pairs is None:
+                continue
+            band = c.margin + c.fade * (c.activation - c.margin)
+            for (a, b), d in zip(pairs, np.asarray(c.error)):
+                if d < band:
+                    close.append(f"{a.name}–{b.name} {d * 1e3:.1f} mm")
+        return f" (collision pairs at their margin: {', '.join(close)})" if close else ""
 
     def contact_forces(self, result) -> dict:
         """λ of each contact (environment on robot, world axes) from a step result."""

@@ -136,3 +136,36 @@ def test_g1_crossing_its_hands_keeps_its_arms_apart_and_balances():
 
     res = scenarios.get("g1-self-collision")()
     assert res.passed, "\n" + res.table()
+
+
+def test_a_failed_tick_names_the_collision_pairs_at_their_margin(panda):
+    """A hard tool target inside the obstacle: the relaxed QP keeps the margin (the task gives way) and the
+    fallback names the pair that held it."""
+    d = pin.Data(panda.model)
+    pin.framesForwardKinematics(panda.model, d, panda.q_home)
+    p = d.oMf[panda.frame_id("panda_hand_tcp")].translation
+    caps = tasks.link_capsules(panda, LINKS, 0.04)
+    ob = tasks.Sphere(0.04, name="ball")
+    ob.set_pose(p + np.array([0.0, 0.0, -0.09]))  # 1 cm below the tool sphere's surface
+    col = tasks.CollisionAvoidance([(c, ob) for c in caps], margin=0.02, activation=0.1)
+    tool = tasks.PositionTask("panda_hand_tcp", kp=100.0, hard=True)
+    ctrl = osc.Controller(panda, [tool, col, tasks.PostureTask(), tasks.TorqueLimit()])
+    tool.set_position_reference(p + np.array([0.0, 0.0, -0.5]))  # straight through the ball, as hard as it gets
+    _tau, res = ctrl.step(panda.q_home, np.zeros(7))
+    assert res.fallback is not None and "collision pairs at their margin: " in res.fallback
+    assert "capsule:panda_hand_tcp–ball" in res.fallback
+    k = [c.frame for c, _ in col.pairs].index("panda_hand_tcp")
+    assert col.A_qdd[k] @ res.qdd >= col.lower[k] - 1e-6  # the relaxed QP kept the row
+
+
+def test_far_pairs_are_dropped_by_the_broad_phase():
+    from osc.validation import scenarios
+
+    sc = scenarios.get("panda-obstacle")
+    st = sc.setup(sc.resolve({"decoy_pairs": "46"}), 0.1)
+    q, v = st.sim.state()
+    _tau, res = st.controller.step(q, v)
+    avoid = st.context["avoid"]
+    assert res.solved and avoid.dim == 50
+    assert np.all(np.isinf(avoid.error[4:]))  # the decoys 2 m away: no distance query
+    assert np.all(np.isfinite(avoid.error[:4]) | np.isinf(avoid.error[:4]))

@@ -53,6 +53,8 @@ class PandaObstacle(Scenario):
         "y1": Param(0.2, "m", "tool end y", bounds=ANY),
         "travel": Param(3.0, "s", "time to go from y0 to y1", bounds=POSITIVE),
         "kp": Param(100.0, "1/s^2", "tool task stiffness", bounds=POSITIVE),
+        "decoy_pairs": Param(0, "", "extra candidate pairs against spheres 2 m away (the broad phase's cost: "
+                             "osc bench panda-obstacle --set decoy_pairs=46 for 50 pairs)", bounds=NONNEGATIVE),
         "recover": Param(1.0, "s", "track_rms_free counts again this long after the obstacle is out of reach",
                          bounds=POSITIVE),
         **run_params(),
@@ -65,8 +67,14 @@ class PandaObstacle(Scenario):
         shapes = tasks.link_capsules(robot, LINKS, p["capsule_radius"])
         obstacle = tasks.Sphere(p["obstacle_radius"], name="obstacle")
         obstacle.set_pose(centre)
-        avoid = tasks.CollisionAvoidance([(s, obstacle) for s in shapes], margin=p["margin"],
-                                         activation=p["activation"], kp=p["collision_kp"])
+        pairs = [(s, obstacle) for s in shapes]
+        decoys = []
+        for k in range(int(p["decoy_pairs"])):  # far spheres, one per len(shapes) pairs: what the broad phase drops
+            if k % len(shapes) == 0:
+                decoys.append(tasks.Sphere(p["obstacle_radius"], name=f"decoy{len(decoys)}"))
+                decoys[-1].set_pose(centre + np.array([0.0, 2.0 + 0.2 * len(decoys), 0.0]))
+            pairs.append((shapes[k % len(shapes)], decoys[-1]))
+        avoid = tasks.CollisionAvoidance(pairs, margin=p["margin"], activation=p["activation"], kp=p["collision_kp"])
         tool = tasks.FrameTask(robot.tool_frame, kp=p["kp"], name="tool")
         posture = tasks.PostureTask(kp=10.0, weight=1e-3, reference=q0)
         ctrl = make_controller(robot, [tool, posture, avoid, tasks.TorqueLimit()], p)
