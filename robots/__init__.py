@@ -34,12 +34,14 @@ __all__ = [
     "wall",
     "slanted_plane",
     "SphereObstacle",
+    "MeshObstacle",
     "RobotShapes",
 ]
 
 # simulation-side names, imported on first use (PEP 562): they need MuJoCo
 _LAZY = {"MujocoRobot": "mujoco_model", "Ground": "scene", "CompliantSurface": "scene", "table": "scene",
-         "wall": "scene", "slanted_plane": "scene", "SphereObstacle": "scene", "RobotShapes": "scene"}
+         "wall": "scene", "slanted_plane": "scene", "SphereObstacle": "scene", "MeshObstacle": "scene",
+         "RobotShapes": "scene"}
 
 
 def __getattr__(name: str):

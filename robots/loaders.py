@@ -330,6 +330,38 @@ def _add_link(root: ET.Element, name: str, parent: str, xyz) -> None:
     ET.SubElement(j, "origin", xyz=" ".join(repr(float(x)) for x in xyz), rpy="0 0 0")
 
 
+def collision_geometry(root: ET.Element, where: str, dirs: Sequence[str]) -> list[dict]:
+    """The description's ``<collision>`` elements: ``{"link", "type" (sphere, box, cylinder, mesh), "size" (radius;
+    full sides; radius and length), "origin" (xyz, rpy in the link frame), "path", "scale"}`` (mesh paths
+    resolved; a mesh not found is left out)."""
+    from .payload import _origin
+
+    out = []
+    for link in root.findall("link"):
+        for c in link.findall("collision"):
+            g = c.find("geometry")
+            if g is None or not len(g):
+                continue
+            el = g[0]
+            item = {"link": link.get("name"), "type": el.tag, "origin": _origin(c)}
+            if el.tag == "sphere":
+                item["size"] = (float(el.get("radius")),)
+            elif el.tag == "box":
+                item["size"] = tuple(float(x) for x in el.get("size").split())
+            elif el.tag == "cylinder":
+                item["size"] = (float(el.get("radius")), float(el.get("length")))
+            elif el.tag == "mesh":
+                path = _resolve_mesh(el.get("filename", ""), where, dirs)
+                if path is None:
+                    continue
+                item["path"] = path
+                item["scale"] = tuple(float(x) for x in el.get("scale", "1 1 1").split())
+            else:
+                continue
+            out.append(item)
+    return out
+
+
 def _deepest_link(model: pin.Model) -> str | None:
     """The body frame with the most joints above it (the end of the longest chain), last on ties."""
     best, depth = None, -1
@@ -493,7 +525,9 @@ def from_urdf(
             raise URDFError(f"{where}: feet='auto' found no foot: no link named foot / sole / ankle has one "
                             "collision sphere or a rectangle of them; give feet=[robots.Foot(...)]")
         notes += foot_notes
-    visual_urdf, visual_notes = _visual_description(root, where, _package_dirs(where, package_dirs))
+    dirs = _package_dirs(where, package_dirs)
+    visual_urdf, visual_notes = _visual_description(root, where, dirs)
+    collisions = collision_geometry(root, where, dirs)
     for link in root.findall("link"):
         for tag in ("visual", "collision"):
             for el in link.findall(tag):
@@ -521,6 +555,7 @@ def from_urdf(
                   model=model, torque_rate_limit=torque_rate_limit, torque_rate_period=torque_rate_period,
                   description=description or f"from {where}")
     robot.visual_urdf = visual_urdf
+    robot.collision_geometry = collisions
     robot.model_notes = notes + visual_notes
     robot.simulation_differences = [n for n in notes if "MuJoCo only" in n]
     if check:

@@ -216,6 +216,8 @@ class Robot:
         self.model_notes: list[str] = []
         #: the description with its visual meshes only (paths resolved), for rendering; ``None``: none
         self.visual_urdf: str | None = None
+        #: the description's collision elements (robots.loaders.collision_geometry), for collision-avoidance shapes
+        self.collision_geometry: list[dict] = []
         #: where the simulated robot differs from the controller's model (printed when a simulation is built)
         self.simulation_differences: list[str] = []
         self._mj_model = None

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-__all__ = ["Ground", "CompliantSurface", "SphereObstacle", "RobotShapes", "table", "wall", "slanted_plane",
+__all__ = ["Ground", "CompliantSurface", "SphereObstacle", "MeshObstacle", "RobotShapes", "table", "wall", "slanted_plane",
            "quat_from_normal"]
 
 
@@ -336,6 +336,24 @@ class SphereObstacle:
 
     def move(self, data: mujoco.MjData, position) -> None:
         data.mocap_pos[self.mocap_id] = np.asarray(position, dtype=float)
+
+
+@dataclass
+class MeshObstacle(SphereObstacle):
+    """A mesh (``path``, ``scale``) in the world at ``position``, as :class:`SphereObstacle` (mocap, drawn, never
+    in contact). MuJoCo measures distances to its convex hull: use a convex mesh where the distances are compared
+    with the controller's (coal measures the mesh itself)."""
+
+    path: str = ""
+    scale: float = 1.0
+    radius: float = 1.0  # (unused: the mesh's size is its own)
+
+    def add_to(self, spec: mujoco.MjSpec, robot) -> "MeshObstacle":
+        spec.add_mesh(name=f"{self.name}_mesh", file=self.path, scale=[float(self.scale)] * 3)
+        body = spec.worldbody.add_body(name=self.name, pos=list(map(float, self.position)), mocap=True)
+        body.add_geom(name=f"{self.name}_geom", type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"{self.name}_mesh",
+                      contype=0, conaffinity=0, rgba=[0.85, 0.2, 0.2, 0.5])
+        return self
 
 
 @dataclass

@@ -1,7 +1,8 @@
 """Task families, one per module: each writes rows of the QP over ``x = [q̈, τ, λ]``."""
 
 from .base import Constraint, Task
-from .collision import Box, Capsule, CollisionAvoidance, Shape, Sphere, link_capsules, self_collision_pairs
+from .collision import (Box, Capsule, CollisionAvoidance, Mesh, Shape, Sphere, link_capsules, robot_shapes,
+                        self_collision_pairs)
 from .com import CoMTask
 from .contact import Contact, PointContact, SurfaceContact
 from .force import ContactForceTask, ForceTask
@@ -39,6 +40,8 @@ __all__ = [
     "Sphere",
     "Capsule",
     "Box",
+    "Mesh",
     "link_capsules",
+    "robot_shapes",
     "self_collision_pairs",
 ]

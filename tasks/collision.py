@@ -33,7 +33,8 @@ from osc import _core
 
 from .base import Compiled, Constraint, check_scalar
 
-__all__ = ["Shape", "Sphere", "Capsule", "Box", "CollisionAvoidance", "link_capsules", "self_collision_pairs",
+__all__ = ["Shape", "Sphere", "Capsule", "Box", "Mesh", "CollisionAvoidance", "link_capsules", "robot_shapes",
+           "self_collision_pairs",
            "FADE_FLOOR"]
 
 #: [m/s²] the loosest lower bound of a row at the edge of its activation band
@@ -64,7 +65,10 @@ class Shape:
         self.geometry = geometry  # coal's (Python) geometry, for queries outside the tick (self_collision_pairs)
         self.frame = frame
         self.name = name
-        self._impl = _core.CollisionShape(kind, np.asarray(size, dtype=float))  # what the compiled rows read
+        if kind is None:  # a mesh: the compiled core loads it itself
+            self._impl = _core.CollisionShape(self._impl_args[0], self._impl_args[1])
+        else:  # what the compiled rows read
+            self._impl = _core.CollisionShape(kind, np.asarray(size, dtype=float))
         self.bounding_radius = self._impl.bounding_radius
         self.placement = _as_se3(placement)
         self._R, self._p = self.placement.rotation.copy(), self.placement.translation.copy()
@@ -132,6 +136,57 @@ class Box(Shape):
         super().__init__(coal.Box(*(2 * h)), frame, placement, _core.CollisionShape.Kind.BOX, 2 * h,
                          name or f"box@{frame or 'world'}")
         self.half_extents = h
+
+
+class Mesh(Shape):
+    """A triangle mesh read from ``path`` (STL, OBJ, …: coal's loader), scaled by ``scale`` (a number or one per
+    axis), at ``placement`` (a pinocchio ``SE3`` or a position, in ``frame`` or the world). Its distances are to
+    its convex hull (GJK, ~1.5 µs a pair of Panda links, against ~65 µs for the meshes' own BVHs; MuJoCo
+    measures a mesh's hull too): a concave obstacle is seen filled in."""
+
+    def __init__(self, path: str, placement=None, frame: str | None = None, scale=1.0, name: str | None = None):
+        import os
+
+        import coal
+
+        if not os.path.isfile(path):
+            raise FileNotFoundError(f"no mesh file {path!r}")
+        sc = np.broadcast_to(np.asarray(scale, dtype=float), (3,)).copy()
+        if not np.all(np.isfinite(sc) & (sc > 0)):
+            raise ValueError(f"Mesh scale must be positive, got {scale!r}")
+        self._impl_args = (path, sc)
+        mesh = coal.MeshLoader().load(path, sc)
+        mesh.buildConvexHull(True, "Qt")
+        geometry = mesh.convex
+        self.path, self.scale = path, sc
+        super().__init__(geometry, frame, placement, None, sc, name or f"mesh:{os.path.basename(path)}")
+
+
+def robot_shapes(robot, links=None) -> list[Shape]:
+    """The robot's collision geometry as shapes (``robot.collision_geometry``, from its description): spheres,
+    boxes, cylinders as capsules of the same radius and length (a capsule covers the cylinder), meshes as
+    :class:`Mesh`; ``links`` keeps only those links' (default: all)."""
+    out = []
+    for item in robot.collision_geometry:
+        link = item["link"]
+        if links is not None and link not in links:
+            continue
+        if not robot.model.existFrame(link):
+            continue
+        M = item["origin"]
+        kind = item["type"]
+        name = f"{link}:{kind}{len(out)}"
+        if kind == "sphere":
+            out.append(Sphere(item["size"][0], M.translation, frame=link, name=name))
+        elif kind == "box":
+            out.append(Box(0.5 * np.asarray(item["size"]), M, frame=link, name=name))
+        elif kind == "cylinder":
+            r, length = item["size"]
+            axis = M.rotation[:, 2] * 0.5 * length
+            out.append(Capsule(r, M.translation - axis, M.translation + axis, frame=link, name=name))
+        elif kind == "mesh":
+            out.append(Mesh(item["path"], M, frame=link, scale=item["scale"], name=name))
+    return out
 
 
 def link_capsules(robot, frames, radius: float, *, prefix: str = "capsule") -> list[Capsule]:

@@ -32,18 +32,22 @@ def test_coal_distances_are_mujocos(panda):
     rng = np.random.default_rng(0)
     centre = np.array([0.3, 0.1, 0.55])
     ctrl, col, caps, ob = _setup(panda, centre, activation=1.0)
-    obst = robots.SphereObstacle(tuple(centre), 0.04)
+    _against_mujoco(panda, ctrl, col, caps, robots.SphereObstacle(tuple(centre), 0.04), rng, 5, 1e-6)
+
+
+def _against_mujoco(panda, ctrl, col, caps, obst, rng, samples: int, tol: float):
+    """The rows' distances (coal) against MuJoCo's mj_geomDistance from ``obst`` to the same capsules."""
     shapes = robots.RobotShapes([(c.frame, c.p0, c.p1, c.radius) for c in caps])
     mj = panda.build_mujoco([obst, shapes])
     data = mujoco.MjData(mj.model)
     fromto = np.zeros(6)
-    for _ in range(5):
+    for _ in range(samples):
         q = panda.q_home + rng.normal(scale=0.3, size=7)
         ctrl.step(q, np.zeros(7))
         mj.set_state(data, q)
         for k, g in enumerate(shapes.geom_ids):
             d_mj = mujoco.mj_geomDistance(mj.model, data, obst.geom_id, g, 2.0, fromto)
-            assert col.error[k] == pytest.approx(d_mj, abs=1e-6)
+            assert col.error[k] == pytest.approx(d_mj, abs=tol)
 
 
 def test_the_row_is_the_distance_rate(panda):
@@ -169,3 +173,41 @@ def test_far_pairs_are_dropped_by_the_broad_phase():
     assert res.solved and avoid.dim == 50
     assert np.all(np.isinf(avoid.error[4:]))  # the decoys 2 m away: no distance query
     assert np.all(np.isfinite(avoid.error[:4]) | np.isinf(avoid.error[:4]))
+
+
+def _octahedron(path, a=0.05):
+    v = [(a, 0, 0), (-a, 0, 0), (0, a, 0), (0, -a, 0), (0, 0, a), (0, 0, -a)]
+    f = [(1, 3, 5), (3, 2, 5), (2, 4, 5), (4, 1, 5), (3, 1, 6), (2, 3, 6), (4, 2, 6), (1, 4, 6)]
+    path.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in v) + "".join(f"f {i} {j} {k}\n" for i, j, k in f))
+    return str(path)
+
+
+def test_a_mesh_obstacle_is_measured_as_mujoco_measures_it(panda, tmp_path):
+    """A convex mesh (an octahedron, OBJ): coal's distances in the compiled rows against MuJoCo's to the same mesh."""
+    path = _octahedron(tmp_path / "octa.obj")
+    rng = np.random.default_rng(3)
+    centre = np.array([0.35, 0.05, 0.6])
+    caps = tasks.link_capsules(panda, LINKS, 0.04)
+    mesh = tasks.Mesh(path, placement=centre, scale=1.0)
+    col = tasks.CollisionAvoidance([(c, mesh) for c in caps], activation=1.0)
+    ctrl = osc.Controller(panda, [tasks.FrameTask("panda_hand_tcp"), tasks.PostureTask(), col, tasks.TorqueLimit()])
+    _against_mujoco(panda, ctrl, col, caps, robots.MeshObstacle(tuple(centre), path=path), rng, 4, 1e-5)
+    with pytest.raises(FileNotFoundError, match="no mesh file"):
+        tasks.Mesh(str(tmp_path / "none.stl"))
+
+
+def test_the_robots_own_collision_meshes_make_a_self_collision_preset(panda):
+    """The Panda's URDF collision geometry: 9 meshes (their convex hulls) and 8 finger boxes; parent–child links
+    and the pairs touching at q_home left out; a controller with all of them solves within the tick."""
+    shapes = tasks.robot_shapes(panda)
+    assert len(shapes) == len(panda.collision_geometry) == 17
+    assert sum(isinstance(s, tasks.Mesh) for s in shapes) == 9 and sum(isinstance(s, tasks.Box) for s in shapes) == 8
+    pairs = tasks.self_collision_pairs(panda, shapes)
+    names = {(a.frame, b.frame) for a, b in pairs}
+    assert ("panda_link1", "panda_link2") not in names and ("panda_link2", "panda_link7") in names
+    col = tasks.CollisionAvoidance(pairs, margin=0.01, activation=0.05)
+    ctrl = osc.Controller(panda, [tasks.FrameTask("panda_hand_tcp"), tasks.PostureTask(), col, tasks.TorqueLimit()])
+    _tau, res = ctrl.step(panda.q_home, np.zeros(7))
+    assert res.solved
+    queried = np.isfinite(col.error)
+    assert queried.any() and np.all(col.error[queried] > 0.0)

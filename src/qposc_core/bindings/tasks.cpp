@@ -13,6 +13,7 @@
 #include "py_task.hpp"
 
 #include <nanobind/stl/shared_ptr.h>
+#include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
 #include <cmath>
@@ -344,6 +345,7 @@ void bind_tasks(nb::module_& m) {
   // ------------------------------------------------------------------ collision
   auto shape = nb::class_<CollisionShape>(m, "CollisionShape", "A convex shape of the collision rows (tasks/collision.py).");
   shape.def(nb::init<CollisionShape::Kind, const Vector3d&>(), nb::arg("kind"), nb::arg("size"))
+      .def(nb::init<const std::string&, const Vector3d&>(), nb::arg("mesh_file"), nb::arg("scale"))
       .def_rw("fid", &CollisionShape::fid)
       .def_ro("bounding_radius", &CollisionShape::bounding_radius);
   rw_copy(shape, "R", &CollisionShape::R);
@@ -353,7 +355,8 @@ void bind_tasks(nb::module_& m) {
   nb::enum_<CollisionShape::Kind>(shape, "Kind")
       .value("SPHERE", CollisionShape::SPHERE)
       .value("CAPSULE", CollisionShape::CAPSULE)
-      .value("BOX", CollisionShape::BOX);
+      .value("BOX", CollisionShape::BOX)
+      .value("MESH", CollisionShape::MESH);
   auto col = nb::class_<CollisionAvoidance, Constraint>(m, "CollisionAvoidance");
   col.def(nb::init<>())
       .def_rw("shapes", &CollisionAvoidance::shapes)

@@ -2,7 +2,9 @@
 
 #include "../model.hpp"
 
+#include <coal/BVH/BVH_model.h>
 #include <coal/distance.h>
+#include <coal/mesh_loader/loader.h>
 #include <coal/shape/geometric_shapes.h>
 
 #include <cmath>
@@ -28,6 +30,18 @@ CollisionShape::CollisionShape(Kind k, const Vector3d& s) : kind(k), size(s) {
     default:
       throw std::invalid_argument("unknown collision shape kind");
   }
+}
+
+CollisionShape::CollisionShape(const std::string& mesh_file, const Vector3d& scale) : kind(MESH), size(scale) {
+  coal::MeshLoader loader;
+  auto mesh = loader.load(mesh_file, scale);
+  if (!mesh || mesh->num_tris == 0) throw std::invalid_argument("mesh file '" + mesh_file + "' has no triangles");
+  mesh->computeLocalAABB();
+  bounding_radius = mesh->aabb_radius + mesh->aabb_center.norm();  // (about the mesh's own origin)
+  // its convex hull (qhull): GJK on it takes ~1.5 µs a pair, the mesh's own BVH ~65 µs (Panda links); MuJoCo
+  // measures a mesh's hull too
+  mesh->buildConvexHull(true, "Qt");
+  geometry = mesh->convex;
 }
 
 void CollisionAvoidance::bind(const ModelSizes& m) {

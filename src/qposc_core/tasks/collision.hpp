@@ -21,8 +21,11 @@ namespace qposc {
 // a convex shape on a robot frame (fid ≥ 0: R, p its placement in the frame) or in the world (fid = −1: R, p its
 // pose; vel, acc the velocity and acceleration of its points)
 struct CollisionShape {
-  enum Kind { SPHERE = 0, CAPSULE = 1, BOX = 2 };
+  enum Kind { SPHERE = 0, CAPSULE = 1, BOX = 2, MESH = 3 };
   CollisionShape(Kind kind, const Vector3d& size);  // sphere: radius; capsule: radius, length; box: full sides
+  // a triangle mesh read by coal's loader (STL, OBJ, DAE…: assimp), scaled per axis; distances are to its convex
+  // hull
+  CollisionShape(const std::string& mesh_file, const Vector3d& scale);
   std::shared_ptr<coal::CollisionGeometry> geometry;
   Kind kind;
   Vector3d size;
