@@ -34,6 +34,8 @@ __all__ = [
     "wall",
     "slanted_plane",
     "SphereObstacle",
+    "BoxObstacle",
+    "CapsuleObstacle",
     "MeshObstacle",
     "RobotShapes",
 ]
@@ -41,6 +43,7 @@ __all__ = [
 # simulation-side names, imported on first use (PEP 562): they need MuJoCo
 _LAZY = {"MujocoRobot": "mujoco_model", "Ground": "scene", "CompliantSurface": "scene", "table": "scene",
          "wall": "scene", "slanted_plane": "scene", "SphereObstacle": "scene", "MeshObstacle": "scene",
+         "BoxObstacle": "scene", "CapsuleObstacle": "scene",
          "RobotShapes": "scene"}
 
 

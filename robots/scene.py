@@ -22,7 +22,8 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-__all__ = ["Ground", "CompliantSurface", "SphereObstacle", "MeshObstacle", "RobotShapes", "table", "wall", "slanted_plane",
+__all__ = ["Ground", "CompliantSurface", "SphereObstacle", "BoxObstacle", "CapsuleObstacle", "MeshObstacle", "RobotShapes",
+           "table", "wall", "slanted_plane",
            "quat_from_normal"]
 
 
@@ -336,6 +337,35 @@ class SphereObstacle:
 
     def move(self, data: mujoco.MjData, position) -> None:
         data.mocap_pos[self.mocap_id] = np.asarray(position, dtype=float)
+
+
+@dataclass
+class BoxObstacle(SphereObstacle):
+    """A box of ``half_extents`` [m] in the world at ``position`` (axis-aligned), as :class:`SphereObstacle`."""
+
+    half_extents: tuple[float, float, float] = (0.05, 0.05, 0.05)
+    radius: float = 1.0  # (unused)
+
+    def add_to(self, spec: mujoco.MjSpec, robot) -> "BoxObstacle":
+        body = spec.worldbody.add_body(name=self.name, pos=list(map(float, self.position)), mocap=True)
+        body.add_geom(name=f"{self.name}_geom", type=mujoco.mjtGeom.mjGEOM_BOX,
+                      size=list(map(float, self.half_extents)), contype=0, conaffinity=0, rgba=[0.85, 0.2, 0.2, 0.5])
+        return self
+
+
+@dataclass
+class CapsuleObstacle(SphereObstacle):
+    """A capsule of ``radius`` [m] around the segment ``position ± half_length`` along world z, as
+    :class:`SphereObstacle`."""
+
+    half_length: float = 0.1
+
+    def add_to(self, spec: mujoco.MjSpec, robot) -> "CapsuleObstacle":
+        body = spec.worldbody.add_body(name=self.name, pos=list(map(float, self.position)), mocap=True)
+        body.add_geom(name=f"{self.name}_geom", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+                      size=[float(self.radius), float(self.half_length), 0.0], contype=0, conaffinity=0,
+                      rgba=[0.85, 0.2, 0.2, 0.5])
+        return self
 
 
 @dataclass

@@ -211,3 +211,18 @@ def test_the_robots_own_collision_meshes_make_a_self_collision_preset(panda):
     assert res.solved
     queried = np.isfinite(col.error)
     assert queried.any() and np.all(col.error[queried] > 0.0)
+
+
+@pytest.mark.parametrize("kind", ["box", "capsule"])
+def test_box_and_capsule_obstacles_are_measured_as_mujoco_measures_them(panda, kind):
+    rng = np.random.default_rng(4)
+    centre = np.array([0.35, 0.05, 0.6])
+    caps = tasks.link_capsules(panda, LINKS, 0.04)
+    if kind == "box":
+        shape, obst = tasks.Box([0.05, 0.03, 0.04], centre), robots.BoxObstacle(tuple(centre), half_extents=(0.05, 0.03, 0.04))
+    else:
+        shape = tasks.Capsule(0.03, centre - [0, 0, 0.1], centre + [0, 0, 0.1])
+        obst = robots.CapsuleObstacle(tuple(centre), 0.03, half_length=0.1)
+    col = tasks.CollisionAvoidance([(c, shape) for c in caps], activation=1.0)
+    ctrl = osc.Controller(panda, [tasks.FrameTask("panda_hand_tcp"), tasks.PostureTask(), col, tasks.TorqueLimit()])
+    _against_mujoco(panda, ctrl, col, caps, obst, rng, 4, 1e-6)
