@@ -174,6 +174,11 @@ class Log:
     clipped: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     #: max_k |τ_k| / τ_max,k of the controller's torque before its clamp (``StepResult.torque_ratio``)
     torque_ratio: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    #: the actuated joints' names (τ's columns) and the robot interface's torque-rate limit (or None), for plots
+    joint_names: list = field(default_factory=list)
+    torque_rate_limit: float | None = None
+    #: each task's class name (what its error holds: a FrameTask's is [position (m); orientation (rad)])
+    task_kinds: dict = field(default_factory=dict)
 
     def save(self, path: str) -> None:
         """Write a ``.npz``; task errors are stored as ``error/<task name>``, extras as ``extra/<name>``."""
@@ -245,6 +250,10 @@ def run_closed_loop(
         iterations=np.zeros(n, dtype=int), t_model=np.zeros(n), t_assembly=np.zeros(n),
         t_solve=np.zeros(n), t_total=np.zeros(n),
         fallback=np.zeros(n, dtype=int), clipped=np.zeros(n, dtype=bool), torque_ratio=np.zeros(n),
+        joint_names=list(robot.actuated_joints),
+        task_kinds={t.name: type(t).__name__ for t in controller.tasks},
+        torque_rate_limit=(None if getattr(robot, "torque_rate_limit", None) is None
+                           else float(np.min(robot.torque_rate_limit))),
     )
     bar = None
     if progress:

@@ -159,7 +159,11 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
   qp->settings.check_duality_gap = cold;
   // the iterations the time left allows, from the measured time of one iteration (Talos: 28 µs at n + m = 124 on
   // a feasible QP, up to 125 µs on an infeasible one; its relaxed QP 100–220 µs at n + m = 254). Before this
-  // solver has measured one: a prior of 2e-9 (n + m)² s, and at most kFirstSolveIterations.
+  // solver has measured one: a prior of 2e-9 (n + m)² s, at most kFirstSolveIterations — except for this
+  // solver's very first solve, which gets kFirstSolveCap iterations whatever the time (the first tick is the one
+  // the time budget does not bound; a time-derived cap there made the first answer depend on the machine's
+  // speed: an ill-conditioned first QP — a strict level with few rows, ~490 inner iterations on Talos — was
+  // solved or held at random).
   const bool limited = std::isfinite(time_limit);
   double this_qp = 0.0;  // the time of one iteration on this very QP (after its first solve)
   const double prior = 2e-9 * double(n + m_eq + m_in) * double(n + m_eq + m_in) + 1e-7;
@@ -167,6 +171,7 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
     if (!limited) return std::numeric_limits<double>::infinity();
     const bool measured = sec_per_iter > 0.0 || this_qp > 0.0;
     // (85 %: an iteration's time varies — a factorisation when the active set changes — and must not overrun)
+    if (!measured && first_solve_) return double(kFirstSolveCap);
     const double per_iter = measured ? std::max(sec_per_iter, this_qp) : prior;
     const double k = 0.85 * (time_limit - (steady_seconds() - t_start)) / per_iter;
     return measured ? k : std::min(k, double(kFirstSolveIterations));
@@ -177,6 +182,7 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
     cap_iterations(qp->settings, settings, iters);
     const double t0 = steady_seconds();
     qp->solve();
+    first_solve_ = false;  // (a retry is capped by the time measured here)
     const double dt = steady_seconds() - t0;
     const double it = static_cast<double>(qp->results.info.iter);
     total_iter += static_cast<long>(it);

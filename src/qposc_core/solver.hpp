@@ -81,12 +81,14 @@ class ProxQP {
   double sec_per_iter = 0.0;
   static constexpr int kMinRetryIterations = 10;
   static constexpr int kFirstSolveIterations = 200;  // the cap of a limited solve before any measurement
+  static constexpr int kFirstSolveCap = 1000;        // the cap of a solver's very first solve, whatever its limit
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
   std::string status_;
   int iterations_ = 0;
+  bool first_solve_ = true;  // no solve yet: the first gets kFirstSolveIterations whatever its time limit
 };
 
 }  // namespace qposc
