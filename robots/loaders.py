@@ -231,20 +231,19 @@ def _resolve_mesh(filename: str, where: str, dirs: Sequence[str]) -> str | None:
     return os.path.abspath(filename) if os.path.isfile(filename) else None
 
 
-def _visual_description(root: ET.Element, where: str, dirs: Sequence[str]) -> tuple[str | None, list[str]]:
+def _visual_description(root: ET.Element, where: str, dirs: Sequence[str],
+                        collisions: list[dict]) -> tuple[str | None, list[str]]:
     """The description with its ``<visual>`` elements only, every mesh path resolved (see the module), and the
-    notes; ``None`` if it has no visual mesh left."""
+    notes; ``None`` if it has no visual mesh left. ``collisions``: :func:`collision_geometry` (a link's readable
+    collision mesh replaces a visual mesh MuJoCo cannot decode)."""
     notes, unresolved, replaced, dropped = [], [], [], []
+    readable = {c["link"]: (c["path"], " ".join(repr(x) for x in c["scale"])) for c in collisions
+                if c["type"] == "mesh" and c["path"].lower().endswith(MUJOCO_MESH_FORMATS)}
     vis = copy.deepcopy(root)
     kept = 0
     for link in vis.findall("link"):
-        collision_mesh = None
+        collision_mesh = readable.get(link.get("name"))
         for c in link.findall("collision"):
-            mesh = c.find("geometry/mesh")
-            if mesh is not None:
-                path = _resolve_mesh(mesh.get("filename", ""), where, dirs)
-                if path and path.lower().endswith(MUJOCO_MESH_FORMATS):
-                    collision_mesh = (path, mesh.get("scale"))
             link.remove(c)
         for v in link.findall("visual"):
             mesh = v.find("geometry/mesh")
@@ -263,10 +262,7 @@ def _visual_description(root: ET.Element, where: str, dirs: Sequence[str]) -> tu
                     continue
                 replaced.append(os.path.basename(path))
                 path, scale = collision_mesh
-                if scale:
-                    mesh.set("scale", scale)
-                elif "scale" in mesh.attrib:
-                    del mesh.attrib["scale"]
+                mesh.set("scale", scale)
             mesh.set("filename", path)
             kept += 1
     if unresolved:
@@ -388,6 +384,13 @@ def sole_spheres(feet: Sequence[Foot]) -> list[ContactSphere]:
         else:
             out.append(ContactSphere(f.body or f.frame, f.radius))
     return out
+
+
+def contact_geometry(tool_frame, tool_radius: float, feet, extra=()) -> list[ContactSphere]:
+    """The simulation's contact spheres: the tool's (``tool_radius`` > 0), the feet's (:func:`sole_spheres`), then
+    ``extra``."""
+    tool = [ContactSphere(tool_frame, float(tool_radius))] if tool_frame is not None and tool_radius > 0 else []
+    return tool + sole_spheres(feet) + list(extra)
 
 
 def standing_configuration(model: pin.Model, q: np.ndarray, feet: Sequence[Foot]) -> np.ndarray:
@@ -526,8 +529,8 @@ def from_urdf(
                             "collision sphere or a rectangle of them; give feet=[robots.Foot(...)]")
         notes += foot_notes
     dirs = _package_dirs(where, package_dirs)
-    visual_urdf, visual_notes = _visual_description(root, where, dirs)
     collisions = collision_geometry(root, where, dirs)
+    visual_urdf, visual_notes = _visual_description(root, where, dirs, collisions)
     for link in root.findall("link"):
         for tag in ("visual", "collision"):
             for el in link.findall(tag):
@@ -548,8 +551,7 @@ def from_urdf(
 
             raise KeyError(close_matches_message("frame", foot.frame, [f.name for f in model.frames]))
     q_home = home_configuration(model, q_home, floating_base, feet)
-    spheres = [ContactSphere(tool_frame, float(tool_radius))] if tool_frame is not None and tool_radius > 0 else []
-    spheres += sole_spheres(feet) + list(contact_spheres)
+    spheres = contact_geometry(tool_frame, tool_radius, feet, contact_spheres)
     robot = Robot(name or root.get("name") or "robot", urdf, tool_frame=tool_frame, q_home=q_home,
                   contact_spheres=spheres, ft_sensor_link=ft_frame, floating_base=floating_base, feet=feet,
                   model=model, torque_rate_limit=torque_rate_limit, torque_rate_period=torque_rate_period,

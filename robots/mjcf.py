@@ -24,7 +24,7 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
-from .loaders import DescriptionError, home_configuration, sole_spheres
+from .loaders import DescriptionError, contact_geometry, home_configuration
 from .robot import ContactSphere, Foot, MJCFSource, Robot
 
 __all__ = ["MJCFError", "from_mjcf", "check_against_mujoco"]
@@ -224,8 +224,7 @@ def from_mjcf(
 
         tool_frame = _deepest_link(model)
     q_home = home_configuration(model, q_home, floating, feet)
-    spheres = [ContactSphere(tool_frame, float(tool_radius))] if tool_frame is not None and tool_radius > 0 else []
-    spheres += sole_spheres(feet) + list(contact_spheres)
+    spheres = contact_geometry(tool_frame, tool_radius, feet, contact_spheres)
     source = MJCFSource(where, strip_friction=joint_friction == "remove")
     payload = _payload(m, ft_frame) if ft_frame is not None else None
     if ft_frame is not None and mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, ft_frame) < 0:

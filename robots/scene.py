@@ -325,10 +325,14 @@ class SphereObstacle:
         if not (np.isfinite(self.radius) and self.radius > 0):
             raise ValueError(f"SphereObstacle radius must be finite and > 0 [m], got {self.radius!r}")
 
+    def _geom(self, spec: mujoco.MjSpec) -> dict:
+        """The geom's type and size (the obstacle kinds differ only in it)."""
+        return {"type": mujoco.mjtGeom.mjGEOM_SPHERE, "size": [float(self.radius), 0.0, 0.0]}
+
     def add_to(self, spec: mujoco.MjSpec, robot) -> "SphereObstacle":
         body = spec.worldbody.add_body(name=self.name, pos=list(map(float, self.position)), mocap=True)
-        body.add_geom(name=f"{self.name}_geom", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[float(self.radius), 0, 0],
-                      contype=0, conaffinity=0, rgba=[0.85, 0.2, 0.2, 0.5])
+        body.add_geom(name=f"{self.name}_geom", contype=0, conaffinity=0, rgba=[0.85, 0.2, 0.2, 0.5],
+                      **self._geom(spec))
         return self
 
     def resolve(self, model: mujoco.MjModel) -> None:
@@ -346,11 +350,8 @@ class BoxObstacle(SphereObstacle):
     half_extents: tuple[float, float, float] = (0.05, 0.05, 0.05)
     radius: float = 1.0  # (unused)
 
-    def add_to(self, spec: mujoco.MjSpec, robot) -> "BoxObstacle":
-        body = spec.worldbody.add_body(name=self.name, pos=list(map(float, self.position)), mocap=True)
-        body.add_geom(name=f"{self.name}_geom", type=mujoco.mjtGeom.mjGEOM_BOX,
-                      size=list(map(float, self.half_extents)), contype=0, conaffinity=0, rgba=[0.85, 0.2, 0.2, 0.5])
-        return self
+    def _geom(self, spec: mujoco.MjSpec) -> dict:
+        return {"type": mujoco.mjtGeom.mjGEOM_BOX, "size": list(map(float, self.half_extents))}
 
 
 @dataclass
@@ -360,12 +361,8 @@ class CapsuleObstacle(SphereObstacle):
 
     half_length: float = 0.1
 
-    def add_to(self, spec: mujoco.MjSpec, robot) -> "CapsuleObstacle":
-        body = spec.worldbody.add_body(name=self.name, pos=list(map(float, self.position)), mocap=True)
-        body.add_geom(name=f"{self.name}_geom", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-                      size=[float(self.radius), float(self.half_length), 0.0], contype=0, conaffinity=0,
-                      rgba=[0.85, 0.2, 0.2, 0.5])
-        return self
+    def _geom(self, spec: mujoco.MjSpec) -> dict:
+        return {"type": mujoco.mjtGeom.mjGEOM_CAPSULE, "size": [float(self.radius), float(self.half_length), 0.0]}
 
 
 @dataclass
@@ -378,12 +375,9 @@ class MeshObstacle(SphereObstacle):
     scale: float = 1.0
     radius: float = 1.0  # (unused: the mesh's size is its own)
 
-    def add_to(self, spec: mujoco.MjSpec, robot) -> "MeshObstacle":
+    def _geom(self, spec: mujoco.MjSpec) -> dict:
         spec.add_mesh(name=f"{self.name}_mesh", file=self.path, scale=[float(self.scale)] * 3)
-        body = spec.worldbody.add_body(name=self.name, pos=list(map(float, self.position)), mocap=True)
-        body.add_geom(name=f"{self.name}_geom", type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"{self.name}_mesh",
-                      contype=0, conaffinity=0, rgba=[0.85, 0.2, 0.2, 0.5])
-        return self
+        return {"type": mujoco.mjtGeom.mjGEOM_MESH, "meshname": f"{self.name}_mesh"}
 
 
 @dataclass

@@ -41,11 +41,6 @@ __all__ = ["Shape", "Sphere", "Capsule", "Box", "Mesh", "CollisionAvoidance", "l
 FADE_FLOOR = _core.CollisionAvoidance.FADE_FLOOR
 
 
-def _cross(a, b) -> np.ndarray:
-    """a × b of two 3-vectors (numpy's ``cross`` costs ~10 µs a call)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
-
-
 def _as_se3(placement) -> pin.SE3:
     if placement is None:
         return pin.SE3.Identity()
@@ -61,14 +56,11 @@ class Shape:
     """A convex shape on a robot frame (``frame``: its name; ``placement`` in that frame) or in the world
     (``frame=None``; ``placement`` its world pose, moved by :meth:`set_pose`)."""
 
-    def __init__(self, geometry, frame: str | None, placement, kind, size, name: str) -> None:
+    def __init__(self, geometry, impl, frame: str | None, placement, name: str) -> None:
         self.geometry = geometry  # coal's (Python) geometry, for queries outside the tick (self_collision_pairs)
         self.frame = frame
         self.name = name
-        if kind is None:  # a mesh: the compiled core loads it itself
-            self._impl = _core.CollisionShape(self._impl_args[0], self._impl_args[1])
-        else:  # what the compiled rows read
-            self._impl = _core.CollisionShape(kind, np.asarray(size, dtype=float))
+        self._impl = impl  # (a _core.CollisionShape: what the compiled rows read)
         self.bounding_radius = self._impl.bounding_radius
         self.placement = _as_se3(placement)
         self._R, self._p = self.placement.rotation.copy(), self.placement.translation.copy()
@@ -99,8 +91,8 @@ class Sphere(Shape):
         import coal
 
         r = check_scalar("Sphere radius [m]", radius, positive=True)
-        super().__init__(coal.Sphere(r), frame, center, _core.CollisionShape.Kind.SPHERE, [r, 0.0, 0.0],
-                         name or f"sphere@{frame or 'world'}")
+        impl = _core.CollisionShape(_core.CollisionShape.Kind.SPHERE, np.array([r, 0.0, 0.0]))
+        super().__init__(coal.Sphere(r), impl, frame, center, name or f"sphere@{frame or 'world'}")
         self.radius = r
 
 
@@ -116,11 +108,11 @@ class Capsule(Shape):
         L = float(np.linalg.norm(axis))
         z = axis / L if L > 1e-12 else np.array([0.0, 0.0, 1.0])
         # coal's capsule lies along its z axis, centred: a rotation taking z to the segment's direction
-        x = _cross(z, [1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else _cross(z, [0.0, 1.0, 0.0])
+        x = np.cross(z, [1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.cross(z, [0.0, 1.0, 0.0])
         x /= np.linalg.norm(x)
-        R = np.column_stack([x, _cross(z, x), z])
-        super().__init__(coal.Capsule(r, L), frame, pin.SE3(R, 0.5 * (a + b)), _core.CollisionShape.Kind.CAPSULE,
-                         [r, L, 0.0], name or f"capsule@{frame or 'world'}")
+        R = np.column_stack([x, np.cross(z, x), z])
+        impl = _core.CollisionShape(_core.CollisionShape.Kind.CAPSULE, np.array([r, L, 0.0]))
+        super().__init__(coal.Capsule(r, L), impl, frame, pin.SE3(R, 0.5 * (a + b)), name or f"capsule@{frame or 'world'}")
         self.radius, self.p0, self.p1 = r, a, b
 
 
@@ -133,8 +125,8 @@ class Box(Shape):
         h = np.asarray(half_extents, dtype=float)
         if h.shape != (3,) or not np.all(h > 0):
             raise ValueError(f"Box half_extents must be 3 positive numbers [m], got {half_extents!r}")
-        super().__init__(coal.Box(*(2 * h)), frame, placement, _core.CollisionShape.Kind.BOX, 2 * h,
-                         name or f"box@{frame or 'world'}")
+        super().__init__(coal.Box(*(2 * h)), _core.CollisionShape(_core.CollisionShape.Kind.BOX, 2 * h), frame,
+                         placement, name or f"box@{frame or 'world'}")
         self.half_extents = h
 
 
@@ -154,12 +146,12 @@ class Mesh(Shape):
         sc = np.broadcast_to(np.asarray(scale, dtype=float), (3,)).copy()
         if not np.all(np.isfinite(sc) & (sc > 0)):
             raise ValueError(f"Mesh scale must be positive, got {scale!r}")
-        self._impl_args = (path, sc)
         mesh = coal.MeshLoader().load(path, sc)
         mesh.buildConvexHull(True, "Qt")
         geometry = mesh.convex
         self.path, self.scale = path, sc
-        super().__init__(geometry, frame, placement, None, sc, name or f"mesh:{os.path.basename(path)}")
+        super().__init__(geometry, _core.CollisionShape(path, sc), frame, placement,
+                         name or f"mesh:{os.path.basename(path)}")
 
 
 def robot_shapes(robot, links=None) -> list[Shape]:

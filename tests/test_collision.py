@@ -10,6 +10,7 @@ import pytest
 import osc
 import robots
 import tasks
+from osc.validation.scenarios.collision import measuring_shapes
 
 LINKS = ["panda_link4", "panda_link5", "panda_link7", "panda_hand_tcp"]
 
@@ -37,7 +38,7 @@ def test_coal_distances_are_mujocos(panda):
 
 def _against_mujoco(panda, ctrl, col, caps, obst, rng, samples: int, tol: float):
     """The rows' distances (coal) against MuJoCo's mj_geomDistance from ``obst`` to the same capsules."""
-    shapes = robots.RobotShapes([(c.frame, c.p0, c.p1, c.radius) for c in caps])
+    shapes = measuring_shapes(caps)
     mj = panda.build_mujoco([obst, shapes])
     data = mujoco.MjData(mj.model)
     fromto = np.zeros(6)

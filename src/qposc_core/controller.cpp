@@ -267,7 +267,6 @@ const VectorXd& Controller::solve_levels(const VectorXd& x1, StepOutput& out) {
     level_res_ = -(sw.array() * level_res_.array()).matrix();  // s ∘ (R x − r)
     level_gz_.noalias() = level_SRN_.transpose() * level_res_;
     level_gz_.noalias() += eps * (N.transpose() * level_x_);
-    level_Cz_ = level_CN_;
     level_cx_.noalias() = form.C * level_x_;
     level_lz_ = (form.l - level_cx_).cwiseMin(0.0);
     level_uz_ = (form.u - level_cx_).cwiseMax(0.0);
@@ -275,7 +274,7 @@ const VectorXd& Controller::solve_levels(const VectorXd& x1, StepOutput& out) {
     const double limit = kSolveShare * cfg.time_budget - (steady_seconds() - t_start_);
     level_A0_.resize(0, d);
     level_b0_.resize(0);
-    const bool ok = s.solve(level_Hz_, level_gz_, level_A0_, level_b0_, level_Cz_, level_lz_, level_uz_, limit);
+    const bool ok = s.solve(level_Hz_, level_gz_, level_A0_, level_b0_, level_CN_, level_lz_, level_uz_, limit);
     out.iterations += s.iterations();
     const std::string who = "level " + std::to_string(form.level_values[k]) + " (" + form.level_tasks[k] + ")";
     if (!ok) {
@@ -307,19 +306,7 @@ bool Controller::refuse(const std::string& reason, StepOutput& out) {
 bool Controller::accept(const VectorXd& x, StepOutput& out) {
   if (x.size() != form.n) throw std::invalid_argument("a solution needs " + std::to_string(form.n) + " entries");
   if (!finite(x)) return refuse("QP solution is not finite", out);
-  // constraint residual max(‖A x − b‖∞, max(l − C x, C x − u, 0))
-  double r = 0.0;
-  if (form.m_eq) {
-    auto Ax = rows_buf_.head(form.m_eq);
-    Ax.noalias() = form.A * x;
-    r = (Ax - form.b).cwiseAbs().maxCoeff();
-  }
-  if (form.m_in) {
-    auto c = rows_buf_.head(form.m_in);
-    c.noalias() = form.C * x;
-    const double ri = (c - form.u).cwiseMax(form.l - c).maxCoeff();
-    if (!(ri <= r)) r = ri;
-  }
+  const double r = residual_of(x, form.A, form.b);
   out.residual = r;
   if (!(r <= cfg.residual_tol))
     return refuse(fmt("constraint residual %.3g", r) + fmt(" > residual_tol %g", cfg.residual_tol), out);

@@ -152,7 +152,7 @@ class Controller {
   std::vector<std::unique_ptr<ProxQP>> level_solvers_;
   // (their buffers: the free directions N (n × d), the QR that finds them, the QP in z)
   MatrixXd level_N_, level_Nk_, level_W_, level_RN_, level_SRN_, level_CN_, level_CNk_;
-  RowMatrixXd level_Hz_, level_Cz_, level_A0_;
+  RowMatrixXd level_Hz_, level_A0_;
   VectorXd level_res_, level_gz_, level_cx_, level_lz_, level_uz_, level_b0_, level_x_, level_xk_;
   Eigen::ColPivHouseholderQR<MatrixXd> level_qr_;
   double t_start_ = 0.0;

@@ -103,16 +103,9 @@ Formulation::Formulation(const ModelSizes& m, std::vector<std::shared_ptr<Task>>
   for (size_t i = 0; i < items.size(); ++i) {
     Item& it = items[i];
     if (!it.constant) continue;
-    if (it.role == ROLE_SOFT) {
-      const int k = item_level[i];
-      if (nlevels == 1) continue;
-      blocks(it, nullptr, scratch_);
-      for (const Block& bl : scratch_) R_lvl[k].block(it.row, bl.col, bl.B->rows(), bl.B->cols()) += *bl.B;
-      continue;
-    }
+    if (it.role == ROLE_SOFT && nlevels == 1) continue;
     blocks(it, nullptr, scratch_);
-    RowMatrixXd& Q = it.role == ROLE_HARD ? A : C;
-    for (const Block& bl : scratch_) Q.block(it.row, bl.col, bl.B->rows(), bl.B->cols()) += *bl.B;
+    put_rows(it, it.role == ROLE_SOFT ? R_lvl[item_level[i]] : it.role == ROLE_HARD ? A : C);
   }
   stack_constants();
 }
@@ -178,6 +171,23 @@ void Formulation::stack_constants() {
   }
 }
 
+// the scratch_ blocks of an item (blocks()) as its rows of Q: Q's rows it.row … it.row + dim − 1, zeroed first
+void Formulation::put_rows(const Item& it, RowMatrixXd& Q) {
+  auto rows = Q.middleRows(it.row, it.task->dim);
+  rows.setZero();
+  for (const Block& bl : scratch_) rows.middleCols(bl.col, bl.B->cols()) += *bl.B;
+}
+
+// A_τ h_a (h_a for τ rows themselves): what the right-hand side of a τ row loses when τ is eliminated
+const VectorXd& Formulation::tau_shift(Item& it, const VectorXd& h) {
+  const Task& t = *it.task;
+  if (t.tau_identity)
+    it.shift = h.tail(sizes.na);
+  else
+    it.shift.noalias() = t.A_tau * h.tail(sizes.na);
+  return it.shift;
+}
+
 void Formulation::update_contacts(Kinematics& kin) {
   for (auto& c : contacts) {  // λ columns and motion rows share them
     c->update_jacobian(kin);
@@ -209,18 +219,11 @@ void Formulation::assemble(Kinematics& kin) {
       if (k > 0) {  // a level below the first: its rows, right-hand side and √weight (its cost is built per level)
         if (!it.constant) {
           blocks(it, &kin, scratch_);
-          auto rows = R_lvl[k].middleRows(it.row, t.dim);
-          rows.setZero();
-          for (const Block& bl : scratch_) rows.middleCols(bl.col, bl.B->cols()) += *bl.B;
+          put_rows(it, R_lvl[k]);
         }
         auto r = r_lvl[k].segment(it.row, t.dim);
         r = t.b;
-        if (corr) {
-          if (t.tau_identity)
-            r -= h.tail(na);
-          else
-            r.noalias() -= t.A_tau * h.tail(na);
-        }
+        if (corr) r -= tau_shift(it, h);
         s_lvl[k].segment(it.row, t.dim).setConstant(std::sqrt(t.weight));
         continue;
       }
@@ -233,19 +236,9 @@ void Formulation::assemble(Kinematics& kin) {
         continue;
       }
       blocks(it, &kin, scratch_);
-      if (nlevels > 1) {  // the rows the levels below must keep
-        auto rows = R_lvl[0].middleRows(it.row, t.dim);
-        rows.setZero();
-        for (const Block& bl : scratch_) rows.middleCols(bl.col, bl.B->cols()) += *bl.B;
-      }
+      if (nlevels > 1) put_rows(it, R_lvl[0]);  // the rows the levels below must keep
       const double w = t.weight;
-      if (corr) {
-        it.rhs = t.b;
-        if (t.tau_identity)
-          it.rhs -= h.tail(na);
-        else
-          it.rhs.noalias() -= t.A_tau * h.tail(na);
-      }
+      if (corr) it.rhs = t.b - tau_shift(it, h);
       const VectorXd& rhs = corr ? it.rhs : t.b;
       for (size_t a = 0; a < scratch_.size(); ++a) {
         const Block& bi = scratch_[a];
@@ -266,25 +259,18 @@ void Formulation::assemble(Kinematics& kin) {
     RowMatrixXd& Q = hard ? A : C;
     if (!it.constant) {
       blocks(it, &kin, scratch_);
-      auto rows = Q.middleRows(it.row, t.dim);
-      rows.setZero();
-      for (const Block& bl : scratch_) rows.middleCols(bl.col, bl.B->cols()) += *bl.B;
-    }
-    if (corr) {
-      if (t.tau_identity)
-        it.rhs = h.tail(na);
-      else
-        it.rhs.noalias() = t.A_tau * h.tail(na);
+      put_rows(it, Q);
     }
     if (hard) {
       b.segment(it.row, t.dim) = t.b;
-      if (corr) b.segment(it.row, t.dim) -= it.rhs;
+      if (corr) b.segment(it.row, t.dim) -= tau_shift(it, h);
     } else {
       l.segment(it.row, t.dim) = t.lower;
       u.segment(it.row, t.dim) = t.upper;
       if (corr) {
-        l.segment(it.row, t.dim) -= it.rhs;
-        u.segment(it.row, t.dim) -= it.rhs;
+        const VectorXd& shift = tau_shift(it, h);
+        l.segment(it.row, t.dim) -= shift;
+        u.segment(it.row, t.dim) -= shift;
       }
     }
   }

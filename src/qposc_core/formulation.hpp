@@ -70,7 +70,7 @@ class Formulation {
     int c0 = 0, c1 = 0;      // the columns of x its rows can be non-zero in (set by blocks())
     // scratch of the mapped rows
     MatrixXd Aq, Alam;
-    VectorXd rhs;
+    VectorXd rhs, shift;
   };
   std::vector<Item> items;
   // strict levels (see above): their number, each soft item's level index (0 = first), every level's rows,
@@ -92,6 +92,8 @@ class Formulation {
   };
   void blocks(Item& it, Kinematics* kin, std::vector<Block>& out);
   void stack_constants();
+  void put_rows(const Item& it, RowMatrixXd& Q);
+  const VectorXd& tau_shift(Item& it, const VectorXd& h);
   std::vector<Block> scratch_;
   RowMatrixXd H_const_;
 };

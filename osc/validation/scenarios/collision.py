@@ -34,6 +34,11 @@ __all__ = ["PandaObstacle", "PandaMovingObstacle", "G1SelfCollision"]
 LINKS = ("panda_link4", "panda_link5", "panda_link7", "panda_hand_tcp")
 
 
+def measuring_shapes(capsules) -> robots.RobotShapes:
+    """The controller's capsules as MuJoCo measuring geometry (MuJoCo's own distances to them)."""
+    return robots.RobotShapes([(c.frame, c.p0, c.p1, c.radius) for c in capsules])
+
+
 @register
 class PandaObstacle(Scenario):
     name = "panda-obstacle"
@@ -89,7 +94,7 @@ class PandaObstacle(Scenario):
 
         hook, P = reference_hook(reference, duration, p["dt"], tool.set_position_reference)
         obst = robots.SphereObstacle(tuple(centre), p["obstacle_radius"])
-        measured = robots.RobotShapes([(s.frame, s.p0, s.p1, s.radius) for s in shapes])
+        measured = measuring_shapes(shapes)
         sim = make_simulation(robot, [robots.Ground(), obst, measured], p, q0=q0)
         tool_rec = tool_recorder(robot.tool_frame)
 
@@ -170,7 +175,7 @@ class PandaMovingObstacle(Scenario):
         ctrl = make_controller(robot, [tool, posture, avoid, tasks.TorqueLimit()], p)
         tool.set_reference(start)
         obst = robots.SphereObstacle(tuple(c0), p["obstacle_radius"])
-        measured = robots.RobotShapes([(s.frame, s.p0, s.p1, s.radius) for s in shapes])
+        measured = measuring_shapes(shapes)
         sim = make_simulation(robot, [robots.Ground(), obst, measured], p, q0=q0)
         t_stop = p["travel_distance"] / p["speed"]
 
@@ -267,7 +272,7 @@ class G1SelfCollision(Scenario):
         hands = {side: tasks.PositionTask(f"{side}_hand_contact", kp=p["hand_kp"], weight=p["hand_weight"],
                                           name=f"{side}_hand") for side in ("left", "right")}
         ctrl = make_controller(robot, [*stack, *hands.values(), avoid], p)
-        measured = robots.RobotShapes([(s.frame, s.p0, s.p1, s.radius) for s in shapes])
+        measured = measuring_shapes(shapes)
         sim = make_simulation(robot, [floor(p), measured], p)
         q0 = resting_start(sim)
         posture.set_reference(q0[robot.q_joints])
