@@ -11,7 +11,7 @@ except ImportError as exc:  # pragma: no cover - a broken install
 
 from .controller import Controller, Status, StepResult
 from .robot_data import RobotData
-from .solvers import ProxQPSolver, QpsolversSolver, QPSolution
+from .solvers import ProxQPSolver, QpsolversSolver, QPSolution, QPSolver
 
-__all__ = ["Controller", "StepResult", "Status", "RobotData", "ProxQPSolver", "QpsolversSolver", "QPSolution"]
+__all__ = ["Controller", "StepResult", "Status", "RobotData", "ProxQPSolver", "QpsolversSolver", "QPSolution", "QPSolver"]
 __version__ = "0.2.0"

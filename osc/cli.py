@@ -1,8 +1,10 @@
-"""Command line: ``osc validate …`` (MuJoCo validation scenarios) and ``osc bench …``.
+"""Command line: ``osc validate …`` (MuJoCo validation scenarios), ``osc sweep …`` (randomised runs of a
+scenario on Dask) and ``osc bench …``.
 
     osc validate --list
     osc validate panda-reach --params
     osc validate panda-reach --set radius=0.05 --set kp=200 --json out.json --plot out.png
+    osc sweep slider-stiffness --set mass_error="uniform(-0.1,0.1)" --samples 20 --json sweep.json
     osc --version
 
 Every input is checked before the run starts (parameter values against their declared ranges, the
@@ -17,22 +19,26 @@ import json
 import math
 import os
 import sys
+import time
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_CODES", "EXIT_FAILED", "EXIT_INTERNAL", "EXIT_PASSED", "main"]
+__all__ = ["EXIT_BAD_INPUT", "EXIT_CODES", "EXIT_FAILED", "EXIT_INTERNAL", "EXIT_INTERRUPTED", "EXIT_PASSED", "main"]
 
-EXIT_PASSED = 0  #: every metric passed (osc bench: the run completed)
+EXIT_PASSED = 0  #: every metric passed (osc bench: the run completed; osc sweep: every sample ran)
 EXIT_FAILED = 1  #: a metric failed
 EXIT_BAD_INPUT = 2  #: usage, unknown scenario / parameter, value out of range, duration too short, unwritable output
 EXIT_INTERNAL = 3  #: an unexpected exception during the run (traceback printed)
+EXIT_INTERRUPTED = 130  #: osc sweep stopped by Ctrl-C (the finished samples are written)
 
 EXIT_CODES = """\
 exit codes:
-  0  every metric passed (osc bench: the run completed)
+  0  every metric passed (osc bench: the run completed; osc sweep: every sample
+     ran, whatever its pass rate)
   1  a metric failed (osc validate)
   2  bad input, refused before the run: usage, unknown scenario or parameter, a value
      outside its accepted range (see `osc validate NAME --params`), a --duration shorter
      than the scenario's metric windows need, an output path that cannot be written
   3  internal error: an unexpected exception during the run (its traceback is printed)
+  130  osc sweep interrupted (Ctrl-C): the samples that finished are written
 """
 
 
@@ -197,6 +203,13 @@ def _validate(args) -> int:
     for old, new in scenarios.former_names(sc.params).items():
         if old in overrides:
             print(f"osc validate: note: parameter {old!r} is now called {new!r}", file=sys.stderr)
+    if args.view:
+        from .validation.viewer import check_display
+
+        try:
+            check_display()
+        except RuntimeError as exc:
+            raise BadInput(exc.args[0]) from None
     video = None
     if args.video:
         from .validation.video import parse_camera, parse_size
@@ -213,8 +226,10 @@ def _validate(args) -> int:
         print("parameters changed: " + ", ".join(f"{k}={v}" for k, v in changed.items()))
     try:
         result = sc.run(params, duration, progress=not args.no_progress and sys.stderr.isatty(),
-                        **({"video": video} if video is not None else {}))
+                        **({"video": video} if video is not None else {}), **({"view": True} if args.view else {}))
         print(result.table())
+        for knob in result.info.get("idle_knobs", ()):
+            print(f"osc validate: note: {knob} has no effect in scenario {sc.name!r} (see docs/sweeps.md)")
         if video is not None:
             print(f"video written to {video['path']}")
         info = result.info
@@ -240,6 +255,94 @@ def _validate(args) -> int:
     except Exception:  # noqa: BLE001 - every input was checked: what is left is ours
         return _internal("osc validate")
     return EXIT_PASSED if passed else EXIT_FAILED
+
+
+# ----------------------------------------------------------------------------- osc sweep
+def _sweep(args) -> int:
+    from .validation import distributions, scenarios, sweep
+
+    if not args.name:
+        raise BadInput("give a scenario NAME (see osc validate --list)")
+    sc = _scenario(scenarios, args.name)
+    _at_least("--samples", args.samples, 1)
+    if args.scheduler is not None and args.workers is not None:
+        raise BadInput("--workers starts a local cluster, --scheduler uses an existing one: give one of them")
+    workers = 2 if args.workers is None else args.workers
+    _at_least("--workers", workers, 1)
+    _at_least("--worst", args.worst, 0)
+    try:
+        items = scenarios.parse_overrides(args.set or [])
+    except ValueError as exc:
+        raise BadInput(exc.args[0]) from None
+    dists = {}
+    for key, text in items.items():
+        try:
+            dists[key] = distributions.parse(text)
+        except ValueError as exc:
+            raise BadInput(f"--set {key}: {exc.args[0]}") from None
+    try:
+        planned = sweep.plan(sc.name, dists, args.samples, args.seed, args.duration)
+    except (KeyError, ValueError) as exc:
+        raise BadInput(exc.args[0] if exc.args else str(exc)) from None
+    outputs = _outputs(args, [("--json", "json", {}), ("--plot", "plot", {"plot": True})])
+    where = f"the cluster at {args.scheduler}" if args.scheduler else f"{workers} local worker process(es)"
+    print(f"osc sweep {sc.name}: {len(planned)} samples on {where}")
+    last = [0.0]
+
+    def write(doc) -> None:
+        if "--json" in outputs:
+            with open(outputs["--json"], "w") as f:
+                json.dump(doc, f, indent=1)
+
+    def checkpoint(_sample) -> None:  # the JSON so far, every 10 s at most
+        if time.monotonic() - last[0] > 10.0:
+            last[0] = time.monotonic()
+            write(sweep.document(sc.name, dists, args.seed, args.duration, len(planned), outcome_so_far()))
+
+    done: list[dict] = []
+
+    def outcome_so_far() -> dict:
+        return {"samples": sorted(done, key=lambda s: s["index"]), "interrupted": False, "elapsed_s": None,
+                "workers": None, "in_progress": True}
+
+    try:
+        outcome = sweep.run(sc.name, planned, args.duration, workers=workers, scheduler=args.scheduler,
+                            progress=not args.no_progress, on_sample=lambda s: (done.append(s), checkpoint(s)))
+    except ConnectionError as exc:
+        raise BadInput(exc.args[0]) from None
+    except Exception:  # noqa: BLE001 - every input was checked: what is left is ours
+        return _internal("osc sweep")
+    try:
+        doc = sweep.document(sc.name, dists, args.seed, args.duration, len(planned), outcome)
+        write(doc)
+        samples = doc["samples"]
+        k = sum(s["passed"] for s in samples)
+        lo, hi = doc["pass_rate_ci"]
+        state = "interrupted: " if outcome["interrupted"] else ""
+        rate = f"{100 * k / len(samples):.1f} %" if samples else "-"
+        print(f"{state}{len(samples)}/{len(planned)} samples in {outcome['elapsed_s']:.1f} s: passed {k}/"
+              f"{len(samples)} = {rate} (Wilson 95 % CI {100 * lo:.1f}–{100 * hi:.1f} %)")
+        errors = sum(bool(s.get("error")) for s in samples)
+        if errors:
+            print(f"{errors} sample(s) raised (their 'error' in the JSON)")
+        idle = sorted({knob for s in samples for knob in s.get("idle_knobs", ())})
+        if idle:
+            print(f"note: {', '.join(idle)} had no effect in scenario {sc.name!r} (see docs/sweeps.md)")
+        rows = [r for r in sweep.worst(samples, args.worst) if not r[2]["passed"]] or sweep.worst(samples, args.worst)
+        if rows and args.worst:
+            print("worst samples (violation: the worst metric's distance from its expected value over what it "
+                  "allows; > 1 fails):")
+            for v, what, s in rows:
+                print(f"  #{s['index']:<4} {v:10.3g}  {what}  {'FAIL' if not s['passed'] else 'pass'}\n"
+                      f"        {s['command']}")
+        if "--json" in outputs:
+            print(f"sweep written to {outputs['--json']}")
+        if "--plot" in outputs:
+            sweep.plot(doc, outputs["--plot"], {k: sc.params[k].unit for k in sc.params})
+            print(f"plot written to {outputs['--plot']}")
+    except Exception:  # noqa: BLE001 - every input was checked: what is left is ours
+        return _internal("osc sweep")
+    return EXIT_INTERRUPTED if outcome["interrupted"] else EXIT_PASSED
 
 
 # ----------------------------------------------------------------------------- osc bench
@@ -295,7 +398,7 @@ def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="osc", description="QP-based operational-space control: validation and benchmarks",
                      epilog=EXIT_CODES, formatter_class=raw)
     parser.add_argument("--version", action="version", version=f"%(prog)s (qposc) {_version()}")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{validate,bench}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{validate,sweep,bench}")
     v = sub.add_parser("validate", help="run a MuJoCo validation scenario and check its metrics",
                        description="Run a MuJoCo validation scenario and check its metrics against their "
                                    "predictions. Parameters, durations and output paths are checked before "
@@ -314,9 +417,30 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("--no-progress", action="store_true", help="no progress bar")
     v.add_argument("--video", metavar="PATH", help="render the run to a video (.mp4, or .gif): MuJoCo's offscreen "
                    "renderer (EGL; MUJOCO_GL=osmesa for OSMesa), the robot's visual meshes, 30 fps")
+    v.add_argument("--view", action="store_true", help="show the run in MuJoCo's interactive viewer, paced to real "
+                   "time (needs a display)")
     v.add_argument("--video-size", metavar="WxH", default="1280x720", help="video size in pixels (default 1280x720)")
     v.add_argument("--camera", metavar="AZ,EL[,DIST]", help="camera azimuth, elevation [deg] and distance [m] "
                    "(default 135,-20 and a distance from the model's extent)")
+    w = sub.add_parser("sweep", help="run a scenario many times with randomised parameters on Dask",
+                       description="Run a scenario on samples of its parameters drawn from distributions "
+                                   "(uniform(a,b), normal(m,s), choice(a,b,...), grid(a,b,n) or a plain value), "
+                                   "on a local Dask cluster or an existing one, and report its pass rate. Every "
+                                   "sample is checked before the sweep starts, and records the osc validate "
+                                   "command that reproduces it.", epilog=EXIT_CODES, formatter_class=raw)
+    w.add_argument("name", nargs="?", help="scenario name (osc validate --list)")
+    w.add_argument("--set", action="append", metavar="KEY=DIST",
+                   help="a parameter's distribution: uniform(a,b), normal(m,s), choice(a,b,...), grid(a,b,n) or a "
+                        "plain value (repeatable; see osc validate NAME --params)")
+    w.add_argument("--samples", type=int, default=20, help="samples (at each grid point), >= 1 (default 20)")
+    w.add_argument("--seed", type=int, default=0, help="seed of the draws (default 0)")
+    w.add_argument("--workers", type=int, default=None, help="local worker processes, one thread each (default 2)")
+    w.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
+    w.add_argument("--duration", type=float, metavar="S", help="simulated time of each run [s]")
+    w.add_argument("--json", metavar="PATH", help="write the samples and the pass rate as JSON (qposc-sweep/1)")
+    w.add_argument("--plot", metavar="PATH", help="plot the pass rate against each swept parameter")
+    w.add_argument("--worst", type=int, default=5, help="list this many worst samples (default 5)")
+    w.add_argument("--no-progress", action="store_true", help="no progress bar")
     b = sub.add_parser("bench", help="time the controller tick of a scenario (see benchmarks/)",
                        description="Time a scenario's controller tick by tick on states recorded from its own "
                                    "MuJoCo closed loop (pinned to one core); or compare QP solvers on its "
@@ -345,7 +469,7 @@ def main(argv: list[str] | None = None) -> int:
         args = _parser().parse_args(argv)
     except SystemExit as exc:  # usage errors (2), --help / --version (0)
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
-    command = _validate if args.command == "validate" else _bench
+    command = {"validate": _validate, "sweep": _sweep, "bench": _bench}[args.command]
     try:
         return command(args)
     except BadInput as exc:

@@ -27,7 +27,7 @@ level fired and why (``"relaxed: …"`` / ``"hold: …"``). Every returned τ is
 torque limits ``τ_max`` (URDF effort limits, tightened by any :class:`~tasks.TorqueLimit` of
 the stack) and, with a :class:`~tasks.TorqueRateLimit` in the stack, to ``τ_prev ± τ̇_max dt``;
 ``result.clipped`` says when that changed it by more than ``residual_tol``. A tick returns
-within ``time_budget`` (default 5 ms; see the README for what is measured and its exceptions):
+within ``time_budget`` (default 5 ms; see the safety page of the documentation for what is measured and its exceptions):
 the solve and its cold retry get 70 % of it as an iteration cap, the relaxed QP runs only in what
 is left, then the hold answers.
 
@@ -39,14 +39,19 @@ from __future__ import annotations
 import math
 import time
 import weakref
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
 from . import _core
+
+if TYPE_CHECKING:
+    import pinocchio as pin
+
+    import robots
 from .robot_data import RobotData
 from .safety import Relaxation
-from .solvers import ProxQPSolver, make_solver
+from .solvers import ProxQPSolver, QPSolver, make_solver
 
 __all__ = ["Controller", "StepResult", "Status", "FORMULATIONS"]
 
@@ -85,7 +90,7 @@ class Controller:
             QP runs only in what is left, then the safe hold answers. Not bounded: a controller's first
             tick (its caps come from a prior) and another solver's (``solver="osqp"``, …) own solve. Set
             it to the control period for a hard real-time loop (the relaxed QP of a whole-body stack
-            needs ~4 ms, see the README).
+            needs ~4 ms; see *Safety and failure behaviour* in the documentation).
         disturbance_observer: ``K_O`` [1/s] of a generalised-momentum disturbance observer (``None``: none).
             Its estimate ``r`` of the unmodelled generalised force (model errors, friction, pushes) —
             ``ṙ = K_O (τ_d − r)``, a first-order low-pass of time constant ``1/K_O`` — enters the QP's
@@ -128,11 +133,11 @@ class Controller:
 
     def __init__(
         self,
-        robot,
+        robot: robots.Robot | pin.Model,
         tasks: Sequence,
         *,
         dt: float = 1e-3,
-        solver="proxsuite",
+        solver: str | QPSolver = "proxsuite",
         formulation: str = "reduced",
         regularization: float = 1e-9,
         residual_tol: float = 1e-5,
@@ -382,11 +387,15 @@ class Controller:
         return self._tick.qp()
 
     # ----------------------------------------------------------------- tick
-    def step(self, q, v, sensors=None, t: float | None = None):
+    def step(self, q: np.ndarray, v: np.ndarray, sensors: dict | None = None,
+             t: float | None = None) -> tuple[np.ndarray, StepResult]:
         """Compute the joint torques for state ``(q, v)``; returns ``(tau, result)``.
 
         Args:
-            q, v: joint positions and velocities (pinocchio convention).
+            q: joint positions ``(nq,)`` (pinocchio convention; a floating base first:
+                ``[p (3), quaternion (x, y, z, w), joints]``).
+            v: joint velocities ``(nv,)`` (pinocchio convention; a floating base first: its linear and
+                angular velocity in the base frame).
             sensors: readings for tasks that use them: the raw wrist F/T reading
                 ``{"ft_force": f, "ft_torque": m}`` (sensor frame; payload compensated here) or an
                 already compensated ``{"wrench": [f; m]}`` (robot on environment, world axes at the

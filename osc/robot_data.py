@@ -25,10 +25,15 @@ arrays; ``M`` and ``h`` are views.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from . import _core
 from .model import kinematics, model_sizes
+
+if TYPE_CHECKING:
+    import robots
 
 __all__ = ["RobotData"]
 
@@ -38,9 +43,13 @@ class RobotData(_core.RobotData):
 
     ``RobotData(robot)`` alone is a model evaluator: :meth:`update` runs the pass at ``(q, v)``, and
     a bound task's ``compute(rd)`` fills its rows there (used by the tests' row checks).
+
+    Args:
+        robot: the :class:`robots.Robot` (its pinocchio model is compiled into the core's kinematics).
+        dt: the control period [s] the tick's integrators and limits use.
     """
 
-    def __init__(self, robot, dt: float = 1e-3) -> None:
+    def __init__(self, robot: robots.Robot, dt: float = 1e-3) -> None:
         super().__init__(kinematics(robot.model), model_sizes(robot), robot, float(dt))
 
     @property

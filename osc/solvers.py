@@ -14,13 +14,13 @@ assembled and checks its answer the same way.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
 from . import _core
 
-__all__ = ["QPSolution", "ProxQPSolver", "QpsolversSolver", "make_solver"]
+__all__ = ["QPSolution", "QPSolver", "ProxQPSolver", "QpsolversSolver", "make_solver"]
 
 
 class QPSolution(NamedTuple):
@@ -56,8 +56,7 @@ class ProxQPSolver:
             ``"ACTIVE_SET_SOLVED"``). ProxSuite solves whenever the active set changes (a contact starts
             to slide, a torque saturates). ``None`` (default): for QPs of at most :attr:`GUESS_AUTO_MAX_N`
             variables — every stack of the library's scenarios, where it costs less than ProxSuite's update and
-            solve (e.g. 25.2 instead of 31.3 µs a tick on go2-stand, 56.5 instead of 60.3 on s3). Needs
-            ``warm_start``.
+            solve (see the benchmarks page). Needs ``warm_start``.
         confirm_with_proxsuite: hand an accepted guess to ProxSuite as its warm start, which then returns
             it at iteration 0 (the same answer, slower: ProxSuite's update and solve run every tick).
     """
@@ -142,13 +141,35 @@ class ProxQPSolver:
         return QPSolution(qp.x if ok else None, ok, qp.status, qp.iterations)
 
 
+@runtime_checkable
+class QPSolver(Protocol):
+    """What ``Controller(solver=…)`` accepts besides a name: an object that solves the tick's QP.
+
+    ``solve`` gets ``min ½ xᵀ H x + gᵀ x  s.t.  A x = b,  l ≤ C x ≤ u`` (``A``/``C`` may have no rows;
+    an infinite side of ``l``/``u`` is no bound) and returns a :class:`QPSolution`; the controller checks
+    its answer's residual as it checks ProxSuite's. ``reset`` forgets any warm start (``ctrl.reset()``).
+    """
+
+    def solve(self, H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray, C: np.ndarray, l: np.ndarray,
+              u: np.ndarray) -> QPSolution: ...
+
+    def reset(self) -> None: ...
+
+
 class QpsolversSolver:
     """Any ``qpsolvers`` backend (``osqp``, ``daqp``, ``quadprog``, ``proxqp``, …), solved from scratch.
 
     ``l ≤ C x ≤ u`` is passed as ``G x ≤ h`` with ``G = [C; −C]`` (infinite sides dropped).
+
+    Args:
+        name: the qpsolvers backend (one of ``qpsolvers.available_solvers``).
+        **options: passed to ``qpsolvers.solve_qp`` (e.g. ``eps_abs``).
+
+    Raises:
+        ValueError: when the backend ``name`` is not installed (the message lists those that are).
     """
 
-    def __init__(self, name: str, **options) -> None:
+    def __init__(self, name: str, **options: object) -> None:
         import qpsolvers
 
         if name not in qpsolvers.available_solvers:
@@ -189,7 +210,7 @@ class QpsolversSolver:
         return QPSolution(np.asarray(sol.x) if ok else None, ok, "solved" if ok else "failed", iters)
 
 
-def make_solver(solver) -> ProxQPSolver | QpsolversSolver:
+def make_solver(solver: str | QPSolver) -> QPSolver:
     """``"proxsuite"`` (default), ``"qpsolvers:<name>"`` or a bare qpsolvers name, or a solver object
     (with ``solve(H, g, A, b, C, l, u) -> QPSolution`` and ``reset()``)."""
     if not isinstance(solver, str):

@@ -9,10 +9,27 @@ The controller side (``robots.load``, :class:`Robot`) needs pinocchio only; MuJo
 when a MuJoCo model or a scene is used (:mod:`robots.mujoco_model`, :mod:`robots.scene`).
 """
 
+from typing import TYPE_CHECKING
+
 from .catalog import available, load
 from .loaders import DescriptionError, URDFError, from_urdf, srdf_pose
 from .mjcf import MJCFError, check_against_mujoco, from_mjcf
 from .robot import ContactSphere, Foot, Robot
+
+if TYPE_CHECKING:  # the simulation-side names (imported on first use, see _LAZY), for type checkers and the docs
+    from .mujoco_model import MujocoRobot
+    from .scene import (
+        BoxObstacle,
+        CapsuleObstacle,
+        CompliantSurface,
+        Ground,
+        MeshObstacle,
+        RobotShapes,
+        SphereObstacle,
+        slanted_plane,
+        table,
+        wall,
+    )
 
 __all__ = [
     "load",

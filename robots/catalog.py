@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -65,7 +66,8 @@ def _xarm7(**kw) -> Robot:
 
 
 def _slider1d(mass: float = 1.0, **kw) -> Robot:
-    """Seed 001's 1-DOF robot: mass ``mass`` [kg] on the prismatic joint ``x`` (world x)."""
+    """A 1-DOF prismatic slider of mass ``mass`` [kg] on the joint ``x`` (world x): the textbook 1-DOF
+    stiffness-control example (:func:`robots.descriptions.slider1d_urdf`), a 2 cm contact sphere at ``tool``."""
     _no_kwargs("slider1d", kw)
     return Robot(
         "slider1d",
@@ -79,7 +81,10 @@ def _slider1d(mass: float = 1.0, **kw) -> Robot:
 
 
 def _cartesian2d(m1: float = 1.0, m2: float = 1.0, **kw) -> Robot:
-    """Seed 001's 2-DOF Cartesian robot (joint order ``[q2 (z, vertical), q1 (x)]``)."""
+    """A 2-DOF Cartesian robot: a vertical joint ``q2`` (world z) carrying a carriage of mass ``m2`` [kg] and a
+    horizontal joint ``q1`` (world x) carrying an effector of mass ``m1`` [kg] (joint order
+    ``[q2 (z, vertical), q1 (x)]``, :func:`robots.descriptions.cartesian2d_urdf`); the textbook 2-DOF
+    force-control example on a slanted surface, a 2 cm contact sphere at ``tool``."""
     _no_kwargs("cartesian2d", kw)
     return Robot(
         "cartesian2d",
@@ -192,17 +197,40 @@ def _no_kwargs(name: str, kw: dict) -> None:
 
 
 def available() -> list[str]:
-    """Names accepted by :func:`load`."""
+    """Names accepted by :func:`load`, sorted.
+
+    Returns:
+        The catalogue's robot names (``"cartesian2d"``, ``"g1"``, ``"go2"``, ``"panda"``, …).
+    """
     return sorted(_CATALOG)
 
 
-def load(name: str, **params) -> Robot:
+def load(name: str, **params: Any) -> Robot:
     """Load robot ``name`` (see :func:`available`); ``params`` go to its builder (e.g. ``mass=2.0``). A path to
     a ``.urdf`` or MJCF ``.xml`` file is loaded with :func:`robots.from_urdf` / :func:`robots.from_mjcf`
     (``params`` are theirs).
 
     Returns a :class:`~robots.robot.Robot` holding the pinocchio model and building MuJoCo
     models from the same description.
+
+    Args:
+        name: a catalogue name (:func:`available`: ``"panda"``, ``"ur5"``, ``"xarm7"``, ``"slider1d"``,
+            ``"cartesian2d"``, ``"talos"``, ``"g1"``, ``"go2"``), or the path (``str`` or ``os.PathLike``) of a
+            ``.urdf`` or MJCF ``.xml`` file.
+        **params: the builder's parameters: ``mass`` [kg] (default 1.0) for ``"slider1d"``; ``m1`` and ``m2``
+            [kg] (default 1.0 each) for ``"cartesian2d"``; none for the other catalogue robots; for a file, the
+            keyword arguments of :func:`robots.from_urdf` / :func:`robots.from_mjcf`.
+
+    Returns:
+        The robot (pinocchio model built; MuJoCo models built on request from the same description).
+
+    Raises:
+        KeyError: when ``name`` is neither a catalogue name nor a file (the closest names are listed).
+        TypeError: when ``params`` holds a parameter the robot's builder does not take.
+        ValueError: when a mass in ``params`` is not finite and > 0.
+        URDFError: when a ``.urdf`` file is refused (see :func:`robots.from_urdf`).
+        MJCFError: when an MJCF file is refused (see :func:`robots.from_mjcf`).
+        FileNotFoundError: when a path ending in ``.urdf`` or ``.xml`` is not a file.
     """
     import os
 

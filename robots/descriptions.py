@@ -1,4 +1,5 @@
-"""The project's own small robot descriptions (URDF text): the 1-DOF and 2-DOF robots of the textbook force-control examples.
+"""The project's own small robot descriptions (URDF text): the 1-DOF and 2-DOF robots of the textbook
+force-control examples.
 
 - ``slider1d``: a point mass ``m`` on a prismatic joint ``x`` along the world x axis
   (gravity is orthogonal to the joint and plays no role).
@@ -36,7 +37,23 @@ def _check_mass(name: str, value: float) -> float:
 
 
 def slider1d_urdf(mass: float = 1.0, effort: float = 1000.0, travel: float = 2.0) -> str:
-    """URDF of a mass ``mass`` [kg] on a prismatic joint ``x`` (range ±``travel`` m)."""
+    """URDF of a mass ``mass`` [kg] on a prismatic joint ``x`` (range ±``travel`` m).
+
+    The joint moves the link ``slider`` along the world x axis from the fixed ``base``; the massless
+    ``tool`` frame sits at the mass's centre.
+
+    Args:
+        mass: the moving point mass ``m`` [kg], finite and > 0 (a small solid sphere, so that MuJoCo
+            accepts the body; its rotational inertia plays no role for a prismatic joint).
+        effort: the joint's force limit ``<limit effort>`` [N] (the motor's range in MuJoCo).
+        travel: the joint's range ``[−travel, travel]`` [m].
+
+    Returns:
+        The URDF text (geometry-free: neither model needs a shape).
+
+    Raises:
+        ValueError: when ``mass`` is not a finite positive number.
+    """
     mass = _check_mass("mass", mass)
     return f"""<?xml version="1.0"?>
 <robot name="slider1d">
@@ -56,7 +73,23 @@ def slider1d_urdf(mass: float = 1.0, effort: float = 1000.0, travel: float = 2.0
 
 
 def cartesian2d_urdf(m1: float = 1.0, m2: float = 1.0, effort: float = 1000.0, travel: float = 10.0) -> str:
-    """URDF of the exercise's Cartesian robot: ``q2`` vertical carries ``m2``, ``q1`` horizontal carries ``m1``."""
+    """URDF of the exercise's Cartesian robot: ``q2`` vertical carries ``m2``, ``q1`` horizontal carries ``m1``.
+
+    Joint order (pinocchio's, hence ``q``, ``v`` and ``τ``): ``[q2 (world z), q1 (world x)]``; the mass
+    matrix is ``diag(m1 + m2, m1)`` in that order (see the module).
+
+    Args:
+        m1: mass of the effector on the horizontal joint ``q1`` [kg], finite and > 0.
+        m2: mass of the carriage on the vertical joint ``q2`` [kg], finite and > 0 (it also carries ``m1``).
+        effort: both joints' force limit ``<limit effort>`` [N].
+        travel: both joints' range ``[−travel, travel]`` [m].
+
+    Returns:
+        The URDF text (geometry-free).
+
+    Raises:
+        ValueError: when ``m1`` or ``m2`` is not a finite positive number.
+    """
     m1 = _check_mass("m1", m1)
     m2 = _check_mass("m2", m2)
     return f"""<?xml version="1.0"?>

@@ -6,16 +6,21 @@ every URDF link is a MuJoCo body, so any frame name a task uses is available her
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pinocchio as pin
 
 import osc._proxsuite  # noqa: F401  (mink imports ProxSuite: load its bit-reproducible build first)
 
+if TYPE_CHECKING:
+    from .robot import Robot
+
 __all__ = ["solve_posture"]
 
 
 def solve_posture(
-    robot,
+    robot: Robot,
     frame: str,
     target: pin.SE3,
     *,
@@ -32,6 +37,29 @@ def solve_posture(
     ``q_init`` + configuration limits), integrated until the position error is below
     ``position_tolerance`` [m] and the orientation error below ``orientation_tolerance``
     [rad]. Raises ``RuntimeError`` if that is not reached (target out of reach).
+
+    Args:
+        robot: a fixed-base robot (mink works on its MuJoCo model ``robot.mj_model``, whose ``qpos`` is
+            pinocchio's ``q`` for a fixed base only; the result is checked against the pinocchio model).
+        frame: the frame to place: a body of the MuJoCo model (every URDF link is one).
+        target: the frame's desired world placement (position [m] and orientation).
+        q_init: start configuration ``(nq,)`` and posture target, in the robot's joint order; default
+            ``robot.q_home``.
+        posture_cost: weight of the posture task towards ``q_init`` relative to the frame task's 1
+            [-] (a small regularisation: it picks one solution of a redundant robot).
+        position_tolerance: the position error at which the IK stops [m].
+        orientation_tolerance: the orientation error at which the IK stops [rad].
+        max_iterations: the most differential-IK steps before giving up.
+        dt: the integration step of each differential-IK velocity [s].
+
+    Returns:
+        The configuration ``(nq,)``, pinocchio order, inside the joint limits.
+
+    Raises:
+        KeyError: when ``frame`` is not a frame of the robot (the closest names are listed).
+        TypeError: when ``frame`` is not a ``str``.
+        RuntimeError: when the errors are not within the tolerances after ``max_iterations`` steps
+            (the target is likely out of reach), or when mink's and pinocchio's kinematics disagree.
     """
     robot.frame_id(frame)  # clear error for unknown names
     model = robot.mj_model

@@ -287,7 +287,15 @@ def find_feet(root: ET.Element) -> tuple[list[Foot], list[str]]:
     more spheres of one radius on one plane of a link are the corners of a sole rectangle (a surface foot: a
     frame ``<link>_sole`` added at its centre on the sole plane, the largest rectangle inside the spheres'
     contact points); one sphere is a point foot (its link's frame, or ``<link>_contact`` added at the sphere's
-    centre). Returns the feet and notes; ``root`` gets the added frames."""
+    centre). Returns the feet and notes; ``root`` gets the added frames.
+
+    Args:
+        root: the parsed URDF (``<robot>`` element), modified in place: each foot found gets its frame
+            (a massless link on a fixed joint) when the description has none at the contact point.
+
+    Returns:
+        The feet (:class:`~robots.robot.Foot`, in the order of the links) and one note per foot.
+    """
     feet, notes = [], []
     for link in list(root.findall("link")):
         name = link.get("name", "")
@@ -329,7 +337,17 @@ def _add_link(root: ET.Element, name: str, parent: str, xyz) -> None:
 def collision_geometry(root: ET.Element, where: str, dirs: Sequence[str]) -> list[dict]:
     """The description's ``<collision>`` elements: ``{"link", "type" (sphere, box, cylinder, mesh), "size" (radius;
     full sides; radius and length), "origin" (xyz, rpy in the link frame), "path", "scale"}`` (mesh paths
-    resolved; a mesh not found is left out)."""
+    resolved; a mesh not found is left out).
+
+    Args:
+        root: the parsed URDF (``<robot>`` element); not modified.
+        where: the URDF file's path (relative mesh paths are its folder's), or ``"<URDF text>"``.
+        dirs: the folders where ``package://PKG/…`` mesh paths are looked up (``PKG`` in them).
+
+    Returns:
+        One dict per ``<collision>`` element of a supported shape, in the description's order; sizes [m],
+        ``"origin"`` a ``pinocchio.SE3``, ``"path"`` and ``"scale"`` (per axis [-]) for meshes only.
+    """
     from .payload import _origin
 
     out = []
@@ -373,7 +391,15 @@ def _deepest_link(model: pin.Model) -> str | None:
 def sole_spheres(feet: Sequence[Foot]) -> list[ContactSphere]:
     """MuJoCo contact geometry matching the controller's contact model: four spheres at the corners of each
     sole rectangle, their lowest points on the sole plane (sole frame z = 0); one sphere centred on each
-    point foot's frame."""
+    point foot's frame.
+
+    Args:
+        feet: the robot's feet; a surface foot's spheres have radius ``SOLE_SPHERE_RADIUS`` (5 mm), a point
+            foot's its ``radius``; each sphere is on the foot's ``body`` (default its ``frame``).
+
+    Returns:
+        The spheres, foot by foot.
+    """
     out = []
     for f in feet:
         if f.kind == "surface":
@@ -386,16 +412,39 @@ def sole_spheres(feet: Sequence[Foot]) -> list[ContactSphere]:
     return out
 
 
-def contact_geometry(tool_frame, tool_radius: float, feet, extra=()) -> list[ContactSphere]:
+def contact_geometry(tool_frame: str | None, tool_radius: float, feet: Sequence[Foot],
+                     extra: Sequence[ContactSphere] = ()) -> list[ContactSphere]:
     """The simulation's contact spheres: the tool's (``tool_radius`` > 0), the feet's (:func:`sole_spheres`), then
-    ``extra``."""
+    ``extra``.
+
+    Args:
+        tool_frame: the tool frame, centre of the tool's sphere; ``None``: no tool sphere.
+        tool_radius: radius of the tool's sphere [m]; ≤ 0: no tool sphere.
+        feet: the robot's feet.
+        extra: more spheres (hands, knees), appended as they are.
+
+    Returns:
+        The spheres, in that order.
+    """
     tool = [ContactSphere(tool_frame, float(tool_radius))] if tool_frame is not None and tool_radius > 0 else []
     return tool + sole_spheres(feet) + list(extra)
 
 
 def standing_configuration(model: pin.Model, q: np.ndarray, feet: Sequence[Foot]) -> np.ndarray:
     """``q`` with the base raised or lowered so that the lowest foot touches the ground z = 0 (a sole frame on
-    it, a point foot's sphere touching it); x, y and orientation kept."""
+    it, a point foot's sphere touching it); x, y and orientation kept.
+
+    Args:
+        model: the pinocchio model of a floating-base robot.
+        q: a configuration ``(nq,)`` (pinocchio order: the base first, ``q[2]`` its height [m]); not modified.
+        feet: the feet whose lowest one is put on the ground (at least one).
+
+    Returns:
+        A copy of ``q`` with ``q[2]`` shifted.
+
+    Raises:
+        ValueError: when ``feet`` is empty.
+    """
     q = np.array(q, dtype=float)
     data = model.createData()
     pin.framesForwardKinematics(model, data, q)
@@ -404,10 +453,25 @@ def standing_configuration(model: pin.Model, q: np.ndarray, feet: Sequence[Foot]
     return q
 
 
-def home_configuration(model: pin.Model, q_home, floating_base: bool, feet: Sequence[Foot]) -> np.ndarray:
+def home_configuration(model: pin.Model, q_home: Sequence[float] | dict[str, float] | None, floating_base: bool,
+                       feet: Sequence[Foot]) -> np.ndarray:
     """``q_home`` as a full configuration: given whole, it is used as it is; ``None`` or a mapping
     ``{joint: value}`` gives those joint values and zeros (clipped into the limits) for the others, and with a
-    floating base the base upright at x = y = 0, lowered so that its lowest foot touches the ground z = 0."""
+    floating base the base upright at x = y = 0, lowered so that its lowest foot touches the ground z = 0.
+
+    Args:
+        model: the robot's pinocchio model.
+        q_home: a whole configuration ``(nq,)`` (pinocchio order; a floating base first, quaternion
+            ``(x, y, z, w)``), a mapping ``{joint name: value}`` [rad or m] for some 1-DoF joints, or ``None``.
+        floating_base: whether the model's first joint is a free flyer (``q[:7]``).
+        feet: the feet that stand on the ground (none: the base stays at z = 0).
+
+    Returns:
+        The configuration ``(nq,)``. A whole ``q_home`` is returned without a size check (:class:`Robot` makes it).
+
+    Raises:
+        KeyError: when the mapping names a joint that is not a 1-DoF joint of the model (closest names listed).
+    """
     if q_home is not None and not isinstance(q_home, dict):
         return np.asarray(q_home, dtype=float)
     q0 = pin.neutral(model)
@@ -428,7 +492,22 @@ def home_configuration(model: pin.Model, q_home, floating_base: bool, feet: Sequ
 
 def srdf_pose(urdf: str, srdf: str, name: str) -> dict[str, float]:
     """The joint values of the SRDF ``<group_state name=…>`` (``urdf``: a path or text; ``srdf``: a path), as the
-    ``q_home`` mapping of :func:`from_urdf`."""
+    ``q_home`` mapping of :func:`from_urdf`.
+
+    Args:
+        urdf: the robot's URDF: a path (``str`` or ``os.PathLike``) or the URDF text.
+        srdf: the path of the SRDF file.
+        name: the ``<group_state name>`` to read, e.g. ``"half_sitting"``, ``"standing"``.
+
+    Returns:
+        ``{joint name: value}`` [rad or m] of every 1-DoF joint of the model.
+
+    Raises:
+        KeyError: when the SRDF has no group state ``name`` (those it has are listed).
+        FileNotFoundError: when ``urdf`` is a path to no file.
+        ValueError: when ``srdf`` is not a readable file (pinocchio's error).
+        TypeError: when ``urdf`` is neither a path nor text.
+    """
     text, _ = _read(urdf)
     model = pin.buildModelFromXML(text)
     pin.loadReferenceConfigurations(model, os.fspath(srdf), False)
@@ -455,7 +534,7 @@ def _check_with_mujoco(robot: Robot, where: str) -> None:
 
 
 def from_urdf(
-    source,
+    source: str | os.PathLike,
     *,
     tool_frame: str | None = None,
     ft_frame: str | None = None,
@@ -467,7 +546,7 @@ def from_urdf(
     joint_friction: str = "remove",
     tool_radius: float = 0.01,
     contact_spheres: Sequence[ContactSphere] = (),
-    torque_rate_limit=None,
+    torque_rate_limit: float | Sequence[float] | None = None,
     torque_rate_period: float | None = None,
     package_dirs: Sequence[str] = (),
     fix_inertias: bool = False,
@@ -483,33 +562,49 @@ def from_urdf(
             floating base none). The simulation puts a ``tool_radius`` contact sphere centred on it.
         ft_frame: link carrying a wrist force/torque sensor (MuJoCo simulates it; everything beyond it is
             the payload the controller compensates), or ``None``.
-        q_home: the default configuration (``nq`` values), or a mapping ``{joint: value}`` (e.g.
-            :func:`srdf_pose`) for some joints; default: zeros clipped into the joint limits. Unless given
-            whole, a floating base stands upright with its lowest foot on the ground z = 0.
-        floating_base: give the root link a free-flyer joint (legged robots, humanoids).
+        q_home: the default configuration (``nq`` values, pinocchio order; a floating base first, quaternion
+            ``(x, y, z, w)``), or a mapping ``{joint: value}`` [rad or m] (e.g. :func:`srdf_pose`) for some
+            joints; default: zeros clipped into the joint limits. Unless given whole, a floating base stands
+            upright with its lowest foot on the ground z = 0.
+        floating_base: give the root link a free-flyer joint (legged robots, humanoids); default ``False``.
         feet: the feet of a floating-base robot (:class:`~robots.robot.Foot`: sole rectangles or point
             feet), or ``"auto"``: found from the collision spheres (:func:`find_feet`); each gets its MuJoCo
             contact spheres.
-        name: the robot's name (default: the ``<robot name>``).
+        name: the robot's name (default: the ``<robot name>``, else ``"robot"``).
         locked_joints: joints welded at 0 (grippers, mimic fingers).
         joint_friction: ``"remove"`` (default) or ``"keep"`` the Coulomb joint friction (see the module).
-        tool_radius: [m] of the tool's contact sphere (0: none).
+        tool_radius: radius of the tool's contact sphere [m], default 0.01 (0: none).
         contact_spheres: more MuJoCo contact spheres (hands, knees).
-        torque_rate_limit, torque_rate_period: the robot interface's torque-rate limit (see ``Robot``).
+        torque_rate_limit: the robot interface's torque-rate limit [N·m/s or N/s], one value for every
+            actuated joint or one per joint, finite and > 0; ``None`` (default): not known (see
+            :class:`~robots.robot.Robot`).
+        torque_rate_period: the period at which the interface checks that rate [s], finite and > 0;
+            ``None`` (default): the controller's period.
         package_dirs: folders where ``package://PKG/…`` mesh paths are looked up first (``PKG`` in them).
         fix_inertias: a link inertia that violates the triangle inequality ``A + B ≥ C`` gets its largest
             principal moment lowered to ``A + B`` (in both models, noted) instead of being refused. A
             placeholder mass below 0.1 g with an impossible inertia is always made massless (noted).
         check: when MuJoCo is installed, build the simulated robot once and compare it with the controller's
-            model (:func:`robots.check_against_mujoco`: mass matrix, free accelerations, body placements).
+            model (:func:`robots.check_against_mujoco`: mass matrix, free accelerations, body placements);
+            default ``True``.
         description: one line about the robot (default: the source).
-        verbose: print the model notes (``robot.model_notes``) at load.
+        verbose: print the model notes (``robot.model_notes``) at load (to stderr); default ``True``.
+
+    Returns:
+        The robot; ``robot.model_notes`` lists what the loader changed in the description.
 
     Raises:
-        FileNotFoundError: no such file. URDFError: a description the loader refuses (see the module), or
-        that MuJoCo cannot build (its message, which names the element). DescriptionError: the two models
-        disagree.
-        KeyError: a frame or link name that is not in the model (closest names listed).
+        FileNotFoundError: when ``source`` is a path to no file.
+        URDFError: when the description is one the loader refuses (see the module), ``feet="auto"`` finds
+            no foot, or pinocchio or MuJoCo cannot build it (its message, which names the element).
+        DescriptionError: when the two models disagree (with ``check``).
+        KeyError: when a frame or link name (``tool_frame``, ``ft_frame``, a foot's frame, a joint of a
+            ``q_home`` mapping) is not in the model (closest names listed).
+        ValueError: when ``joint_friction`` is neither ``"remove"`` nor ``"keep"``, ``tool_radius`` is
+            negative or not finite, ``feet`` is a string other than ``"auto"``, a whole ``q_home`` has not
+            ``nq`` values, or ``torque_rate_limit`` / ``torque_rate_period`` is not finite and > 0.
+        TypeError: when ``source`` is neither a path nor text, or an entry of ``feet`` is not a
+            :class:`~robots.robot.Foot`.
     """
     if joint_friction not in ("remove", "keep"):
         raise ValueError(f"joint_friction must be 'remove' or 'keep', got {joint_friction!r}")

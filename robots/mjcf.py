@@ -83,7 +83,22 @@ def check_against_mujoco(robot: Robot, samples: int = 3, tol: float = 1e-6, seed
     random configurations and velocities (the base 10 m up, nothing touching): the mass matrix, the
     acceleration under zero torque (gravity, Coriolis and damping: ``aba`` against ``mj_forward``) and the
     world placement of every body both have. Returns the largest differences (M and q̈ relative to their
-    size, placements in m); :class:`~robots.loaders.DescriptionError` above ``tol``."""
+    size, placements in m); :class:`~robots.loaders.DescriptionError` above ``tol``.
+
+    Args:
+        robot: a robot with a description to simulate (URDF or MJCF).
+        samples: how many random states to compare.
+        tol: the largest difference accepted [-] for the mass matrix and the accelerations (relative to
+            the largest entry, at least 1), [m] and [-] for body positions and rotation-matrix entries.
+        seed: seed of the random states (the default makes the check reproducible).
+
+    Returns:
+        ``{"M": …, "qdd": …, "placement": …}``: the largest difference of each kind over the samples.
+
+    Raises:
+        DescriptionError: when a difference exceeds ``tol`` (the message names each one).
+        ValueError: when ``robot`` was made from a pinocchio model and has no description to simulate.
+    """
     import mujoco
 
     mj = robot.build_mujoco()
@@ -159,7 +174,7 @@ def _payload(m, body: str):
 
 
 def from_mjcf(
-    path,
+    path: str | os.PathLike,
     *,
     tool_frame: str | None = None,
     ft_frame: str | None = None,
@@ -169,7 +184,7 @@ def from_mjcf(
     joint_friction: str = "remove",
     tool_radius: float = 0.01,
     contact_spheres: Sequence[ContactSphere] = (),
-    torque_rate_limit=None,
+    torque_rate_limit: float | Sequence[float] | None = None,
     torque_rate_period: float | None = None,
     description: str | None = None,
     verbose: bool = True,
@@ -178,9 +193,43 @@ def from_mjcf(
     base). Arguments as :func:`robots.from_urdf`'s (``tool_frame``, ``ft_frame`` and the feet name MJCF
     bodies); the body frames are pinocchio's frames of the same names.
 
+    The two models are always compared (:func:`check_against_mujoco`); there is no ``check`` switch.
+
+    Args:
+        path: path of the MJCF ``.xml`` file (its includes and mesh paths are MuJoCo's to resolve).
+        tool_frame: the end-effector body (default for a fixed base: the end of the longest chain; for a
+            floating base none). The simulation puts a ``tool_radius`` contact sphere centred on it.
+        ft_frame: body carrying a wrist force/torque sensor (MuJoCo simulates it; the body and those welded
+            below it are the payload the controller compensates), or ``None``.
+        q_home: the default configuration (``nq`` values, pinocchio order; a floating base first, quaternion
+            ``(x, y, z, w)``), or a mapping ``{joint: value}`` [rad or m] for some joints; default: zeros
+            clipped into the joint limits. Unless given whole, a floating base stands upright with its
+            lowest foot on the ground z = 0.
+        feet: the feet of a floating-base robot (:class:`~robots.robot.Foot`, frames and bodies named as
+            the MJCF bodies); each gets its MuJoCo contact spheres.
+        name: the robot's name (default: the ``<mujoco model>`` name, else ``"robot"``).
+        joint_friction: ``"remove"`` (default) or ``"keep"`` (in MuJoCo only) the joints' ``frictionloss``.
+        tool_radius: radius of the tool's contact sphere [m], default 0.01 (0: none).
+        contact_spheres: more MuJoCo contact spheres (hands, knees), on MJCF bodies.
+        torque_rate_limit: the robot interface's torque-rate limit [N·m/s or N/s], one value for every
+            actuated joint or one per joint, finite and > 0; ``None`` (default): not known.
+        torque_rate_period: the period at which the interface checks that rate [s], finite and > 0;
+            ``None`` (default): the controller's period.
+        description: one line about the robot (default: the file's path).
+        verbose: print the model notes (``robot.model_notes``) at load (to stderr); default ``True``.
+
+    Returns:
+        The robot (``robot.mjcf`` names the file MuJoCo's model is built from).
+
     Raises:
-        FileNotFoundError: no such file. MJCFError: a model the loader refuses (see the module).
-        DescriptionError: pinocchio's and MuJoCo's models of the file disagree.
+        FileNotFoundError: when ``path`` is not a file.
+        MJCFError: when the model is one the loader refuses (see the module), or MuJoCo or pinocchio
+            cannot read it.
+        DescriptionError: when pinocchio's and MuJoCo's models of the file disagree.
+        KeyError: when ``ft_frame`` is not a body of the file, or a frame or joint name (``tool_frame``, a
+            foot's frame, a joint of a ``q_home`` mapping) is not in the model (closest names listed).
+        ValueError: when ``joint_friction`` is neither ``"remove"`` nor ``"keep"``, a whole ``q_home`` has
+            not ``nq`` values, or ``torque_rate_limit`` / ``torque_rate_period`` is not finite and > 0.
     """
     import mujoco
 

@@ -12,12 +12,16 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from .robot import Robot
 from .urdf import add_mujoco_compiler_block
+
+if TYPE_CHECKING:
+    from .robot import MJCFSource
 
 __all__ = ["MujocoRobot", "build_mujoco", "mujoco_spec", "mjcf_spec"]
 
@@ -26,12 +30,17 @@ __all__ = ["MujocoRobot", "build_mujoco", "mujoco_spec", "mjcf_spec"]
 class MujocoRobot:
     """A compiled MuJoCo model of a robot (plus scene) and its state-vector mapping.
 
-    Attributes:
+    Made by :func:`build_mujoco` (:meth:`robots.Robot.build_mujoco`).
+
+    Args:
+        robot: the robot the model is of.
         model: the ``MjModel``.
         qpos_adr: indices into ``data.qpos`` of pinocchio's ``q`` entries, in order.
         dof_adr: indices into ``data.qvel`` of pinocchio's ``v`` entries, in order.
         actuator_ids: MuJoCo actuator index of each actuated joint, in the robot's order.
         scene: the scene objects that were added (with their MuJoCo ids resolved).
+        ft_adr: the ``data.sensordata`` addresses of the wrist F/T sensor's force and torque readings
+            (3 values each), or ``None`` for a robot without one.
     """
 
     robot: Robot
@@ -44,18 +53,37 @@ class MujocoRobot:
 
     def read_ft(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         """Raw wrist F/T reading: (force [N], torque [N·m]) the sensor link's parent exerts on the
-        payload beyond it, in the sensor frame. The controller (``sensors={"ft_force": …, "ft_torque": …}``) compensates the payload to get
-        the contact wrench."""
+        payload beyond it, in the sensor frame. The controller (``sensors={"ft_force": …, "ft_torque": …}``)
+        compensates the payload to get the contact wrench.
+
+        Args:
+            data: the MuJoCo data of this model (after ``mj_forward`` or a step).
+
+        Returns:
+            ``(force, torque)``, copies ``(3,)`` each.
+
+        Raises:
+            RuntimeError: when the robot has no force/torque sensor.
+        """
         if self.ft_adr is None:
             raise RuntimeError(f"robot {self.robot.name!r} has no force/torque sensor")
         fa, ta = self.ft_adr
         return data.sensordata[fa:fa + 3].copy(), data.sensordata[ta:ta + 3].copy()
 
     def make_data(self) -> mujoco.MjData:
+        """A new ``MjData`` of this model (its initial state: ``qpos0``, at rest)."""
         return mujoco.MjData(self.model)
 
     def get_state(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
-        """(q, v) in pinocchio's convention, read from MuJoCo ``data`` (see the module table)."""
+        """(q, v) in pinocchio's convention, read from MuJoCo ``data`` (see the module table).
+
+        Args:
+            data: the MuJoCo data of this model.
+
+        Returns:
+            ``(q, v)``: new arrays ``(nq,)`` and ``(nv,)``, pinocchio order (a floating base first: its
+            quaternion ``(x, y, z, w)``, its linear velocity in the base frame).
+        """
         q = data.qpos[self.qpos_adr]  # fancy indexing: new arrays
         v = data.qvel[self.dof_adr]
         if self.robot.floating_base:
@@ -68,7 +96,15 @@ class MujocoRobot:
         return q, v
 
     def set_state(self, data: mujoco.MjData, q: np.ndarray, v: np.ndarray | None = None) -> None:
-        """Write pinocchio ``q`` (and ``v``, default zero) into MuJoCo ``data`` and run ``mj_forward``."""
+        """Write pinocchio ``q`` (and ``v``, default zero) into MuJoCo ``data`` and run ``mj_forward``.
+
+        Args:
+            data: the MuJoCo data of this model; the robot's ``qpos`` / ``qvel`` entries are overwritten.
+            q: configuration ``(nq,)``, pinocchio order (a floating base first: position [m], quaternion
+                ``(x, y, z, w)``, normalised here).
+            v: velocity ``(nv,)``, pinocchio order (a floating base's linear velocity in the base frame);
+                default zero.
+        """
         q = np.array(q, dtype=float)
         v = np.zeros(len(self.dof_adr)) if v is None else np.array(v, dtype=float)
         if self.robot.floating_base:
@@ -82,16 +118,33 @@ class MujocoRobot:
         mujoco.mj_forward(self.model, data)
 
     def set_torque(self, data: mujoco.MjData, tau: np.ndarray) -> None:
-        """Command joint torques ``tau`` (robot's actuated-joint order) to the motors."""
+        """Command joint torques ``tau`` (robot's actuated-joint order) to the motors.
+
+        Args:
+            data: the MuJoCo data of this model (``data.ctrl`` is written; MuJoCo clamps it to the motors'
+                ranges, the effort limits).
+            tau: joint torques [N·m] or forces [N] ``(na,)``, in ``robot.actuated_joints`` order.
+        """
         data.ctrl[self.actuator_ids] = tau
 
 
-def mujoco_spec(robot, visual: bool = False) -> mujoco.MjSpec:
+def mujoco_spec(robot: Robot, visual: bool = False) -> mujoco.MjSpec:
     """A fresh ``MjSpec`` of the robot: URDF + motors + contact spheres, nothing else; with ``visual`` its
     visual meshes too (``robot.visual_urdf``, or an MJCF's geoms), which do not collide and weigh nothing
     (the inertias stay the description's: the dynamics are the same with and without them).
 
     Each call returns a new spec, so scenes added to it never leak into another model.
+
+    Args:
+        robot: the robot (its URDF text, or its MJCF file).
+        visual: add the visual meshes (default ``False``).
+
+    Returns:
+        The spec, not compiled, with MuJoCo's timestep 0.5 ms (:func:`build_mujoco` sets its own).
+
+    Raises:
+        ValueError: when the robot was made from a pinocchio model (no description to simulate).
+        KeyError: when a contact sphere's body is not a body of the MuJoCo model.
     """
     if getattr(robot, "mjcf", None) is not None:
         spec = mjcf_spec(robot.mjcf)
@@ -110,6 +163,10 @@ def mujoco_spec(robot, visual: bool = False) -> mujoco.MjSpec:
     # (the URDF's visuals are gone already; at compile time, keep the scene's non-colliding geoms: obstacles,
     # measuring shapes)
     spec.compiler.discardvisual = False
+    if visual:  # a sky behind the robot in rendered frames (a texture: no effect on the physics)
+        spec.add_texture(name="skybox", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+                         builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.72, 0.80, 0.90],
+                         rgb2=[0.18, 0.20, 0.26], width=256, height=256)
     spec.option.timestep = 5e-4
     spec.modelname = robot.name
     for jname, effort in zip(robot.actuated_joints, robot.effort_limit):
@@ -144,11 +201,18 @@ VISUAL_COMPILER_BLOCK = ('<mujoco><compiler fusestatic="false" discardvisual="fa
                          'strippath="false"/></mujoco>')
 
 
-def mjcf_spec(source) -> mujoco.MjSpec:
+def mjcf_spec(source: MJCFSource) -> mujoco.MjSpec:
     """The ``MjSpec`` of an MJCF robot (:class:`~robots.robot.MJCFSource`) as the simulation uses it: its own
     actuators, keyframes and contact pairs removed (a torque motor per joint is added by :func:`mujoco_spec`),
     its geoms kept for rendering but out of the collisions (the contact spheres of the controller's contact
-    model collide), its free joint named ``root_joint``, and with ``strip_friction`` no joint friction."""
+    model collide), its free joint named ``root_joint``, and with ``strip_friction`` no joint friction.
+
+    Args:
+        source: the MJCF file and what to change in it.
+
+    Returns:
+        The spec, not compiled.
+    """
     spec = mujoco.MjSpec.from_file(source.path)
     for el in list(spec.actuators) + list(spec.keys) + list(spec.pairs) + list(spec.excludes):
         spec.delete(el)
@@ -163,11 +227,26 @@ def mjcf_spec(source) -> mujoco.MjSpec:
     return spec
 
 
-def build_mujoco(robot, scene: Sequence = (), timestep: float = 5e-4, visual: bool = False) -> MujocoRobot:
+def build_mujoco(robot: Robot, scene: Sequence = (), timestep: float = 5e-4, visual: bool = False) -> MujocoRobot:
     """Compile the robot with the given scene objects (see :mod:`robots.scene`).
 
     ``timestep`` is MuJoCo's integration step [s]; the default 0.5 ms (two physics steps
     per 1 kHz control tick) resolves the stiff tool–surface contacts of the scenes.
+
+    Args:
+        robot: the robot.
+        scene: scene objects (:mod:`robots.scene`), each added with its ``add_to(spec, robot)`` and, after
+            compilation, given its MuJoCo ids with ``resolve(model)``.
+        timestep: MuJoCo's integration step [s], > 0.
+        visual: with the robot's visual meshes (rendering only; they do not collide).
+
+    Returns:
+        The compiled model with the robot's state-vector mapping and the scene.
+
+    Raises:
+        ValueError: when ``timestep`` is not > 0, a scene object is invalid, or the robot has no
+            description to simulate.
+        KeyError: when a contact sphere's (or a scene object's) body is not a body of the MuJoCo model.
     """
     if not timestep > 0:
         raise ValueError(f"timestep must be positive [s], got {timestep!r}")

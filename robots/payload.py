@@ -20,7 +20,14 @@ __all__ = ["Payload", "payload_beyond"]
 
 @dataclass(frozen=True)
 class Payload:
-    """Rigid payload in the sensor link frame: mass [kg], COM [m], inertia about the COM [kg·m²]."""
+    """Rigid payload in the sensor link frame: mass [kg], COM [m], inertia about the COM [kg·m²].
+
+    Args:
+        mass: total mass of the payload [kg] (≥ 0).
+        com: its centre of mass ``(3,)`` in the sensor link frame [m] (zeros for a massless payload).
+        inertia: its rotational inertia ``(3, 3)`` about the COM, sensor link axes [kg·m²].
+        links: the links (URDF) or bodies (MJCF) it is made of, the sensor link first.
+    """
 
     mass: float
     com: np.ndarray
@@ -41,7 +48,19 @@ def _origin(el) -> pin.SE3:
 
 
 def payload_beyond(urdf: str, sensor_link: str) -> Payload:
-    """Sum the inertias of ``sensor_link`` and every link attached to it through fixed joints."""
+    """Sum the inertias of ``sensor_link`` and every link attached to it through fixed joints.
+
+    Args:
+        urdf: the URDF text (the one both models are built from).
+        sensor_link: the link carrying the force/torque sensor; its own inertia is part of the payload.
+
+    Returns:
+        The payload, in the frame of ``sensor_link``.
+
+    Raises:
+        KeyError: when ``sensor_link`` is not a link of ``urdf``.
+        xml.etree.ElementTree.ParseError: when ``urdf`` is not valid XML.
+    """
     root = ET.fromstring(urdf)
     links = {l.get("name"): l for l in root.findall("link")}
     if sensor_link not in links:

@@ -31,15 +31,31 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
+
+if TYPE_CHECKING:
+    import mujoco
+
+    from .mujoco_model import MujocoRobot
+    from .payload import Payload
 
 __all__ = ["ContactSphere", "Foot", "MJCFSource", "Robot", "close_matches_message"]
 
 
 def close_matches_message(kind: str, name: str, candidates: Iterable[str]) -> str:
-    """Error text for an unknown name that lists the closest valid names."""
+    """Error text for an unknown name that lists the closest valid names.
+
+    Args:
+        kind: what the name is of (``"frame"``, ``"joint"``), as the message says it.
+        name: the unknown name.
+        candidates: the valid names (up to five closest are listed).
+
+    Returns:
+        The message (for a ``KeyError``).
+    """
     candidates = list(candidates)
     close = difflib.get_close_matches(name, candidates, n=5, cutoff=0.4)
     hint = f"; closest: {', '.join(close)}" if close else ""
@@ -53,6 +69,11 @@ class ContactSphere:
     ``pos`` is the sphere centre in the body frame [m]. Robot tool frames are defined at
     the centre of their contact sphere; scenes offset their surfaces by ``radius`` so that
     contact starts exactly when the tool frame origin reaches the surface position.
+
+    Args:
+        body: the MuJoCo body (a URDF link, an MJCF body) the sphere is fixed to.
+        radius: the sphere's radius [m].
+        pos: the sphere's centre in the body frame [m]; default the body frame's origin.
     """
 
     body: str
@@ -63,7 +84,13 @@ class ContactSphere:
 @dataclass(frozen=True)
 class MJCFSource:
     """An MJCF file a robot's MuJoCo model is built from (:func:`robots.from_mjcf`), and what the loader
-    changes in it each time: ``strip_friction`` sets every joint's ``frictionloss`` to 0."""
+    changes in it each time: ``strip_friction`` sets every joint's ``frictionloss`` to 0.
+
+    Args:
+        path: the MJCF file's path.
+        strip_friction: set every joint's ``frictionloss`` to 0 (default ``True``: the controller's model
+            has no dry friction).
+    """
 
     path: str
     strip_friction: bool = True
@@ -79,6 +106,19 @@ class Foot:
     point foot, a sphere of ``radius`` [m] centred on ``frame``, for a rolling
     :class:`tasks.PointContact` (``radius=``); its contact point is the sphere's lowest point.
     ``body`` is the MuJoCo body carrying the frame (default ``frame``).
+
+    Args:
+        frame: the contact frame (a frame of the pinocchio model): the centre of a sole's bottom face, its
+            z axis along the floor's outward normal (up) when the foot stands flat; or a point foot's sphere
+            centre.
+        kind: ``"surface"`` (default) or ``"point"``.
+        half_length: a sole's half extent along the frame's x axis [m] (surface feet).
+        half_width: a sole's half extent along the frame's y axis [m] (surface feet).
+        radius: a point foot's sphere radius [m] (point feet; 0: a sharp point).
+        body: the MuJoCo body carrying the frame, when the frame is not a body itself (default ``frame``).
+
+    Raises:
+        ValueError: when ``kind`` is neither ``"surface"`` nor ``"point"``.
     """
 
     frame: str
@@ -96,6 +136,32 @@ class Foot:
 class Robot:
     """A robot described once, available to pinocchio and MuJoCo.
 
+    Usually made by :func:`robots.load`, :func:`robots.from_urdf` or :func:`robots.from_mjcf`, which
+    prepare the description and the arguments below.
+
+    Args:
+        name: the robot's name (the catalogue's, or the description's).
+        urdf: the geometry-free URDF text both models are built from; ``None`` for a robot made from an
+            MJCF file (``mjcf``) or a pinocchio model (``model`` is then required).
+        tool_frame: the frame scenarios use as end effector (the centre of its contact sphere), or ``None``.
+        q_home: the default configuration ``(nq,)``, pinocchio order (a floating base first: position
+            [m] and quaternion ``(x, y, z, w)``, normalised here).
+        contact_spheres: the collision spheres added to the MuJoCo model.
+        ft_sensor_link: the link carrying a wrist force/torque sensor (MuJoCo site ``ft_site`` at its
+            origin), or ``None`` (default).
+        description: one line about the robot.
+        floating_base: the root is a free-flyer base (pinocchio's ``JointModelFreeFlyer``, MuJoCo's free
+            joint); default ``False``.
+        feet: the feet of a floating-base robot (contact frames and their geometry).
+        model: the pinocchio model, when already built (default: built from ``urdf``).
+        torque_rate_limit: the robot interface's torque-rate limit [N·m/s or N/s], one value for every
+            actuated joint or one per joint, finite and > 0; ``None`` (default): not known.
+        torque_rate_period: the period at which the interface checks that rate [s], finite and > 0;
+            ``None`` (default): the controller's period.
+        mjcf: the MJCF file MuJoCo builds the robot from (:func:`robots.from_mjcf`), or ``None``.
+        payload: the rigid payload beyond ``ft_sensor_link`` (default: computed from ``urdf``,
+            :func:`robots.payload.payload_beyond`).
+
     Attributes:
         name: catalogue name.
         urdf: the geometry-free URDF text both models are built from.
@@ -103,18 +169,31 @@ class Robot:
         joint_names: names of the moving joints in pinocchio's order.
         actuated_joints: names of the actuated joints (all of them for fixed-base robots).
         selection: ``S`` (na × nv) with ``v_actuated = S v``; ``Sᵀ τ`` is the generalised force.
-        effort_limit, velocity_limit, q_lower, q_upper: from the URDF, per actuated joint / per q.
+        effort_limit: from the URDF, per actuated joint [N·m or N].
+        velocity_limit: from the URDF, per actuated joint [rad/s or m/s].
+        q_lower: from the URDF, per joint (base excluded) [rad or m].
+        q_upper: from the URDF, per joint (base excluded) [rad or m].
         q_home: a default configuration.
         tool_frame: the frame name scenarios use as end effector.
         contact_spheres: collision spheres added to the MuJoCo model.
         torque_rate_limit: the robot interface's torque-rate limit [N·m/s or N/s] (scalar or per
-            joint), or ``None`` if not known; ``torque_rate_period`` [s] the period at which it checks it.
+            joint), or ``None`` if not known.
+        torque_rate_period: [s] the period at which the interface checks the torque rate (``None``: the
+            controller's period).
+
+    Raises:
+        ValueError: when an actuated joint has no finite positive effort limit, ``q_home`` has not ``nq``
+            values, ``torque_rate_limit`` (or its length) or ``torque_rate_period`` is invalid, or
+            ``ft_sensor_link`` is given with neither ``urdf`` nor ``payload``.
+        KeyError: when ``tool_frame``, a foot's frame or ``ft_sensor_link`` is not a frame of the model, or
+            ``ft_sensor_link`` is not a link of ``urdf`` (closest names listed).
+        NotImplementedError: when a joint below the root is not a 1-DoF revolute or prismatic joint.
     """
 
     def __init__(
         self,
         name: str,
-        urdf: str,
+        urdf: str | None,
         *,
         tool_frame: str | None,
         q_home: Sequence[float],
@@ -127,7 +206,7 @@ class Robot:
         torque_rate_limit: float | Sequence[float] | None = None,
         torque_rate_period: float | None = None,
         mjcf: "MJCFSource | None" = None,
-        payload=None,
+        payload: Payload | None = None,
     ) -> None:
         self.name = name
         self.description = description
@@ -229,6 +308,20 @@ class Robot:
 
         A first joint ``JointModelFreeFlyer`` is a floating base; the effort limits are the model's;
         ``q_home`` defaults to ``pinocchio.neutral(model)``.
+
+        Args:
+            model: the pinocchio model (1-DoF revolute and prismatic joints below an optional free flyer).
+            name: the robot's name (default: the model's, else ``"robot"``).
+            tool_frame: the end-effector frame, or ``None`` (default).
+            q_home: the default configuration ``(nq,)``, pinocchio order; default ``pinocchio.neutral(model)``.
+
+        Returns:
+            The robot (``urdf`` is ``None``: it cannot be simulated).
+
+        Raises:
+            KeyError: when ``tool_frame`` is not a frame of the model.
+            ValueError: when ``q_home`` has not ``nq`` values, or a joint has no finite positive effort limit.
+            NotImplementedError: when a joint below the root is not a 1-DoF joint.
         """
         floating = model.njoints > 1 and model.joints[1].shortname() == "JointModelFreeFlyer"
         q0 = pin.neutral(model) if q_home is None else q_home
@@ -237,10 +330,22 @@ class Robot:
 
     # ------------------------------------------------------------------ frames
     def frame_names(self) -> list[str]:
+        """Names of every frame of the pinocchio model (bodies, joints, fixed frames), in index order."""
         return [f.name for f in self.model.frames]
 
     def frame_id(self, name: str) -> int:
-        """pinocchio frame index of ``name``; ``KeyError`` listing close matches if unknown."""
+        """pinocchio frame index of ``name``; ``KeyError`` listing close matches if unknown.
+
+        Args:
+            name: the frame's name; a link and a joint of the same name give the link's (body) frame.
+
+        Returns:
+            The index into ``model.frames``.
+
+        Raises:
+            KeyError: when the model has no frame ``name`` (closest names listed).
+            TypeError: when ``name`` is not a ``str``.
+        """
         if not isinstance(name, str):
             raise TypeError(f"frame name must be a str, got {type(name).__name__}")
         if not self.model.existFrame(name):
@@ -252,7 +357,17 @@ class Robot:
 
     def joint_index(self, name: str) -> int:
         """Index of joint ``name`` among the joints (= its index in ``q[q_joints]``, ``v[v_joints]``,
-        ``τ``; for a fixed-base robot also in ``q`` and ``v``)."""
+        ``τ``; for a fixed-base robot also in ``q`` and ``v``).
+
+        Args:
+            name: the joint's name (one of :attr:`joint_names`).
+
+        Returns:
+            Its index, from 0.
+
+        Raises:
+            KeyError: when ``name`` is not a moving joint of the robot (closest names listed).
+        """
         if name not in self.joint_names:
             raise KeyError(close_matches_message("joint", name, self.joint_names))
         return self.joint_names.index(name)
@@ -263,17 +378,43 @@ class Robot:
         return float(sum(inertia.mass for inertia in self.model.inertias))
 
     # ------------------------------------------------------------------ MuJoCo (validation side)
-    def mujoco_spec(self, visual: bool = False):
+    def mujoco_spec(self, visual: bool = False) -> mujoco.MjSpec:
         """A fresh ``mujoco.MjSpec`` of the robot: URDF + motors + contact spheres (:mod:`robots.mujoco_model`);
-        ``visual``: with the visual meshes (rendering only: they do not collide)."""
+        ``visual``: with the visual meshes (rendering only: they do not collide).
+
+        Args:
+            visual: add the visual meshes (default ``False``).
+
+        Returns:
+            A new spec, not compiled.
+
+        Raises:
+            ValueError: when the robot was made from a pinocchio model (no description to simulate).
+            KeyError: when a contact sphere's body is not a body of the MuJoCo model.
+        """
         from .mujoco_model import mujoco_spec
 
         return mujoco_spec(self, visual)
 
-    def build_mujoco(self, scene: Sequence = (), timestep: float = 5e-4, visual: bool = False):
+    def build_mujoco(self, scene: Sequence = (), timestep: float = 5e-4, visual: bool = False) -> MujocoRobot:
         """Compile the robot with the given scene objects into a :class:`~robots.mujoco_model.MujocoRobot`
         (see :mod:`robots.scene`); ``timestep`` is MuJoCo's integration step [s]; ``visual``: with the
-        visual meshes (rendering only)."""
+        visual meshes (rendering only).
+
+        Args:
+            scene: scene objects (:class:`~robots.scene.Ground`, :class:`~robots.scene.CompliantSurface`,
+                obstacles, …), each added to the model, then given its MuJoCo ids.
+            timestep: MuJoCo's integration step [s], > 0; default 0.5 ms.
+            visual: with the visual meshes (default ``False``).
+
+        Returns:
+            The compiled model and its mapping of pinocchio's ``q`` / ``v`` to MuJoCo's ``qpos`` / ``qvel``.
+
+        Raises:
+            ValueError: when ``timestep`` is not > 0, a scene object is invalid, or the robot has no
+                description to simulate.
+            KeyError: when a contact sphere's body is not a body of the MuJoCo model.
+        """
         from .mujoco_model import build_mujoco
 
         return build_mujoco(self, scene, timestep, visual)
@@ -287,7 +428,14 @@ class Robot:
 
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
         """Uniform sample inside the joint limits (clipped to ±π); a floating base gets a position
-        in [−1, 1]³ m and a uniformly random unit quaternion."""
+        in [−1, 1]³ m and a uniformly random unit quaternion.
+
+        Args:
+            rng: the random generator (e.g. ``numpy.random.default_rng(seed)``).
+
+        Returns:
+            A configuration ``(nq,)``, pinocchio order (quaternion ``(x, y, z, w)``).
+        """
         lo = np.maximum(self.q_lower, -np.pi)
         hi = np.minimum(self.q_upper, np.pi)
         joints = rng.uniform(lo, hi)

@@ -18,9 +18,13 @@ law is measured in ``tests/test_scene.py``, not assumed.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
+
+if TYPE_CHECKING:
+    from .robot import Robot
 
 __all__ = ["Ground", "CompliantSurface", "SphereObstacle", "BoxObstacle", "CapsuleObstacle", "MeshObstacle", "RobotShapes",
            "table", "wall", "slanted_plane",
@@ -28,7 +32,18 @@ __all__ = ["Ground", "CompliantSurface", "SphereObstacle", "BoxObstacle", "Capsu
 
 
 def quat_from_normal(normal: np.ndarray, spin: float = 0.0) -> np.ndarray:
-    """Unit quaternion (w, x, y, z) rotating the z axis onto ``normal``, then ``spin`` [rad] about it."""
+    """Unit quaternion (w, x, y, z) rotating the z axis onto ``normal``, then ``spin`` [rad] about it.
+
+    Args:
+        normal: the direction the z axis is turned onto ``(3,)`` (world axes; normalised here).
+        spin: rotation about the new z axis [rad], applied after (turns the x and y axes).
+
+    Returns:
+        The quaternion ``(4,)`` in MuJoCo's order ``(w, x, y, z)``.
+
+    Raises:
+        ValueError: when ``normal`` is zero or not finite.
+    """
     n = np.asarray(normal, dtype=float)
     norm = np.linalg.norm(n)
     if not np.isfinite(norm) or norm < 1e-12:
@@ -70,19 +85,46 @@ class Ground:
     ``solref`` = (time constant [s], damping ratio) of MuJoCo's contact, stiff by default
     (2 ms: sub-millimetre penetration under a 90 kg robot) so it is close to the controller's
     rigid-contact model.
+
+    Args:
+        height: the floor's height ``z`` [m] (world).
+        name: the MuJoCo geom's name.
+        friction: MuJoCo's sliding friction coefficient μ of the floor [-] (its torsional and rolling
+            coefficients are fixed at 0.005 and 0.0001).
+        solref: MuJoCo's contact ``solref``: (time constant [s], damping ratio [-]).
+        solimp: MuJoCo's contact ``solimp``: (d_min, d_max [-], width [m], midpoint, power [-]).
+        impratio: MuJoCo's ``impratio`` [-] (frictional-to-normal impedance; > 1 reduces the creep of its
+            soft friction), set on the whole model.
+        cone: MuJoCo's friction cone, ``"pyramidal"`` (default) or ``"elliptic"``, set on the whole model.
+
+    Raises:
+        ValueError: when ``cone`` is neither ``"pyramidal"`` nor ``"elliptic"`` (raised by :meth:`add_to`,
+            when the model is built).
     """
 
     height: float = 0.0
     name: str = "ground"
     friction: float = 1.0
-    solref: tuple = (0.002, 1.0)
-    solimp: tuple = (0.9, 0.95, 0.001, 0.5, 2.0)
+    solref: tuple[float, float] = (0.002, 1.0)
+    solimp: tuple[float, float, float, float, float] = (0.9, 0.95, 0.001, 0.5, 2.0)
     #: MuJoCo's ``impratio`` (frictional-to-normal impedance; > 1 reduces the creep of its soft
     #: friction) and ``cone`` (``"pyramidal"`` or ``"elliptic"``), set on the whole model
     impratio: float = 1.0
     cone: str = "pyramidal"
 
-    def add_to(self, spec: mujoco.MjSpec, robot) -> "Ground":
+    def add_to(self, spec: mujoco.MjSpec, robot: Robot) -> "Ground":
+        """Add the floor (a plane geom) to ``spec`` and set the model's ``impratio`` and ``cone``.
+
+        Args:
+            spec: the robot's MuJoCo spec, not compiled yet.
+            robot: the robot (unused: the floor is the same for every robot).
+
+        Returns:
+            This object.
+
+        Raises:
+            ValueError: when ``cone`` is neither ``"pyramidal"`` nor ``"elliptic"``.
+        """
         spec.worldbody.add_geom(
             name=self.name,
             type=mujoco.mjtGeom.mjGEOM_PLANE,
@@ -101,6 +143,11 @@ class Ground:
         return self
 
     def resolve(self, model: mujoco.MjModel) -> None:
+        """Look up the floor's geom id (``geom_id``) in the compiled ``model``.
+
+        Args:
+            model: the compiled model the floor was added to.
+        """
         self.geom_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, self.name)
 
 
@@ -122,14 +169,24 @@ class CompliantSurface:
             measured on MuJoCo 4.0.1; cf. google-deepmind/mujoco#1768); ``"mujoco"``: MuJoCo's
             own frictional contact (condim 3).
         friction_eps: ``v_ε`` [m/s], below which the friction is viscous (regularised Coulomb).
-        tool_radius: radius of the robot's contact sphere [m]; ``None`` takes the robot's first.
+        tool_radius: radius of the robot's contact sphere [m]; ``None`` takes the robot's first (0 if it has
+            none).
         mass: plate mass [kg]; ``None`` picks ``max(0.005, k_e (4 Δt)², 4 d_e Δt)`` for the
             simulation step ``Δt``, which keeps the plate's own spring mode (ω Δt ≤ 1/4) and its
             damping (d_e Δt / m ≤ 1/4) well inside what the integrator resolves. With the default
             Δt = 0.5 ms that is 5 g for k_e ≤ 1.25e3 N/m and 0.4 kg for k_e = 1e5 N/m; the plate
             mass adds to the robot's inertia while in contact (scenarios account for it).
+        spin: rotation of the face about ``n`` [rad] (turns its x and y axes, hence ``size``); default 0.
+        thickness: thickness of the plate behind the face [m] (its box geom).
         contact_impedance: MuJoCo ``solimp`` impedance of the tool–plate contact, in (0, 1);
             closer to 1 is harder (less penetration).
+        name: the MuJoCo body's name (its joint is ``<name>_spring``, its geom ``<name>_face``): unique
+            in a scene.
+
+    Raises:
+        ValueError: when ``stiffness`` is not finite and > 0, ``damping`` not finite and ≥ 0, ``friction``
+            not finite and ≥ 0, ``friction_model`` neither ``"coulomb"`` nor ``"mujoco"``, ``friction_eps``
+            not finite and > 0, ``contact_impedance`` not in (0, 1), or ``normal`` zero or not finite.
     """
 
     position: tuple[float, float, float]
@@ -169,11 +226,31 @@ class CompliantSurface:
         quat_from_normal(n)  # validates
 
     def plate_mass_for(self, timestep: float) -> float:
+        """The plate's mass [kg] for the simulation step ``timestep`` [s]: ``mass`` if given, else the rule
+        of ``mass`` above.
+
+        Args:
+            timestep: MuJoCo's integration step [s].
+
+        Returns:
+            The mass [kg].
+        """
         if self.mass is not None:
             return float(self.mass)
         return max(0.005, self.stiffness * (4.0 * timestep) ** 2, 4.0 * self.damping * timestep)
 
-    def add_to(self, spec: mujoco.MjSpec, robot) -> "CompliantSurface":
+    def add_to(self, spec: mujoco.MjSpec, robot: Robot) -> "CompliantSurface":
+        """Add the plate (a gravity-compensated body on a spring slide joint along ``n``, and its face) to
+        ``spec``; fixes ``tool_radius`` (when ``None``) and the plate mass (``plate_mass``) for the spec's
+        timestep.
+
+        Args:
+            spec: the robot's MuJoCo spec, not compiled yet (its ``option.timestep`` already set).
+            robot: the robot whose first contact sphere gives ``tool_radius`` when it is ``None``.
+
+        Returns:
+            This object.
+        """
         radius = self.tool_radius
         if radius is None:
             radius = robot.contact_spheres[0].radius if robot.contact_spheres else 0.0
@@ -212,6 +289,12 @@ class CompliantSurface:
         return self
 
     def resolve(self, model: mujoco.MjModel) -> None:
+        """Look up the spring joint's ``qpos`` / ``qvel`` addresses and the face's geom id in the compiled
+        ``model``.
+
+        Args:
+            model: the compiled model the surface was added to.
+        """
         jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{self.name}_spring")
         self.joint_qpos_adr = int(model.jnt_qposadr[jid])
         self.joint_dof_adr = int(model.jnt_dofadr[jid])
@@ -219,12 +302,23 @@ class CompliantSurface:
 
     @property
     def applies_friction(self) -> bool:
+        """Whether the simulation applies this surface's friction itself (``friction > 0`` with
+        ``friction_model="coulomb"``: :meth:`friction_wrenches`)."""
         return self.friction > 0 and self.friction_model == "coulomb"
 
     def friction_wrenches(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
         """Coulomb friction on the robot bodies touching the face, as ``xfrc_applied`` rows
         (nbody × 6: force at the body COM and torque, world axes), so that the robot's own force
-        sensors feel it as they would a contact force."""
+        sensors feel it as they would a contact force.
+
+        Args:
+            model: the compiled model.
+            data: its data at the current state (contacts up to date).
+
+        Returns:
+            The wrenches ``(nbody, 6)``: ``F_t = −μ N v_t / max(|v_t|, v_ε)`` at each contact point, on the
+            robot body touching the face (zero rows elsewhere).
+        """
         out = np.zeros((model.nbody, 6))
         buf = np.zeros(6)
         vel = np.zeros(6)
@@ -257,22 +351,46 @@ class CompliantSurface:
 
     def set_enabled(self, model: mujoco.MjModel, enabled: bool) -> None:
         """Make the face collide (default) or not: ``False`` removes the surface from under the
-        tool at once (a fault scenario: contact lost); the plate keeps simulating, untouched."""
+        tool at once (a fault scenario: contact lost); the plate keeps simulating, untouched.
+
+        Args:
+            model: the compiled model (its ``geom_contype`` / ``geom_conaffinity`` are changed).
+            enabled: ``True``: the face collides; ``False``: it does not.
+        """
         flag = 1 if enabled else 0
         model.geom_contype[self.geom_id] = flag
         model.geom_conaffinity[self.geom_id] = flag
 
     # ----------------------------------------------------------- measurements
     def penetration(self, tool_position: np.ndarray) -> float:
-        """``x − x_e = n · (p_e − p_tool)``: how far the tool frame is past the rest surface [m]."""
+        """``x − x_e = n · (p_e − p_tool)``: how far the tool frame is past the rest surface [m].
+
+        Args:
+            tool_position: the tool frame origin ``p_tool`` ``(3,)``, world frame [m].
+
+        Returns:
+            The penetration [m]: positive when the tool is past the rest surface, negative before it.
+        """
         return float(np.dot(self.unit_normal, np.asarray(self.position) - tool_position))
 
     def plate_displacement(self, data: mujoco.MjData) -> float:
-        """How far the plate has been pushed in from rest along ``−n`` [m] (≥ 0 when pushed)."""
+        """How far the plate has been pushed in from rest along ``−n`` [m] (≥ 0 when pushed).
+
+        Args:
+            data: the MuJoCo data (the spring joint's ``qpos``).
+        """
         return -float(data.qpos[self.joint_qpos_adr])
 
     def contact_force(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-        """Total force the robot applies to this surface, world frame [N] (MuJoCo's contacts)."""
+        """Total force the robot applies to this surface, world frame [N] (MuJoCo's contacts).
+
+        Args:
+            model: the compiled model.
+            data: its data at the current state (contacts up to date).
+
+        Returns:
+            The force ``(3,)`` on the surface (pushing into it: along ``−n``).
+        """
         total = np.zeros(3)
         buf = np.zeros(6)
         for i in range(data.ncon):
@@ -285,25 +403,74 @@ class CompliantSurface:
         return total
 
     def normal_force(self, model: mujoco.MjModel, data: mujoco.MjData) -> float:
-        """Normal force the robot applies to the surface [N], positive pushing into it."""
+        """Normal force the robot applies to the surface [N], positive pushing into it.
+
+        Args:
+            model: the compiled model.
+            data: its data at the current state (contacts up to date).
+
+        Returns:
+            ``−n · f`` of :meth:`contact_force` [N]: 0 without contact.
+        """
         return float(-np.dot(self.unit_normal, self.contact_force(model, data)))
 
 
-def table(height: float, center: tuple[float, float] = (0.5, 0.0), stiffness: float = 1e4, **kw) -> CompliantSurface:
-    """A horizontal compliant table top at ``z = height`` with upward normal."""
+def table(height: float, center: tuple[float, float] = (0.5, 0.0), stiffness: float = 1e4,
+          **kw: Any) -> CompliantSurface:
+    """A horizontal compliant table top at ``z = height`` with upward normal.
+
+    Args:
+        height: the table top's height ``z`` at rest [m] (world).
+        center: the ``(x, y)`` of the top's centre [m] (world).
+        stiffness: its stiffness ``k_e`` [N/m], > 0.
+        **kw: further :class:`CompliantSurface` fields (``damping``, ``size``, ``friction``, ``name``, …).
+
+    Returns:
+        The surface (normal ``(0, 0, 1)``).
+
+    Raises:
+        ValueError: when a parameter is invalid (see :class:`CompliantSurface`).
+    """
     return CompliantSurface(position=(center[0], center[1], height), normal=(0.0, 0.0, 1.0), stiffness=stiffness, **kw)
 
 
-def wall(x: float, stiffness: float = 1e4, y: float = 0.0, z: float = 0.0, **kw) -> CompliantSurface:
-    """A vertical wall at world ``x = x`` facing −x (the robot pushes it along +x)."""
+def wall(x: float, stiffness: float = 1e4, y: float = 0.0, z: float = 0.0, **kw: Any) -> CompliantSurface:
+    """A vertical wall at world ``x = x`` facing −x (the robot pushes it along +x).
+
+    Args:
+        x: the wall's position along world x at rest [m].
+        stiffness: its stiffness ``k_e`` [N/m], > 0.
+        y: the y of the face's centre [m] (world).
+        z: the z of the face's centre [m] (world).
+        **kw: further :class:`CompliantSurface` fields (``damping``, ``size``, ``friction``, ``name``, …).
+
+    Returns:
+        The surface (normal ``(−1, 0, 0)``).
+
+    Raises:
+        ValueError: when a parameter is invalid (see :class:`CompliantSurface`).
+    """
     return CompliantSurface(position=(x, y, z), normal=(-1.0, 0.0, 0.0), stiffness=stiffness, **kw)
 
 
-def slanted_plane(position, angle: float, stiffness: float = 1e3, **kw) -> CompliantSurface:
+def slanted_plane(position: tuple[float, float, float], angle: float, stiffness: float = 1e3,
+                  **kw: Any) -> CompliantSurface:
     """A plane whose outward normal lies in the world x–z plane, ``angle`` [rad] from −x towards +z.
 
     ``angle = 0`` is a wall facing −x, ``angle = π/2`` a table; ``angle = π/4`` is the Cartesian-robot exercise's
     45° surface for the Cartesian robot (normal force along ``u = (x − z)/√2``).
+
+    Args:
+        position: a point ``p_e`` of the plane at rest [m] (world).
+        angle: the normal's angle from −x towards +z [rad]: normal ``(−cos angle, 0, sin angle)``.
+        stiffness: its stiffness ``k_e`` [N/m], > 0.
+        **kw: further :class:`CompliantSurface` fields (``damping``, ``size``, ``friction``, ``name``, …).
+
+    Returns:
+        The surface.
+
+    Raises:
+        ValueError: when a parameter is invalid (see :class:`CompliantSurface`).
     """
     normal = (-np.cos(angle), 0.0, np.sin(angle))
     return CompliantSurface(position=tuple(position), normal=normal, stiffness=stiffness, **kw)
@@ -313,7 +480,16 @@ def slanted_plane(position, angle: float, stiffness: float = 1e3, **kw) -> Compl
 class SphereObstacle:
     """A sphere of ``radius`` [m] in the world (a mocap body, moved with :meth:`move`), for collision-avoidance
     runs: drawn, never in contact (``contype`` 0), its distance to the robot's shapes measured with MuJoCo's
-    ``mj_geomDistance`` (:class:`RobotShapes`)."""
+    ``mj_geomDistance`` (:class:`RobotShapes`).
+
+    Args:
+        position: the sphere's centre [m] (world), until moved.
+        radius: its radius [m], finite and > 0.
+        name: the MuJoCo body's name (its geom is ``<name>_geom``): unique in a scene.
+
+    Raises:
+        ValueError: when ``radius`` is not finite and > 0.
+    """
 
     position: tuple[float, float, float]
     radius: float
@@ -329,23 +505,54 @@ class SphereObstacle:
         """The geom's type and size (the obstacle kinds differ only in it)."""
         return {"type": mujoco.mjtGeom.mjGEOM_SPHERE, "size": [float(self.radius), 0.0, 0.0]}
 
-    def add_to(self, spec: mujoco.MjSpec, robot) -> "SphereObstacle":
+    def add_to(self, spec: mujoco.MjSpec, robot: Robot) -> "SphereObstacle":
+        """Add the obstacle (a mocap body and its non-colliding geom) to ``spec``.
+
+        Args:
+            spec: the robot's MuJoCo spec, not compiled yet.
+            robot: the robot (unused).
+
+        Returns:
+            This object.
+        """
         body = spec.worldbody.add_body(name=self.name, pos=list(map(float, self.position)), mocap=True)
         body.add_geom(name=f"{self.name}_geom", contype=0, conaffinity=0, rgba=[0.85, 0.2, 0.2, 0.5],
                       **self._geom(spec))
         return self
 
     def resolve(self, model: mujoco.MjModel) -> None:
+        """Look up the geom id (``geom_id``) and the mocap index (``mocap_id``) in the compiled ``model``.
+
+        Args:
+            model: the compiled model the obstacle was added to.
+        """
         self.geom_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{self.name}_geom")
         self.mocap_id = int(model.body_mocapid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, self.name)])
 
-    def move(self, data: mujoco.MjData, position) -> None:
+    def move(self, data: mujoco.MjData, position: tuple[float, float, float]) -> None:
+        """Move the obstacle (its mocap body) to ``position``; it takes effect at the next ``mj_forward``
+        or step.
+
+        Args:
+            data: the MuJoCo data.
+            position: the new centre [m] (world).
+        """
         data.mocap_pos[self.mocap_id] = np.asarray(position, dtype=float)
 
 
 @dataclass
 class BoxObstacle(SphereObstacle):
-    """A box of ``half_extents`` [m] in the world at ``position`` (axis-aligned), as :class:`SphereObstacle`."""
+    """A box of ``half_extents`` [m] in the world at ``position`` (axis-aligned), as :class:`SphereObstacle`.
+
+    Args:
+        position: the box's centre [m] (world), until moved.
+        radius: unused (default 1.0; it must still be finite and > 0).
+        name: the MuJoCo body's name (its geom is ``<name>_geom``): unique in a scene.
+        half_extents: the box's half sizes along world x, y and z [m].
+
+    Raises:
+        ValueError: when ``radius`` is not finite and > 0.
+    """
 
     half_extents: tuple[float, float, float] = (0.05, 0.05, 0.05)
     radius: float = 1.0  # (unused)
@@ -357,7 +564,17 @@ class BoxObstacle(SphereObstacle):
 @dataclass
 class CapsuleObstacle(SphereObstacle):
     """A capsule of ``radius`` [m] around the segment ``position ± half_length`` along world z, as
-    :class:`SphereObstacle`."""
+    :class:`SphereObstacle`.
+
+    Args:
+        position: the capsule's centre [m] (world), until moved.
+        radius: its radius [m], finite and > 0.
+        name: the MuJoCo body's name (its geom is ``<name>_geom``): unique in a scene.
+        half_length: half the length of its axis segment [m] (along world z).
+
+    Raises:
+        ValueError: when ``radius`` is not finite and > 0.
+    """
 
     half_length: float = 0.1
 
@@ -369,7 +586,19 @@ class CapsuleObstacle(SphereObstacle):
 class MeshObstacle(SphereObstacle):
     """A mesh (``path``, ``scale``) in the world at ``position``, as :class:`SphereObstacle` (mocap, drawn, never
     in contact). MuJoCo measures distances to its convex hull: use a convex mesh where the distances are compared
-    with the controller's (coal measures the mesh itself)."""
+    with the controller's (coal measures the mesh itself).
+
+    Args:
+        position: the mesh frame's origin [m] (world), until moved.
+        radius: unused (default 1.0; it must still be finite and > 0).
+        name: the MuJoCo body's name (its mesh is ``<name>_mesh``, its geom ``<name>_geom``): unique in a
+            scene.
+        path: the mesh file (a format MuJoCo reads: ``.stl``, ``.obj``, ``.msh``).
+        scale: uniform scale of the mesh's vertices [-].
+
+    Raises:
+        ValueError: when ``radius`` is not finite and > 0.
+    """
 
     path: str = ""
     scale: float = 1.0
@@ -383,12 +612,32 @@ class MeshObstacle(SphereObstacle):
 @dataclass
 class RobotShapes:
     """Capsules ``(body, p0, p1, radius)`` (body frame, [m]) added to the robot's bodies as measuring geometry: never
-    in contact, drawn in group 3; :meth:`min_distance` is MuJoCo's distance from a geom to the nearest of them."""
+    in contact, drawn in group 3; :meth:`min_distance` is MuJoCo's distance from a geom to the nearest of them.
+
+    Args:
+        capsules: the capsules, each ``(body, p0, p1, radius)``: a MuJoCo body name, the segment's ends
+            ``p0`` and ``p1`` in the body frame [m], and the radius [m].
+
+    Raises:
+        KeyError: when a capsule's body is not a body of the MuJoCo model (raised by :meth:`add_to`).
+    """
 
     capsules: list
     geom_ids: list = field(default_factory=list, init=False)
 
-    def add_to(self, spec: mujoco.MjSpec, robot) -> "RobotShapes":
+    def add_to(self, spec: mujoco.MjSpec, robot: Robot) -> "RobotShapes":
+        """Add the capsules (geoms ``shape_<k>``) to the robot's bodies in ``spec``.
+
+        Args:
+            spec: the robot's MuJoCo spec, not compiled yet.
+            robot: the robot (unused: the bodies are named in :attr:`capsules`).
+
+        Returns:
+            This object.
+
+        Raises:
+            KeyError: when a capsule's body is not a body of the MuJoCo model.
+        """
         for k, (body, p0, p1, r) in enumerate(self.capsules):
             b = spec.body(body)
             if b is None:
@@ -399,16 +648,42 @@ class RobotShapes:
         return self
 
     def resolve(self, model: mujoco.MjModel) -> None:
+        """Look up the capsules' geom ids (``geom_ids``, in :attr:`capsules` order) in the compiled ``model``.
+
+        Args:
+            model: the compiled model the shapes were added to.
+        """
         self.geom_ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"shape_{k}")
                          for k in range(len(self.capsules))]
 
-    def min_pair_distance(self, model: mujoco.MjModel, data: mujoco.MjData, pairs, distmax: float = 1.0) -> float:
-        """The smallest MuJoCo distance [m] over ``pairs`` of indices into :attr:`capsules` (self-collision)."""
+    def min_pair_distance(self, model: mujoco.MjModel, data: mujoco.MjData, pairs: list[tuple[int, int]],
+                          distmax: float = 1.0) -> float:
+        """The smallest MuJoCo distance [m] over ``pairs`` of indices into :attr:`capsules` (self-collision).
+
+        Args:
+            model: the compiled model.
+            data: its data at the current state (body poses up to date).
+            pairs: the pairs ``(i, j)`` of capsule indices to measure (at least one).
+            distmax: the largest distance MuJoCo measures [m]; farther pairs count as ``distmax``.
+
+        Returns:
+            The smallest distance [m] (negative: penetration depth).
+        """
         fromto = np.zeros(6)
         return min(mujoco.mj_geomDistance(model, data, self.geom_ids[i], self.geom_ids[j], distmax, fromto)
                    for i, j in pairs)
 
     def min_distance(self, model: mujoco.MjModel, data: mujoco.MjData, geom: int, distmax: float = 1.0) -> float:
-        """The smallest distance [m] from ``geom`` to these shapes (MuJoCo's ``mj_geomDistance``, capped at distmax)."""
+        """The smallest distance [m] from ``geom`` to these shapes (MuJoCo's ``mj_geomDistance``, capped at distmax).
+
+        Args:
+            model: the compiled model.
+            data: its data at the current state (body poses up to date).
+            geom: the MuJoCo geom id to measure from (e.g. an obstacle's ``geom_id``).
+            distmax: the largest distance MuJoCo measures [m]; farther shapes count as ``distmax``.
+
+        Returns:
+            The smallest distance [m] (negative: penetration depth).
+        """
         fromto = np.zeros(6)
         return min(mujoco.mj_geomDistance(model, data, geom, g, distmax, fromto) for g in self.geom_ids)

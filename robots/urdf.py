@@ -28,6 +28,12 @@ def example_robot_data_dir() -> str:
 
     example-robot-data ≥ 5 is distributed as a cmeel wheel without a Python module; its
     files live under ``<site-packages>/cmeel.prefix/share/example-robot-data/robots``.
+
+    Returns:
+        The absolute path of that folder (looked up once, then cached).
+
+    Raises:
+        RuntimeError: when example-robot-data is not installed, or installed without that folder.
     """
     try:
         dist = importlib.metadata.distribution("example-robot-data")
@@ -43,7 +49,19 @@ def example_robot_data_dir() -> str:
 
 
 def read_example_robot_urdf(relative_path: str) -> str:
-    """Return the text of ``robots/<relative_path>`` from example-robot-data."""
+    """Return the text of ``robots/<relative_path>`` from example-robot-data.
+
+    Args:
+        relative_path: path below example-robot-data's ``robots/`` folder, e.g.
+            ``"panda_description/urdf/panda.urdf"``.
+
+    Returns:
+        The file's text.
+
+    Raises:
+        FileNotFoundError: when example-robot-data has no such file.
+        RuntimeError: when example-robot-data is not installed (:func:`example_robot_data_dir`).
+    """
     path = os.path.join(example_robot_data_dir(), relative_path)
     if not os.path.isfile(path):
         raise FileNotFoundError(f"example-robot-data has no file {relative_path!r} (looked at {path})")
@@ -57,6 +75,12 @@ def strip_geometry(urdf: str) -> str:
     Dynamics only depend on ``<inertial>``; the collision geometry the simulation needs
     (tool spheres, feet) is added explicitly in MuJoCo so that it matches the contact
     model of the controller.
+
+    Args:
+        urdf: the URDF text.
+
+    Returns:
+        The text without those elements.
     """
     urdf = re.sub(r"<visual\b.*?</visual>", "", urdf, flags=re.S)
     return re.sub(r"<collision\b.*?</collision>", "", urdf, flags=re.S)
@@ -67,6 +91,18 @@ def lock_joints(urdf: str, joint_names: list[str]) -> str:
 
     The child link's inertia stays in the model, rigidly attached to the parent; any
     ``<mimic>`` tag (meaningless on a fixed joint) is removed.
+
+    Args:
+        urdf: the URDF text.
+        joint_names: the ``prismatic``, ``revolute`` or ``continuous`` joints to weld, each written
+            ``<joint name="…" type="…">`` once in ``urdf``.
+
+    Returns:
+        The modified text.
+
+    Raises:
+        ValueError: when a joint to lock is not found exactly once (absent, already fixed, or written
+            with other attributes between ``name`` and ``type``).
     """
     for name in joint_names:
         urdf, count = re.subn(
@@ -85,6 +121,15 @@ def add_mujoco_compiler_block(urdf: str) -> str:
     ``fusestatic="false"`` keeps one MuJoCo body per URDF link (so every frame a task may
     name, e.g. ``panda_hand_tcp``, exists in both models); ``balanceinertia`` stays off so
     the inertias are exactly the URDF's.
+
+    Args:
+        urdf: the URDF text; returned unchanged if it already has a ``<mujoco>`` element.
+
+    Returns:
+        The text with the block inserted before ``</robot>``.
+
+    Raises:
+        ValueError: when ``urdf`` has no closing ``</robot>`` tag.
     """
     block = (
         '<mujoco><compiler fusestatic="false" discardvisual="true" '
@@ -98,11 +143,24 @@ def add_mujoco_compiler_block(urdf: str) -> str:
     return urdf[:idx] + block + urdf[idx:]
 
 
-def add_frame(urdf: str, name: str, parent: str, xyz=(0.0, 0.0, 0.0)) -> str:
+def add_frame(urdf: str, name: str, parent: str, xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> str:
     """Add a massless link ``name`` fixed to link ``parent`` at ``xyz`` (parent axes) [m].
 
     Used for contact frames a description lacks (a sole centre, a hand contact point); both
     pinocchio and MuJoCo (``fusestatic=false``) see it as a frame / body.
+
+    Args:
+        urdf: the URDF text.
+        name: the new link's name (its fixed joint is ``<name>_joint``).
+        parent: the link it is fixed to.
+        xyz: its position in the parent link frame [m] (axes aligned with the parent's).
+
+    Returns:
+        The text with the link and joint inserted before ``</robot>``.
+
+    Raises:
+        ValueError: when ``parent`` is not a link of ``urdf``, ``name`` already is one, or ``urdf`` has
+            no closing ``</robot>`` tag.
     """
     if not re.search(r'<link\s+name="%s"' % re.escape(parent), urdf):
         raise ValueError(f"parent link {parent!r} is not in the URDF")
@@ -125,5 +183,11 @@ def strip_joint_friction(urdf: str) -> str:
 
     MuJoCo would simulate it as ``frictionloss`` while the controller's model ``h(q, v)`` has
     no dry friction; the viscous ``damping`` is kept (both models have it).
+
+    Args:
+        urdf: the URDF text.
+
+    Returns:
+        The text without the ``friction`` attributes.
     """
     return re.sub(r'(<dynamics\b[^>]*?)\s+friction="[^"]*"', r"\1", urdf)

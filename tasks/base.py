@@ -396,6 +396,18 @@ class Task(_Rows):
 
     Subclasses set ``dim``, fill the row blocks and ``b`` in :meth:`compute`, and keep the
     current task-space error in ``error`` (reference − measured, the task's own units).
+
+    Args:
+        name: the task's name, unique in a controller (the key of ``StepResult.task_errors``, used in its
+            status and in errors).
+        weight: cost weight ``w`` of ``w ‖A x − b‖²``, finite and > 0 (ignored when hard).
+        hard: an equality constraint ``A x = b`` instead of a cost (the same as ``priority=0``).
+        priority: 0 = hard constraint, 1, 2, … = strict levels solved lexicographically (default 1: one QP).
+
+    Raises:
+        TypeError: when ``name`` is not a str, ``weight`` not a real number or ``hard`` not a bool.
+        ValueError: when ``name`` is empty, ``weight`` is not finite and > 0, ``priority`` is not an int ≥ 0,
+            or ``hard=True`` is given with a ``priority`` other than 0 or 1.
     """
 
     #: the name of the task whose rows these are part of (a HybridTask's force task), or None
@@ -497,7 +509,15 @@ class Task(_Rows):
 
 
 class Constraint(_Rows):
-    """Rows ``lower ≤ A x ≤ upper`` (always hard)."""
+    """Rows ``lower ≤ A x ≤ upper`` (always hard).
+
+    Args:
+        name: the constraint's name, unique in a controller (used in status and in errors).
+
+    Raises:
+        TypeError: when ``name`` is not a str.
+        ValueError: when ``name`` is empty.
+    """
 
     def __init__(self, name: str, *, _impl=None) -> None:
         if _impl is None:  # a user's constraint

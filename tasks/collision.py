@@ -8,23 +8,25 @@ from coal (the collision library pinocchio is built on: exact GJK/EPA distances 
 against MuJoCo's own ``mj_geomDistance`` in the tests.
 
 For a pair (a, b) at distance d with witness points p_a, p_b and normal n = (p_b − p_a)/d (from a to b), the
-distance's acceleration is ``d̈ = nᵀ (p̈_b − p̈_a)`` (the normal's own rotation neglected), p̈ = J_p q̈ + J̇_p v
-for a point p of a robot frame (J_p = J_lin − [p − o]× J_ang, the classical acceleration of the material
-point) and the obstacle's acceleration for a world shape. The row keeps a second-order damper on the
+distance's acceleration is ``d̈ = nᵀ (p̈_b − p̈_a)`` (the normal's own rotation neglected),
+p̈ = J_p q̈ + J̇_p v for a point p of a robot frame (J_p = J_lin − [p − o]× J_ang, the classical acceleration
+of the material point) and the obstacle's acceleration for a world shape. The row keeps a second-order damper on the
 distance (a control-barrier form):
 
     d̈ ≥ −k_d ḋ − k_p (d − d_m)        (d_m = margin)
 
 so that d → d_m with the damped dynamics of ``d̈ + k_d ḋ + k_p (d − d_m) = 0`` at worst, never below d_m
 when the bound is met. The row is faded in over the first ``fade`` of the activation band: with
-s = (d_a − d)/(fade · (d_a − d_m)) clipped to [0, 1] and σ = 3s² − 2s³, the lower bound is ``σ · bound + (1 − σ) · (−FADE_FLOOR)``: no step in the QP's
-data (nor in τ) when a pair enters the band at d_a. Pairs farther than d_a (bounding spheres, a broad
+s = (d_a − d)/(fade · (d_a − d_m)) clipped to [0, 1] and σ = 3s² − 2s³, the lower bound is
+``σ · bound + (1 − σ) · (−FADE_FLOOR)``: no step in the QP's data (nor in τ) when a pair enters the band
+at d_a. Pairs farther than d_a (bounding spheres, a broad
 phase before any distance query) write a zero row with no bound. The rows are physics-like: the relaxed QP
 of a failed tick keeps them (``relaxable = False``): the margin wins over a hard task.
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -32,6 +34,14 @@ import pinocchio as pin
 from osc import _core
 
 from .base import Compiled, Constraint, check_scalar
+
+if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Iterable, Sequence
+
+    import coal
+    from numpy.typing import ArrayLike
+
+    from robots import Robot
 
 __all__ = ["Shape", "Sphere", "Capsule", "Box", "Mesh", "CollisionAvoidance", "link_capsules", "robot_shapes",
            "self_collision_pairs",
@@ -54,9 +64,27 @@ def _as_se3(placement) -> pin.SE3:
 
 class Shape:
     """A convex shape on a robot frame (``frame``: its name; ``placement`` in that frame) or in the world
-    (``frame=None``; ``placement`` its world pose, moved by :meth:`set_pose`)."""
+    (``frame=None``; ``placement`` its world pose, moved by :meth:`set_pose`).
 
-    def __init__(self, geometry, impl, frame: str | None, placement, name: str) -> None:
+    The base class of :class:`Sphere`, :class:`Capsule`, :class:`Box` and :class:`Mesh`, which are the ones to
+    construct.
+
+    Args:
+        geometry: coal's geometry of the shape (used by queries outside the tick, such as
+            :func:`self_collision_pairs`).
+        impl: the compiled shape the rows read.
+        frame: the robot frame the shape is attached to (resolved at bind), or ``None``: a world shape.
+        placement: the shape's pose in ``frame`` (or in the world): a ``pinocchio.SE3``, a position [m] (3,)
+            (no rotation), or ``None``: the identity.
+        name: the shape's name, used in errors.
+
+    Raises:
+        ValueError: when ``placement`` is neither a ``pinocchio.SE3`` nor a position of shape (3,).
+        KeyError: at bind of a :class:`CollisionAvoidance`, when ``frame`` is not a frame of the robot.
+    """
+
+    def __init__(self, geometry: coal.CollisionGeometry, impl: _core.CollisionShape, frame: str | None,
+                 placement: pin.SE3 | ArrayLike | None, name: str) -> None:
         self.geometry = geometry  # coal's (Python) geometry, for queries outside the tick (self_collision_pairs)
         self.frame = frame
         self.name = name
@@ -85,9 +113,22 @@ class Shape:
 
 
 class Sphere(Shape):
-    """A sphere of ``radius`` [m] centred at ``center`` (in ``frame``, or the world)."""
+    """A sphere of ``radius`` [m] centred at ``center`` (in ``frame``, or the world).
 
-    def __init__(self, radius: float, center=(0.0, 0.0, 0.0), frame: str | None = None, name: str | None = None):
+    Args:
+        radius: the radius [m], finite and > 0.
+        center: the centre [m] in ``frame`` (or in the world): a position (3,) or a ``pinocchio.SE3``.
+        frame: the robot frame the sphere is attached to (resolved at bind), or ``None``: a world obstacle.
+        name: the shape's name, used in errors; default ``"sphere@<frame>"`` (``"sphere@world"``).
+
+    Raises:
+        TypeError: when ``radius`` is not a real number.
+        ValueError: when ``radius`` is not finite and > 0, or ``center`` is not a position of shape (3,).
+        KeyError: at bind of a :class:`CollisionAvoidance`, when ``frame`` is not a frame of the robot.
+    """
+
+    def __init__(self, radius: float, center: ArrayLike | pin.SE3 = (0.0, 0.0, 0.0), frame: str | None = None,
+                 name: str | None = None):
         import coal
 
         r = check_scalar("Sphere radius [m]", radius, positive=True)
@@ -97,9 +138,23 @@ class Sphere(Shape):
 
 
 class Capsule(Shape):
-    """The points within ``radius`` [m] of the segment ``p0``–``p1`` (in ``frame``, or the world)."""
+    """The points within ``radius`` [m] of the segment ``p0``–``p1`` (in ``frame``, or the world).
 
-    def __init__(self, radius: float, p0, p1, frame: str | None = None, name: str | None = None):
+    Args:
+        radius: the radius [m], finite and > 0.
+        p0: one end of the segment [m], a position (3,) in ``frame`` (or in the world).
+        p1: the other end of the segment [m], a position (3,) in ``frame`` (or in the world).
+        frame: the robot frame the capsule is attached to (resolved at bind), or ``None``: a world obstacle.
+        name: the shape's name, used in errors; default ``"capsule@<frame>"`` (``"capsule@world"``).
+
+    Raises:
+        TypeError: when ``radius`` is not a real number.
+        ValueError: when ``radius`` is not finite and > 0.
+        KeyError: at bind of a :class:`CollisionAvoidance`, when ``frame`` is not a frame of the robot.
+    """
+
+    def __init__(self, radius: float, p0: ArrayLike, p1: ArrayLike, frame: str | None = None,
+                 name: str | None = None):
         import coal
 
         r = check_scalar("Capsule radius [m]", radius, positive=True)
@@ -117,9 +172,23 @@ class Capsule(Shape):
 
 
 class Box(Shape):
-    """A box of ``half_extents`` [m] at ``placement`` (a pinocchio ``SE3`` or a centre, in ``frame`` or the world)."""
+    """A box of ``half_extents`` [m] at ``placement`` (a pinocchio ``SE3`` or a centre, in ``frame`` or the world).
 
-    def __init__(self, half_extents, placement=None, frame: str | None = None, name: str | None = None):
+    Args:
+        half_extents: half the box's sizes along its x, y, z axes [m], 3 numbers > 0.
+        placement: the box's pose in ``frame`` (or in the world): a ``pinocchio.SE3``, a centre [m] (3,)
+            (axes aligned with the frame's), or ``None``: the identity.
+        frame: the robot frame the box is attached to (resolved at bind), or ``None``: a world obstacle.
+        name: the shape's name, used in errors; default ``"box@<frame>"`` (``"box@world"``).
+
+    Raises:
+        ValueError: when ``half_extents`` is not 3 numbers > 0, or ``placement`` is neither a
+            ``pinocchio.SE3`` nor a position of shape (3,).
+        KeyError: at bind of a :class:`CollisionAvoidance`, when ``frame`` is not a frame of the robot.
+    """
+
+    def __init__(self, half_extents: ArrayLike, placement: pin.SE3 | ArrayLike | None = None,
+                 frame: str | None = None, name: str | None = None):
         import coal
 
         h = np.asarray(half_extents, dtype=float)
@@ -134,9 +203,25 @@ class Mesh(Shape):
     """A triangle mesh read from ``path`` (STL, OBJ, …: coal's loader), scaled by ``scale`` (a number or one per
     axis), at ``placement`` (a pinocchio ``SE3`` or a position, in ``frame`` or the world). Its distances are to
     its convex hull (GJK, ~1.5 µs a pair of Panda links, against ~65 µs for the meshes' own BVHs; MuJoCo
-    measures a mesh's hull too): a concave obstacle is seen filled in."""
+    measures a mesh's hull too): a concave obstacle is seen filled in.
 
-    def __init__(self, path: str, placement=None, frame: str | None = None, scale=1.0, name: str | None = None):
+    Args:
+        path: the mesh file (any format coal's loader reads: STL, OBJ, DAE, …).
+        placement: the mesh's pose in ``frame`` (or in the world): a ``pinocchio.SE3``, a position [m] (3,), or
+            ``None``: the identity.
+        frame: the robot frame the mesh is attached to (resolved at bind), or ``None``: a world obstacle.
+        scale: the scale of the file's coordinates [-] (to metres), > 0: a number or one per axis (3,).
+        name: the shape's name, used in errors; default ``"mesh:<file name>"``.
+
+    Raises:
+        FileNotFoundError: when ``path`` is not a file.
+        ValueError: when ``scale`` is not finite and > 0, or ``placement`` is neither a ``pinocchio.SE3`` nor
+            a position of shape (3,).
+        KeyError: at bind of a :class:`CollisionAvoidance`, when ``frame`` is not a frame of the robot.
+    """
+
+    def __init__(self, path: str, placement: pin.SE3 | ArrayLike | None = None, frame: str | None = None,
+                 scale: float | ArrayLike = 1.0, name: str | None = None):
         import os
 
         import coal
@@ -154,10 +239,21 @@ class Mesh(Shape):
                          name or f"mesh:{os.path.basename(path)}")
 
 
-def robot_shapes(robot, links=None) -> list[Shape]:
+def robot_shapes(robot: Robot, links: Iterable[str] | None = None) -> list[Shape]:
     """The robot's collision geometry as shapes (``robot.collision_geometry``, from its description): spheres,
     boxes, cylinders as capsules of the same radius and length (a capsule covers the cylinder), meshes as
-    :class:`Mesh`; ``links`` keeps only those links' (default: all)."""
+    :class:`Mesh`; ``links`` keeps only those links' (default: all).
+
+    Args:
+        robot: the robot whose collision geometry is read.
+        links: the names of the links to keep; default ``None``: all of them.
+
+    Returns:
+        One shape per collision element, attached to its link's frame and named ``"<link>:<type><index>"``.
+
+    Raises:
+        FileNotFoundError: when a mesh file of the description is missing.
+    """
     out = []
     for item in robot.collision_geometry:
         link = item["link"]
@@ -181,11 +277,25 @@ def robot_shapes(robot, links=None) -> list[Shape]:
     return out
 
 
-def link_capsules(robot, frames, radius: float, *, prefix: str = "capsule") -> list[Capsule]:
+def link_capsules(robot: Robot, frames: Sequence[str], radius: float, *, prefix: str = "capsule") -> list[Capsule]:
     """One capsule per frame in ``frames``: from the frame's origin to the origin of the next frame of the list
     (placements at ``robot.q_home``, constant when the two frames are on one rigid body or the next frame's joint
     is a revolute about an axis through its origin); the last frame, or one at the next one's origin, gets a sphere
-    (a 1 mm capsule)."""
+    (a 1 mm capsule).
+
+    Args:
+        robot: the robot the frames belong to.
+        frames: the frame names, in order along the chain.
+        radius: the capsules' radius [m], finite and > 0.
+        prefix: the shapes' names are ``"<prefix>:<frame>"``.
+
+    Returns:
+        One capsule per frame, attached to it.
+
+    Raises:
+        KeyError: when a frame is not a frame of the robot.
+        ValueError: when ``radius`` is not finite and > 0.
+    """
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, robot.q_home)
     out = []
@@ -198,12 +308,27 @@ def link_capsules(robot, frames, radius: float, *, prefix: str = "capsule") -> l
     return out
 
 
-def self_collision_pairs(robot, shapes, *, exclude_adjacent: bool = True, clearance: float = 0.0,
-                         q=None) -> list[tuple[Shape, Shape]]:
+def self_collision_pairs(robot: Robot, shapes: Sequence[Shape], *, exclude_adjacent: bool = True,
+                         clearance: float = 0.0, q: ArrayLike | None = None) -> list[tuple[Shape, Shape]]:
     """Every pair of robot shapes that can collide: on different bodies (joints), with ``exclude_adjacent`` not
     on a parent–child pair of joints, and not closer than ``clearance`` [m] at the configuration ``q`` (default
     ``robot.q_home``): shapes that overlap there by construction (a hand sphere at the end of its forearm's
-    capsule) are the description's, not a collision (as a collision matrix's "default" pairs)."""
+    capsule) are the description's, not a collision (as a collision matrix's "default" pairs).
+
+    Args:
+        robot: the robot the shapes are attached to.
+        shapes: the robot shapes (each attached to a frame of ``robot``).
+        exclude_adjacent: leave out the pairs on a parent–child pair of joints.
+        clearance: the pairs closer than this [m] at ``q`` are left out (overlapping by construction).
+        q: the configuration ``(nq,)`` the clearance is measured at; default: the robot's ``q_home``.
+
+    Returns:
+        The pairs, each once, in the order of ``shapes``.
+
+    Raises:
+        KeyError: when a shape's frame is not a frame of the robot.
+        TypeError: when a shape is a world shape (``frame=None``).
+    """
     import coal
 
     model = robot.model
@@ -239,10 +364,29 @@ class CollisionAvoidance(Compiled, Constraint):
     """Keep each pair ``(a, b)`` of :class:`Shape` at least ``margin`` [m] apart: one row per pair (see the
     module), active within ``activation`` [m] (faded in over the first ``fade`` of the band), ``kp`` [1/s²]
     and ``kd`` [1/s] (default ``2 √kp``) the distance damper's gains. ``error`` is each pair's distance [m]
-    (``inf`` where the broad phase dropped it); ``witness`` (pairs × 2 × 3) the last witness points."""
+    (``inf`` where the broad phase dropped it); ``witness`` (pairs × 2 × 3) the last witness points.
 
-    def __init__(self, pairs, *, margin: float = 0.02, activation: float = 0.1, kp: float = 100.0,
-                 kd: float | None = None, fade: float = 0.25, name: str = "collision") -> None:
+    Args:
+        pairs: the pairs ``(a, b)`` of shapes to keep apart, at least one of each pair on the robot (the
+            normal ``n`` of a pair points from ``a`` to ``b``).
+        margin: the smallest distance ``d_m`` kept [m], finite and ≥ 0.
+        activation: the distance ``d_a`` [m] below which a pair writes a row, > ``margin``.
+        kp: the distance damper's stiffness ``k_p`` [1/s²], one number, finite and > 0.
+        kd: the distance damper's damping ``k_d`` [1/s], one number, finite and ≥ 0; default ``2 √kp``.
+        fade: the fraction of the activation band ``d_a − d_m`` over which a row fades in, in (0, 1].
+        name: the constraint's name, used in status and errors.
+
+    Raises:
+        TypeError: when a pair is not a ``(Shape, Shape)`` tuple, ``name`` is not a str, or a number is not a
+            real number.
+        ValueError: when a pair has no robot shape, ``name`` is empty, ``margin`` or ``kd`` is negative or not
+            finite, ``activation``, ``kp`` or ``fade`` is not finite and > 0, ``activation ≤ margin`` or
+            ``fade > 1``.
+        KeyError: at bind, when a shape's frame is not a frame of the robot.
+    """
+
+    def __init__(self, pairs: Iterable[tuple[Shape, Shape]], *, margin: float = 0.02, activation: float = 0.1,
+                 kp: float = 100.0, kd: float | None = None, fade: float = 0.25, name: str = "collision") -> None:
         super().__init__(name, _impl=_core.CollisionAvoidance())
         self.pairs = [tuple(p) for p in pairs]
         for p in self.pairs:

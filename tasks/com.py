@@ -13,9 +13,15 @@ the tick's one pinocchio pass; the rows are computed by the compiled core
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from osc import _core
 
 from .base import Compiled, Task, check_gains, checked_reference, given
+
+if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
+    from numpy.typing import ArrayLike
 
 __all__ = ["CoMTask"]
 
@@ -26,14 +32,26 @@ class CoMTask(Compiled, Task):
     """Track a centre-of-mass reference ``c_r`` (with ``ċ_r``, ``c̈_r`` feedforward).
 
     Args:
-        kp: stiffness [1/s²] (scalar or one per kept axis); ``kd`` [1/s] defaults to ``2 √kp``.
-        weight, hard: cost weight or hard equality.
-        reference: initial ``c_r`` [m]; default: the CoM at the robot's ``q_home``.
-        axes: world axes to control, e.g. ``"xyz"`` (default) or ``"xy"``.
+        kp: stiffness ``K_P`` [1/s²], finite and ≥ 0: a scalar or one per kept axis.
+        kd: damping ``K_D`` [1/s], a scalar or one per kept axis; default ``2 √kp`` (critical).
+        weight: cost weight, finite and > 0 (ignored when hard).
+        hard: an equality constraint instead of a cost.
+        priority: 0 = hard constraint, 1, 2, … = strict levels solved lexicographically (default 1).
+        reference: initial ``c_r`` [m], a 3-vector in world axes (only the kept axes are tracked); default:
+            the CoM at the robot's ``q_home``.
+        axes: world axes to control, distinct letters of ``"xyz"``, e.g. ``"xyz"`` (default) or ``"xy"``.
+        name: the task's name, used in status and errors.
+
+    Raises:
+        TypeError: when ``axes`` or ``name`` is not a str, a gain, the weight or the reference is not made of
+            real numbers, or ``hard`` is not a bool.
+        ValueError: when ``axes`` is not distinct letters of ``"xyz"``, ``name`` is empty, a gain is negative,
+            not finite or of the wrong size, the weight is not finite and > 0, the priority is not an int ≥ 0
+            (or contradicts ``hard``), or the reference is not a finite 3-vector.
     """
 
-    def __init__(self, *, kp=10.0, kd=None, weight: float = 1.0, hard: bool = False, priority: int = 1,
-                 reference=None,
+    def __init__(self, *, kp: float | np.ndarray = 10.0, kd: float | np.ndarray | None = None, weight: float = 1.0,
+                 hard: bool = False, priority: int = 1, reference: ArrayLike | None = None,
                  axes: str = "xyz", name: str = "com") -> None:
         if not isinstance(axes, str):
             raise TypeError(f"{name}: axes must be a str of distinct letters of 'xyz' (e.g. 'xy'), got {given(axes)}")

@@ -30,6 +30,7 @@ A contact can instead be *pinned*: its λ is set every tick by the task that own
 from __future__ import annotations
 
 import numbers
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -49,6 +50,9 @@ from .base import (
     construction_only,
     given,
 )
+
+if TYPE_CHECKING:  # pragma: no cover
+    from numpy.typing import ArrayLike
 
 __all__ = ["Contact", "PointContact", "SurfaceContact", "friction_pyramid", "tangent_basis"]
 
@@ -177,27 +181,44 @@ class PointContact(Contact):
     """A point contact: 3-D force λ (environment on robot) at ``frame``'s origin, world axes.
 
     Args:
-        frame: contact frame name.
-        normal: outward surface normal ``n`` (world), the direction λ pushes the robot.
-        mu: friction coefficient; ``facets`` pyramid facets.
-        f_min, f_max: bounds on the normal force ``f_n = n · λ`` [N].
-        rigid: add the rigid-contact acceleration constraint (hard), with gains ``kp``, ``kd``.
-        pinned: λ is fixed every tick by the task owning the contact (no cone, no motion rows).
-        transition: ramp duration [s] used by :meth:`activate` / :meth:`deactivate`.
+        frame: contact frame name (resolved at bind).
+        normal: outward surface normal ``n`` (world axes; normalised), the direction λ pushes the robot.
+        mu: friction coefficient [-], finite and ≥ 0 (> 0 for a rigid contact; 0: frictionless).
+        facets: number ``m`` ≥ 3 of facets of the friction pyramid.
+        f_min: lower bound on the normal force ``f_n = n · λ`` [N], ≥ 0.
+        f_max: upper bound on the normal force ``f_n = n · λ`` [N], > 0 and ≥ ``f_min``.
+        rigid: add the rigid-contact acceleration constraint (hard) that holds the contact point at its
+            placement at activation.
+        kp: stiffness ``K_P`` [1/s²] of the rigid rows, a scalar or one per row (``dim``); default 0: no
+            position feedback (unused without ``rigid``).
+        kd: damping ``K_D`` [1/s] of the rigid rows, a scalar or one per row; default ``2 √kp``.
+        transition: ramp duration [s], ≥ 0, used by :meth:`activate` / :meth:`deactivate`.
         active: whether the contact starts active.
-        radius: ``r`` > 0 for a rolling sphere foot: ``frame`` is the sphere's centre ``c`` and the
-            contact point is ``p = c − r n`` (recomputed every tick, not a point fixed to the foot).
-            λ acts at ``p``; its Jacobian is the velocity of the foot's material point at ``p``,
+        pinned: λ is fixed every tick by the task owning the contact (no cone, no motion rows).
+        radius: ``r`` > 0 for a rolling sphere foot [m] (default 0: a point contact): ``frame`` is the
+            sphere's centre ``c`` and the contact point is ``p = c − r n`` (recomputed every tick, not a point
+            fixed to the foot). λ acts at ``p``; its Jacobian is the velocity of the foot's material point at ``p``,
             ``J_p = J_lin + r [n]× J_ang``, and the rigid rows are the rolling-without-slipping
             condition ``c̈ + r n × ω̇ = J_p q̈ + J̇_p v = K_P n nᵀ (c_ref − c) − K_D J_p v``
             (position feedback along the normal only: rolling legitimately moves the centre).
+        name: the contact's name, used in status and errors; default ``"PointContact:<frame>"`` (the class
+            name and the frame).
+
+    Raises:
+        TypeError: when ``frame`` or ``name`` is not a str, a flag (``rigid``, ``active``, ``pinned``) is
+            not a bool, or a number or vector is not made of real numbers.
+        ValueError: when ``frame`` or ``name`` is empty, ``normal`` is not a finite non-zero 3-vector, ``mu``,
+            ``f_min``, ``transition`` or ``radius`` is negative or not finite, ``mu`` is 0 for a rigid contact,
+            ``facets`` is not a whole number ≥ 3, ``f_max`` ≤ 0 or ``f_min > f_max``, or (rigid) a gain is
+            negative, not finite or of the wrong size.
+        KeyError: at bind, when ``frame`` is not a frame of the robot.
     """
 
     _dim = 3
 
-    def __init__(self, frame: str, normal=(0.0, 0.0, 1.0), *, mu: float = 0.5, facets: int = 4,
-                 f_min: float = 0.0, f_max: float = 1000.0, rigid: bool = True, kp: float = 0.0,
-                 kd: float | None = None, transition: float = 0.1, active: bool = True,
+    def __init__(self, frame: str, normal: ArrayLike = (0.0, 0.0, 1.0), *, mu: float = 0.5, facets: int = 4,
+                 f_min: float = 0.0, f_max: float = 1000.0, rigid: bool = True, kp: float | np.ndarray = 0.0,
+                 kd: float | np.ndarray | None = None, transition: float = 0.1, active: bool = True,
                  pinned: bool = False, radius: float = 0.0, name: str | None = None) -> None:
         kind = type(self).__name__
         check_name(f"{kind}: frame", frame)
@@ -379,12 +400,31 @@ class SurfaceContact(PointContact):
     with ``n`` the surface normal and ``x_s`` the sole frame's x axis at the robot's ``q_home``
     projected on the surface (``y_s = n × x_s``), unless ``sole_x`` gives it (world).
     The friction pyramid acts on the force part.
+
+    Args:
+        frame: the sole frame's name (resolved at bind); λ acts at its origin.
+        half_length: half the sole's length along ``x_s`` [m], > 0.
+        half_width: half the sole's width along ``y_s`` [m], > 0.
+        normal: outward surface normal ``n`` (world axes; normalised).
+        sole_x: the sole's x axis ``x_s`` (world axes; projected on the surface and normalised); default:
+            the sole frame's x axis at the robot's ``q_home``.
+        **kw: the keyword arguments of :class:`PointContact` (``mu``, ``facets``, ``f_min``, ``f_max``,
+            ``rigid``, ``kp``, ``kd``, ``transition``, ``active``, ``pinned``, ``radius``, ``name``), with the
+            same meaning; the gains have one value per row of the 6-D wrench. ``name`` defaults to
+            ``"SurfaceContact:<frame>"``.
+
+    Raises:
+        TypeError: as :class:`PointContact`, or when ``sole_x`` is not a vector of real numbers.
+        ValueError: as :class:`PointContact`, or when ``half_length`` or ``half_width`` is not finite and > 0,
+            or ``sole_x`` is not a finite 3-vector or is parallel to the normal (at bind when it comes from
+            ``q_home``).
+        KeyError: at bind, when ``frame`` is not a frame of the robot.
     """
 
     _dim = 6
 
-    def __init__(self, frame: str, half_length: float, half_width: float, normal=(0.0, 0.0, 1.0), *,
-                 sole_x=None, **kw) -> None:
+    def __init__(self, frame: str, half_length: float, half_width: float, normal: ArrayLike = (0.0, 0.0, 1.0), *,
+                 sole_x: ArrayLike | None = None, **kw: Any) -> None:
         super().__init__(frame, normal, **kw)
         half_length = check_scalar(f"{self.name}: half_length [m]", half_length, positive=True)
         half_width = check_scalar(f"{self.name}: half_width [m]", half_width, positive=True)
@@ -400,6 +440,17 @@ class SurfaceContact(PointContact):
     @property
     def half_width(self) -> float:
         return self._impl.half_width
+
+    @property
+    def sole_x(self) -> np.ndarray:
+        """The sole's x axis ``x_s`` (world axes, on the surface) the CoP bounds use; set it when the foot lands
+        with another yaw (a turning walk): a 3-vector, projected on the surface and normalised, effective at the
+        next tick (``ValueError`` if it is not finite or is parallel to the normal)."""
+        return np.array(self._impl.basis)[:, 0]
+
+    @sole_x.setter
+    def sole_x(self, x: ArrayLike) -> None:
+        self._set_sole_axes(check_vector(f"{self.name} sole_x", x, 3))
 
     def bind(self, robot, dt: float) -> None:
         super().bind(robot, dt)

@@ -51,6 +51,7 @@ The rows and the law's state are in the compiled core (``src/qposc_core/tasks/fo
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -69,6 +70,9 @@ from .base import (
 )
 from .contact import PointContact
 
+if TYPE_CHECKING:  # pragma: no cover
+    from numpy.typing import ArrayLike
+
 __all__ = ["ForceTask", "ContactForceTask", "FORCE_LAWS"]
 
 FORCE_LAWS = ("explicit", "fe", "fd")
@@ -86,21 +90,26 @@ class ForceTask(Compiled, Task):
     """Apply ``f_d`` [N] along the world direction ``direction`` at ``frame``; see the module docstring.
 
     Args:
-        frame: the frame whose origin pushes (the tool frame).
-        direction: the push direction ``d`` (world; normalised).
-        f_d: desired force [N] along ``d``.
-        law: ``"explicit"``, ``"fe"`` or ``"fd"``.
-        kp, ki: the explicit law's proportional [-] and integral [1/s] force gains.
-        damping: [1/s] motion damping along ``d`` of the explicit law.
-        integral_limit: anti-windup bound of ``∫(f_d − f) dt`` [N·s].
-        speed_limit, k_speed: runaway protection: speed bound [m/s] and regulator gain [1/s].
-        search_distance: travel [m] without contact before the task stops.
-        contact_threshold: force [N] that counts as contact.
-        k_e: environment stiffness [N/m] of the ``fe`` / ``fd`` laws; ``kpf`` [1/s²], ``kvf`` [1/s]
-            their force-error gains.
+        frame: the frame whose origin pushes (the tool frame; resolved at bind).
+        direction: the push direction ``d`` (world axes; normalised), non-zero.
+        f_d: desired force [N] along ``d`` (positive: pushing), finite.
+        law: ``"explicit"`` (default), ``"fe"`` or ``"fd"`` (these two need ``k_e``).
+        kp: the explicit law's proportional force gain ``K_P`` [-], ≥ 0.
+        ki: the explicit law's integral force gain ``K_I`` [1/s], ≥ 0.
+        damping: motion damping ``k_damp`` [1/s] along ``d`` of the explicit law, ≥ 0.
+        integral_limit: anti-windup bound of ``∫(f_d − f) dt`` [N·s], ≥ 0.
+        speed_limit: runaway protection: the speed bound ``v_max`` along ``d`` [m/s], ≥ 0.
+        k_speed: runaway protection: the speed regulator's gain [1/s], ≥ 0.
+        search_distance: travel [m] along ``d`` without contact before the task stops, ≥ 0.
+        contact_threshold: force [N] that counts as contact, ≥ 0.
+        k_e: environment stiffness [N/m] of the ``fe`` / ``fd`` laws, finite and > 0; default ``None``: not
+            given (only the explicit law is available).
+        kpf: force-error stiffness ``k_pf`` [1/s²] of the ``fe`` / ``fd`` laws, ≥ 0.
+        kvf: force-error damping ``k_vf`` [1/s] of the ``fe`` / ``fd`` laws, ≥ 0.
         derivative: ``"velocity"`` (ḟ = k_e d·ẋ) or ``"force"`` (differenced measured force).
-        compensate_tangential: pin λ's tangential part to the measured tangential force,
-        tangential_filter: low-passed with this time constant [s] (0: the raw reading, which makes
+        compensate_tangential: pin λ's tangential part to the measured tangential force, low-passed by
+            ``tangential_filter``.
+        tangential_filter: the time constant [s] of that low-pass, ≥ 0 (0: the raw reading, which makes
             a regularised Coulomb friction chatter at standstill: it cancels its own damping one tick late).
         tare_filter: explicit law: at the start of each search (no force felt, the push in the first half
             of its rise) the compensated reading should be zero; what it shows — the bias of a wrong payload
@@ -112,9 +121,24 @@ class ForceTask(Compiled, Task):
             ``f_d`` in this time [s] (0: a step, which overshoots).
         integral_band: explicit law: until the force first reaches ``f_d``, the integrator runs only
             within ``integral_band · |f_d|`` of the reference (1: always; the rise winds it up).
+        weight: cost weight, finite and > 0 (ignored when hard).
+        hard: an equality constraint instead of a cost.
+        priority: 0 = hard constraint, 1, 2, … = strict levels solved lexicographically (default 1).
+        name: the task's name, used in status and errors; default (and for an empty name)
+            ``"ForceTask:<frame>"``. Its pinned contact is ``"<name>:wrench"``.
+
+    Raises:
+        TypeError: when ``frame`` or ``name`` is not a str, ``compensate_tangential`` or ``hard`` is not a
+            bool, or a number or the direction is not made of real numbers.
+        ValueError: when ``frame`` is empty, ``direction`` is not a finite non-zero 3-vector, ``law`` or
+            ``derivative`` is not one of its values, ``law`` is ``"fe"`` / ``"fd"`` without ``k_e``, ``k_e`` is
+            not finite and > 0, a gain, limit, distance, threshold or time constant is negative or not finite,
+            ``f_d`` is not finite, the weight is not finite and > 0, or the priority is not an int ≥ 0 (or
+            contradicts ``hard``).
+        KeyError: at bind, when ``frame`` is not a frame of the robot.
     """
 
-    def __init__(self, frame: str, direction=(0.0, 0.0, -1.0), f_d: float = 10.0, *, law: str = "explicit",
+    def __init__(self, frame: str, direction: ArrayLike = (0.0, 0.0, -1.0), f_d: float = 10.0, *, law: str = "explicit",
                  kp: float = 0.5, ki: float = 20.0, damping: float = 50.0, integral_limit: float = 50.0,
                  speed_limit: float = 0.1, k_speed: float = 50.0, search_distance: float = 0.1,
                  contact_threshold: float = 0.5, k_e: float | None = None, kpf: float = 400.0,
@@ -249,10 +273,29 @@ class ContactForceTask(Compiled, Task):
     force reference of whole-body stacks. ``scale`` makes the components comparable: for a
     sole, ``[1, 1, 1, 1/l_y, 1/l_x, 1/l]`` prices a moment as the corner forces that would
     produce it, so the cost prefers a centred CoP. ``error`` is ``λ_ref − λ`` of the last tick.
+
+    Args:
+        contact: the contact (:class:`~tasks.PointContact` or :class:`~tasks.SurfaceContact`, not pinned)
+            whose λ the task pulls.
+        reference: the wrench reference ``λ_ref`` (``contact.dim``: ``[force [N]; torque [N·m]]``,
+            environment on robot, world axes); default zero.
+        weight: cost weight, finite and > 0; small by default, a regulariser. The task is always a cost
+            (no ``hard``), except at ``priority=0``.
+        name: the task's name, used in status and errors; default (and for an empty name)
+            ``"force_ref:<contact name>"``.
+        scale: the row scales ``S`` > 0, a scalar or one per component of λ; default: ones.
+        priority: 0 = hard constraint, 1, 2, … = strict levels solved lexicographically (default 1).
+
+    Raises:
+        TypeError: when ``name`` is not a str, or ``reference``, ``scale`` or the weight is not made of real
+            numbers.
+        ValueError: when ``scale`` is not finite and > 0 or has the wrong size,
+            ``reference`` is not a finite vector of ``contact.dim``, the weight is not finite and > 0, or the
+            priority is not an int ≥ 0.
     """
 
-    def __init__(self, contact, reference=None, weight: float = 1e-3, name: str | None = None, scale=None,
-                 priority: int = 1) -> None:
+    def __init__(self, contact: PointContact, reference: ArrayLike | None = None, weight: float = 1e-3,
+                 name: str | None = None, scale: float | ArrayLike | None = None, priority: int = 1) -> None:
         n = contact.dim
         name = name or f"force_ref:{contact.name}"
         scale = np.ones(n) if scale is None else check_gain(f"{name} scale", scale, n, positive=True)

@@ -157,18 +157,73 @@ class _FrameMotionTask(Compiled, Task):
 
 
 class FrameTask(_FrameMotionTask):
-    """Full pose of a frame (6 rows: position then orientation, world axes)."""
+    """Full pose of a frame (6 rows: position then orientation, world axes).
+
+    Args:
+        frame: the controlled frame's name (resolved at bind); the reference defaults to its placement at
+            the robot's ``q_home``.
+        kp: stiffness ``K_P`` [1/s²], finite and ≥ 0: a scalar or one per row (6: ``[linear; angular]``,
+            world axes).
+        kd: damping ``K_D`` [1/s], a scalar or one per row; default ``2 √kp`` (critical).
+        weight: cost weight, finite and > 0 (ignored when hard).
+        hard: an equality constraint instead of a cost.
+        priority: 0 = hard constraint, 1, 2, … = strict levels solved lexicographically (default 1).
+        name: the task's name, used in status and errors; default ``"FrameTask:<frame>"``.
+
+    Raises:
+        TypeError: when ``frame`` or ``name`` is not a str, a gain or the weight is not made of real numbers,
+            or ``hard`` is not a bool.
+        ValueError: when ``frame`` or ``name`` is empty, a gain is negative, not finite or of the wrong size,
+            the weight is not finite and > 0, or the priority is not an int ≥ 0 (or contradicts ``hard``).
+        KeyError: at bind, when ``frame`` is not a frame of the robot.
+    """
 
     _rows = (0, 6)
 
 
 class PositionTask(_FrameMotionTask):
-    """Position of a frame origin (3 rows, world axes)."""
+    """Position of a frame origin (3 rows, world axes).
+
+    Args:
+        frame: the controlled frame's name (resolved at bind); the reference defaults to its placement at
+            the robot's ``q_home``.
+        kp: stiffness ``K_P`` [1/s²], finite and ≥ 0: a scalar or one per row (3: x, y, z of the world axes).
+        kd: damping ``K_D`` [1/s], a scalar or one per row; default ``2 √kp`` (critical).
+        weight: cost weight, finite and > 0 (ignored when hard).
+        hard: an equality constraint instead of a cost.
+        priority: 0 = hard constraint, 1, 2, … = strict levels solved lexicographically (default 1).
+        name: the task's name, used in status and errors; default ``"PositionTask:<frame>"``.
+
+    Raises:
+        TypeError: when ``frame`` or ``name`` is not a str, a gain or the weight is not made of real numbers,
+            or ``hard`` is not a bool.
+        ValueError: when ``frame`` or ``name`` is empty, a gain is negative, not finite or of the wrong size,
+            the weight is not finite and > 0, or the priority is not an int ≥ 0 (or contradicts ``hard``).
+        KeyError: at bind, when ``frame`` is not a frame of the robot.
+    """
 
     _rows = (0, 3)
 
 
 class OrientationTask(_FrameMotionTask):
-    """Orientation of a frame (3 rows: rotation-vector error, world axes)."""
+    """Orientation of a frame (3 rows: rotation-vector error, world axes).
+
+    Args:
+        frame: the controlled frame's name (resolved at bind); the reference defaults to its placement at
+            the robot's ``q_home``.
+        kp: stiffness ``K_P`` [1/s²], finite and ≥ 0: a scalar or one per row (3: about the world axes).
+        kd: damping ``K_D`` [1/s], a scalar or one per row; default ``2 √kp`` (critical).
+        weight: cost weight, finite and > 0 (ignored when hard).
+        hard: an equality constraint instead of a cost.
+        priority: 0 = hard constraint, 1, 2, … = strict levels solved lexicographically (default 1).
+        name: the task's name, used in status and errors; default ``"OrientationTask:<frame>"``.
+
+    Raises:
+        TypeError: when ``frame`` or ``name`` is not a str, a gain or the weight is not made of real numbers,
+            or ``hard`` is not a bool.
+        ValueError: when ``frame`` or ``name`` is empty, a gain is negative, not finite or of the wrong size,
+            the weight is not finite and > 0, or the priority is not an int ≥ 0 (or contradicts ``hard``).
+        KeyError: at bind, when ``frame`` is not a frame of the robot.
+    """
 
     _rows = (3, 3)

@@ -21,6 +21,8 @@ the force task is ``hybrid.force`` afterwards. The rows are computed by the comp
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 import pinocchio as pin
 
@@ -35,6 +37,9 @@ from .base import (
     construction_only,
 )
 from .force import ForceTask
+
+if TYPE_CHECKING:  # pragma: no cover
+    from numpy.typing import ArrayLike
 
 __all__ = ["HybridTask", "selection_matrices"]
 
@@ -53,21 +58,42 @@ class HybridTask(Compiled, Task):
     """Force along one task-frame axis, position along the others (and optional orientation).
 
     Args:
-        frame: the controlled frame (its origin).
+        frame: the controlled frame (its origin; resolved at bind). The position and orientation references
+            default to its placement at the robot's ``q_home``.
         force_axis: the task-frame axis (0, 1, 2) along which the robot pushes with ``f_d`` [N].
-        rotation: the task frame's rotation (world; a 3×3 matrix or a unit ``pinocchio.Quaternion``).
-        kp, kd: stiffness [1/s²] (scalar or one per free axis) and damping [1/s] (one value for both
-            free axes; default ``2 √kp``) of the position rows.
-        orientation_kp, orientation_kd: gains of the orientation rows, or ``orientation_kp=None`` to
-            leave the orientation free.
-        force_options: the :class:`~tasks.force.ForceTask`'s options.
+        rotation: the task frame's rotation ``R`` (world; a 3×3 matrix or a unit ``pinocchio.Quaternion``);
+            default: the world axes.
+        f_d: desired force [N] along ``R[:, force_axis]`` (positive: pushing).
+        kp: stiffness ``K_P`` [1/s²] of the position rows, finite and ≥ 0: a scalar or one per free axis (2).
+        kd: damping ``K_D`` [1/s] of the position rows: one value for both free axes (a scalar, or two equal
+            values); default ``2 √kp`` (so two different ``kp`` values need an explicit ``kd``).
+        orientation_kp: stiffness [1/s²] of the orientation rows (world axes), a scalar or one per axis (3),
+            or ``None`` to leave the orientation free (no orientation rows).
+        orientation_kd: damping [1/s] of the orientation rows, a scalar or one per axis; default
+            ``2 √orientation_kp``.
+        weight: cost weight, finite and > 0 (ignored when hard); the force rows share it.
+        hard: an equality constraint instead of a cost.
+        priority: 0 = hard constraint, 1, 2, … = strict levels solved lexicographically (default 1).
+        name: the task's name, used in status and errors; default (and for an empty name)
+            ``"HybridTask:<frame>"``. The force task is ``"<name>:force"``.
+        force_options: keyword arguments of the :class:`~tasks.force.ForceTask` (``law``, ``kp``, ``ki``, …;
+            not ``weight``, ``hard`` or ``name``, which are the hybrid task's).
+
+    Raises:
+        TypeError: when ``frame`` is not a str, ``force_options`` has a key :class:`~tasks.force.ForceTask`
+            does not take, a gain is not made of real numbers, or ``hard`` is not a bool.
+        ValueError: when ``rotation`` is not a rotation, ``force_axis`` is not 0, 1 or 2, ``force_options``
+            sets ``weight``, ``hard`` or ``name``, a gain is negative, not finite or of the wrong size, the two
+            free axes' ``kd`` differ, the weight is not finite and > 0, the priority is not an int ≥ 0 (or
+            contradicts ``hard``), or the :class:`~tasks.force.ForceTask` refuses one of its options.
+        KeyError: at bind, when ``frame`` is not a frame of the robot.
     """
 
-    def __init__(self, frame: str, *, force_axis: int = 2, rotation=None, f_d: float = 10.0,
-                 kp: float = 400.0, kd: float | None = None, orientation_kp: float | None = 400.0,
-                 orientation_kd: float | None = None, weight: float = 1.0, hard: bool = False,
-                 priority: int = 1,
-                 name: str | None = None, force_options: dict | None = None) -> None:
+    def __init__(self, frame: str, *, force_axis: int = 2, rotation: ArrayLike | pin.Quaternion | None = None,
+                 f_d: float = 10.0, kp: float | np.ndarray = 400.0, kd: float | None = None,
+                 orientation_kp: float | np.ndarray | None = 400.0, orientation_kd: float | np.ndarray | None = None,
+                 weight: float = 1.0, hard: bool = False, priority: int = 1,
+                 name: str | None = None, force_options: dict[str, Any] | None = None) -> None:
         name = name or f"HybridTask:{frame}"
         R = np.eye(3) if rotation is None else check_rotation(f"{name} task frame rotation", rotation)
         selection_matrices([force_axis])  # validates the axis

@@ -36,6 +36,8 @@ The rows are computed by the compiled core (``src/qposc_core/tasks/impedance.cpp
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 import pinocchio as pin
 
@@ -59,6 +61,11 @@ from .base import (
 )
 from .contact import PointContact
 
+if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Sequence
+
+    from numpy.typing import ArrayLike
+
 __all__ = ["ImpedanceTask", "StiffnessTask", "JointImpedanceTask"]
 
 
@@ -79,17 +86,38 @@ class ImpedanceTask(Compiled, Task):
     """Cartesian impedance of ``frame`` along ``axes`` of a task frame; see the module docstring.
 
     Args:
-        frame: controlled frame (its origin).
-        stiffness: ``K_P`` [N/m], scalar or one per axis.
-        damping: ``K_D`` [N·s/m], scalar or per axis (or use ``damping_ratio``).
-        damping_ratio: ζ, used when ``damping`` is ``None`` (default 1).
-        inertia: ``M_d`` [kg], scalar or per axis, for inertia shaping (needs force sensing).
-        rotation: task frame rotation (world); ``axes``: its axes the task acts on.
+        frame: controlled frame (its origin; resolved at bind). The reference ``x_r`` defaults to its position
+            at the robot's ``q_home``.
+        stiffness: ``K_P`` [N/m], finite and ≥ 0: a scalar or one per axis.
+        damping: ``K_D`` [N·s/m], finite and ≥ 0: a scalar or one per axis; default ``None``: from
+            ``damping_ratio``.
+        damping_ratio: ζ [-], ≥ 0, used when ``damping`` is ``None`` (default 1); not both.
+        inertia: ``M_d`` [kg], > 0: a scalar or one per axis, for inertia shaping (needs the wrist F/T sensor:
+            the task then owns a pinned contact ``"<name>:wrench"``); default ``None``: no inertia shaping.
+        rotation: the task frame's rotation ``R`` (world; a 3×3 matrix or a unit ``pinocchio.Quaternion``);
+            default: the world axes.
+        axes: the task-frame axes the task acts on, distinct indices among 0, 1, 2 (default all three).
+        weight: cost weight, finite and > 0 (ignored when hard).
+        hard: an equality constraint instead of a cost.
+        priority: 0 = hard constraint, 1, 2, … = strict levels solved lexicographically (default 1).
+        name: the task's name, used in status and errors; default ``"ImpedanceTask:<frame>"`` (the class name
+            and the frame).
+
+    Raises:
+        TypeError: when ``frame`` or ``name`` is not a str, ``axes`` is not a sequence of ints, a gain or the
+            weight is not made of real numbers, or ``hard`` is not a bool.
+        ValueError: when ``frame`` or ``name`` is empty, both ``damping`` and ``damping_ratio`` are given,
+            ``axes`` is empty or not distinct indices among 0, 1, 2, ``rotation`` is not a rotation,
+            ``stiffness``, ``damping`` or ``damping_ratio`` is negative, not finite or of the wrong size,
+            ``inertia`` is not finite and > 0, the weight is not finite and > 0, or the priority is not an
+            int ≥ 0 (or contradicts ``hard``).
+        KeyError: at bind, when ``frame`` is not a frame of the robot.
     """
 
-    def __init__(self, frame: str, stiffness, *, damping=None, damping_ratio: float | None = None,
-                 inertia=None, rotation=None, axes=(0, 1, 2), weight: float = 1.0, hard: bool = False,
-                 priority: int = 1,
+    def __init__(self, frame: str, stiffness: float | ArrayLike, *, damping: float | ArrayLike | None = None,
+                 damping_ratio: float | None = None, inertia: float | ArrayLike | None = None,
+                 rotation: ArrayLike | pin.Quaternion | None = None, axes: Sequence[int] = (0, 1, 2),
+                 weight: float = 1.0, hard: bool = False, priority: int = 1,
                  name: str | None = None) -> None:
         check_name(f"{type(self).__name__}: frame", frame)
         name = f"{type(self).__name__}:{frame}" if name is None else check_name(f"{type(self).__name__}: name", name)
@@ -187,9 +215,31 @@ class StiffnessTask(ImpedanceTask):
     ``StiffnessTask(frame, k_p, damping=k_v)`` gives ``τ = Jᵀ(k_p (x_d − x) − k_v ẋ) + G`` on the
     1-DoF and Cartesian robots; the equilibrium against a spring environment is
     ``x̄ = (k_p x_d + k_e x_e)/(k_p + k_e)``.
+
+    Args:
+        frame: controlled frame (its origin; resolved at bind).
+        stiffness: ``K_P`` [N/m], finite and ≥ 0: a scalar or one per axis.
+        **kw: the keyword arguments of :class:`ImpedanceTask` except ``inertia`` (below).
+
+    Other Parameters:
+        damping (float | ArrayLike | None): ``K_D`` [N·s/m] (the ``k_v`` of the law), finite and ≥ 0: a scalar
+            or one per axis; default ``None``: from ``damping_ratio``.
+        damping_ratio (float | None): ζ [-], ≥ 0, used when ``damping`` is ``None`` (default 1); not both.
+        rotation (ArrayLike | pinocchio.Quaternion | None): the task frame's rotation (world); default: the
+            world axes.
+        axes (Sequence[int]): the task-frame axes the task acts on, distinct indices among 0, 1, 2 (default all).
+        weight (float): cost weight, finite and > 0 (ignored when hard); default 1.
+        hard (bool): an equality constraint instead of a cost; default ``False``.
+        priority (int): 0 = hard constraint, 1, 2, … = strict levels solved lexicographically (default 1).
+        name (str | None): the task's name, used in status and errors; default ``"StiffnessTask:<frame>"``.
+
+    Raises:
+        ValueError: when ``inertia`` is given, or as :class:`ImpedanceTask`.
+        TypeError: as :class:`ImpedanceTask`.
+        KeyError: at bind, when ``frame`` is not a frame of the robot.
     """
 
-    def __init__(self, frame: str, stiffness, **kw) -> None:
+    def __init__(self, frame: str, stiffness: float | ArrayLike, **kw: Any) -> None:
         if kw.get("inertia") is not None:
             raise ValueError("StiffnessTask has no inertia shaping (use ImpedanceTask with inertia=…)")
         super().__init__(frame, stiffness, **kw)
@@ -199,11 +249,32 @@ class JointImpedanceTask(Compiled, Task):
     """Joint-space impedance with feedforward dynamics: ``M ë + K_D ė + K_P e = Jᵀ F``.
 
     ``damping`` defaults to ``2 √K_P`` (critical for unit inertia); give it for the joint
-    inertias you have (``2 ζ √(K_P M_ii)``).
+    inertias you have (``2 ζ √(K_P M_ii)``). For fixed-base robots only.
+
+    Args:
+        stiffness: ``K_P`` [N·m/rad] (a prismatic joint: [N/m]), finite and ≥ 0: a scalar or one per joint.
+        damping: ``K_D`` [N·m·s/rad] (prismatic: [N·s/m]), finite and ≥ 0: a scalar or one per joint; default
+            ``2 √K_P``.
+        weight: cost weight, finite and > 0 (ignored when hard).
+        hard: an equality constraint instead of a cost.
+        priority: 0 = hard constraint, 1, 2, … = strict levels solved lexicographically (default 1).
+        reference: the reference joint positions ``q_r`` [rad or m] inside the joint limits, a whole ``q`` or
+            the joints'; default: the robot's ``q_home``.
+        name: the task's name, used in status and errors.
+
+    Raises:
+        TypeError: when ``name`` is not a str, a gain, the weight or the reference is not made of real
+            numbers, or ``hard`` is not a bool.
+        ValueError: when ``name`` is empty, a gain is negative, not finite or not a scalar or vector, the weight
+            is not finite and > 0, the priority is not an int ≥ 0 (or contradicts ``hard``), or the reference
+            is not a finite vector; at bind, when a gain or the reference has the wrong size or the reference
+            is outside the joint limits.
+        NotImplementedError: at bind, for a robot with a floating base.
     """
 
-    def __init__(self, *, stiffness=50.0, damping=None, weight: float = 1.0, hard: bool = False, priority: int = 1,
-                 reference=None, name: str = "joint_impedance") -> None:
+    def __init__(self, *, stiffness: float | ArrayLike = 50.0, damping: float | ArrayLike | None = None,
+                 weight: float = 1.0, hard: bool = False, priority: int = 1, reference: ArrayLike | None = None,
+                 name: str = "joint_impedance") -> None:
         super().__init__(name, weight, hard, priority=priority, _impl=_core.JointImpedanceTask())
         self._robot = None
         self._gains_in = self._ref_in = None

@@ -19,6 +19,8 @@ by the compiled core (``src/qposc_core/tasks/limits.cpp``).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from osc import _core
@@ -34,11 +36,25 @@ from .base import (
     positive,
 )
 
+if TYPE_CHECKING:  # pragma: no cover
+    from numpy.typing import ArrayLike
+
 __all__ = ["JointPositionLimit", "JointVelocityLimit", "TorqueLimit", "TorqueRateLimit"]
 
 
 class JointPositionLimit(Compiled, Constraint):
-    """``q_min ≤ q ≤ q_max`` (URDF limits by default, shrunk by ``margin`` [rad or m])."""
+    """``q_min ≤ q ≤ q_max`` (URDF limits by default, shrunk by ``margin`` [rad or m]).
+
+    Args:
+        horizon: ``T_p`` [s], finite and > 0: the time a constant q̈ must not carry q past its limit.
+        margin: how much each end of the URDF range is shrunk [rad or m], finite and ≥ 0.
+        name: the constraint's name, used in status and errors.
+
+    Raises:
+        TypeError: when ``name`` is not a str, or ``horizon`` or ``margin`` is not a real number.
+        ValueError: when ``name`` is empty, ``horizon`` is not finite and > 0 or ``margin`` is negative or not
+            finite; at bind, when ``margin`` leaves an empty joint range.
+    """
 
     def __init__(self, horizon: float = 0.05, margin: float = 0.0, name: str = "joint_position_limit") -> None:
         super().__init__(name, _impl=_core.JointPositionLimit())
@@ -60,7 +76,19 @@ class JointPositionLimit(Compiled, Constraint):
 
 
 class JointVelocityLimit(Compiled, Constraint):
-    """``|v| ≤ scale · v_max`` (URDF velocity limits), reached within ``horizon`` [s] (default 10 dt)."""
+    """``|v| ≤ scale · v_max`` (URDF velocity limits), reached within ``horizon`` [s] (default 10 dt).
+
+    Args:
+        horizon: ``T_v`` [s], finite and > 0: the time to reach the velocity limit; default ``None``: 10
+            controller periods ``dt``.
+        scale: the fraction of the URDF velocity limits kept, finite and > 0.
+        name: the constraint's name, used in status and errors.
+
+    Raises:
+        TypeError: when ``name`` is not a str, or ``horizon`` or ``scale`` is not a real number.
+        ValueError: when ``name`` is empty, or ``horizon`` or ``scale`` is not finite and > 0; at bind, when a
+            URDF velocity limit is not finite and > 0.
+    """
 
     def __init__(self, horizon: float | None = None, scale: float = 1.0, name: str = "joint_velocity_limit") -> None:
         super().__init__(name, _impl=_core.JointVelocityLimit())
@@ -92,9 +120,20 @@ class TorqueLimit(Compiled, Constraint):
     """``−τ_max ≤ τ ≤ τ_max`` with the URDF effort limits (times ``scale``) or given limits.
 
     Hardware: kept hard by the relaxed QP of a failed tick.
+
+    Args:
+        limits: ``τ_max`` [N·m or N] per actuated joint (``na``) or one scalar for all, finite and > 0;
+            default ``None``: the robot's URDF effort limits.
+        scale: the fraction of the limits kept, finite and > 0.
+        name: the constraint's name, used in status and errors.
+
+    Raises:
+        TypeError: when ``name`` is not a str, or ``limits`` or ``scale`` is not made of real numbers.
+        ValueError: when ``name`` is empty, ``limits`` is negative, not finite or not a scalar or vector, or
+            ``scale`` is not finite and > 0; at bind, when the limits are not > 0 or have the wrong size.
     """
 
-    def __init__(self, limits: np.ndarray | None = None, scale: float = 1.0, name: str = "torque_limit") -> None:
+    def __init__(self, limits: float | ArrayLike | None = None, scale: float = 1.0, name: str = "torque_limit") -> None:
         super().__init__(name, _impl=_core.TorqueLimit())
         self._limits_in = pending_gain(f"{name} limits", limits)
         self._scale = check_scalar(f"{name} scale", scale, positive=True)
@@ -126,9 +165,17 @@ class TorqueRateLimit(Compiled, Constraint):
             ``torque_rate_limit`` (the catalogue knows the Panda's 1000 N·m/s; a robot without one
             needs ``rate``).
         scale: fraction of ``rate`` (a margin below the interface's limit), in (0, 1].
+        name: the constraint's name, used in status and errors.
+
+    Raises:
+        TypeError: when ``name`` is not a str, or ``rate`` or ``scale`` is not made of real numbers.
+        ValueError: when ``name`` is empty, ``rate`` is negative, not finite or not a scalar or vector, or
+            ``scale`` is not in (0, 1]; at bind, when the rate is not > 0 or has the wrong size, or neither
+            ``rate`` nor the robot's ``torque_rate_limit`` gives it.
     """
 
-    def __init__(self, rate=None, scale: float = 1.0, name: str = "torque_rate_limit") -> None:
+    def __init__(self, rate: float | ArrayLike | None = None, scale: float = 1.0,
+                 name: str = "torque_rate_limit") -> None:
         super().__init__(name, _impl=_core.TorqueRateLimit())
         self._rate_in = pending_gain(f"{name} rate", rate)
         self._scale = check_scalar(f"{name} scale", scale, positive=True)

@@ -33,9 +33,29 @@ _ROWS = {"linear": (0, 3), "angular": (3, 3), "both": (0, 6)}
 
 
 class MomentumTask(Compiled, Task):
-    """Regulate centroidal momentum: ``ḣ = ḣ_r + K_D (h_r − h)`` on ``components``."""
+    """Regulate centroidal momentum: ``ḣ = ḣ_r + K_D (h_r − h)`` on ``components``.
 
-    def __init__(self, *, kd=10.0, weight: float = 1e-2, hard: bool = False, priority: int = 1,
+    The reference ``h_r`` is zero until :meth:`set_reference` gives one.
+
+    Args:
+        kd: damping ``K_D`` [1/s], finite and ≥ 0: a scalar or one per row (3 for ``"linear"`` or
+            ``"angular"``, 6 for ``"both"``: ``[linear; angular]``, world axes).
+        weight: cost weight, finite and > 0 (ignored when hard); small by default, a regulariser.
+        hard: an equality constraint instead of a cost.
+        priority: 0 = hard constraint, 1, 2, … = strict levels solved lexicographically (default 1).
+        components: the rows kept: ``"angular"`` (default; the angular momentum about the CoM [N·m·s]),
+            ``"linear"`` (``m ċ`` [N·s]) or ``"both"``.
+        name: the task's name, used in status and errors.
+
+    Raises:
+        TypeError: when ``components`` or ``name`` is not a str, ``kd`` or the weight is not made of real
+            numbers, or ``hard`` is not a bool.
+        ValueError: when ``components`` is not one of ``"angular"``, ``"linear"``, ``"both"``, ``name`` is
+            empty, ``kd`` is negative, not finite or of the wrong size, the weight is not finite and > 0, or
+            the priority is not an int ≥ 0 (or contradicts ``hard``).
+    """
+
+    def __init__(self, *, kd: float | np.ndarray = 10.0, weight: float = 1e-2, hard: bool = False, priority: int = 1,
                  components: str = "angular",
                  name: str = "momentum") -> None:
         if not isinstance(components, str):

@@ -45,9 +45,24 @@ class PostureTask(Compiled, Task):
     """Track a joint configuration ``q_r`` (with optional ``q̇_r``, ``q̈_r``).
 
     Args:
-        kp, kd: stiffness [1/s²] and damping [1/s], scalar or per joint (``kd`` defaults to ``2 √kp``).
-        weight, hard: cost weight or hard equality.
-        reference: initial ``q_r`` (a whole ``q`` or the joints'); default: the robot's ``q_home``.
+        kp: stiffness ``K_P`` [1/s²], finite and ≥ 0: a scalar or one per joint (``na``).
+        kd: damping ``K_D`` [1/s], a scalar or one per joint; default ``2 √kp`` (critical).
+        weight: cost weight, finite and > 0 (ignored when hard); small by default, to shape the redundancy.
+        hard: an equality constraint instead of a cost.
+        priority: 0 = hard constraint, 1, 2, … = strict levels solved lexicographically (default 1).
+        reference: initial ``q_r`` [rad or m] inside the joint limits: a whole ``q`` ``(nq,)`` (a floating
+            base's part is ignored), the joints' ``(na,)``, or a dict ``{joint name: value}`` changing only
+            those joints of ``q_home``; default: the robot's ``q_home``.
+        name: the task's name, used in status and errors.
+
+    Raises:
+        TypeError: when ``name`` is not a str, a gain, the weight or the reference is not made of real
+            numbers, or ``hard`` is not a bool.
+        ValueError: when ``name`` is empty, a gain is negative, not finite or not a scalar or vector, the weight
+            is not finite and > 0, the priority is not an int ≥ 0 (or contradicts ``hard``), or the reference
+            is not a finite vector; at bind, when a gain or the reference has the wrong size or the reference
+            is outside the joint limits.
+        KeyError: at bind, when a joint name of a dict reference is not a joint of the robot.
     """
 
     def __init__(

@@ -1,7 +1,6 @@
 """Wrist F/T sensing: the payload-compensated wrench equals the known external wrench."""
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 import osc

@@ -468,6 +468,7 @@ def _cases() -> dict[str, Case]:
         # a zero-length ramp started half a tick before the last tick: fully on / off there
         c[f"{n}.activate"] = Case(make, lambda o: o[0].activate(T_CHANGE - DT / 2, duration=0.0),
                                   fresh={"active": True}, old={"active": False})
+
         c[f"{n}.deactivate"] = Case(make, lambda o: o[0].deactivate(T_CHANGE - DT / 2, duration=0.0),
                                     fresh={"active": False}, settles=True)
         # the default ramp duration of the deactivation that follows (in every run)
@@ -475,6 +476,15 @@ def _cases() -> dict[str, Case]:
                                     at_change_tick=lambda o, t: o[0].deactivate(t - DT / 2))
         c[f"ContactForceTask.set_reference[{n}]"] = Case(
             make, lambda o, dim=dim: o[1].set_reference(np.r_[1.0, -1.0, 20.0, np.zeros(dim - 3)]))
+
+    def sole_make(ctor):  # a moment about world y beyond the CoP bound along x_s (0.1 m · 10 N), not along y_s
+        kw = {"mu": 0.5, "kp": 0.0, "sole_x": (1.0, 0.0, 0.0), **ctor}
+        contact = tasks.SurfaceContact("panda_hand_tcp", 0.1, 0.05, **kw)
+        fref = tasks.ContactForceTask(contact, reference=[0.0, 0.0, 10.0, 0.0, 1.5, 0.0], weight=1.0)
+        return [contact, fref, tasks.OrientationTask("panda_hand_tcp"), tasks.PostureTask(),
+                tasks.TorqueLimit()], (contact, fref)
+    c["SurfaceContact.sole_x"] = Case(sole_make, lambda o: setattr(o[0], "sole_x", (0.0, 1.0, 0.0)),
+                                      fresh={"sole_x": (0.0, 1.0, 0.0)}, settles=True)  # (the CoP bound turns active)
 
     # limits
     near = _near_the_upper_limit()

@@ -23,29 +23,43 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import mujoco
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["Simulation", "Log", "run_closed_loop", "resting_start", "static_torque"]
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from osc import Controller
+    from robots import Robot
+
+__all__ = ["task_references", "Simulation", "Log", "run_closed_loop", "resting_start", "static_torque"]
 
 
 class Simulation:
     """A MuJoCo model of ``robot`` (with ``scene``) stepped at ``dt / substeps``.
 
     Args:
-        robot: a :class:`robots.Robot`.
-        scene: scene objects (:mod:`robots.scene`).
-        dt: control period [s].
-        substeps: physics steps per control tick.
-        q0, v0: initial state (pinocchio convention); default ``robot.q_home`` at rest.
+        robot: a :class:`robots.Robot` (with a description to simulate).
+        scene: scene objects (:mod:`robots.scene`: ground, compliant surfaces, obstacles); default none.
+        dt: control period [s]; default 1 ms.
+        substeps: physics steps per control tick (MuJoCo's timestep is ``dt / substeps``), ≥ 1; default 2.
+        q0: initial configuration ``(nq,)``, pinocchio convention (a floating base first, quaternion
+            ``(x, y, z, w)``); default ``robot.q_home``.
+        v0: initial velocity ``(nv,)``, pinocchio convention (a floating base's linear velocity in the base
+            frame); default zero (at rest).
         visual: with the robot's visual meshes (for rendering; they do not collide, the dynamics are the same).
+
+    Raises:
+        ValueError: when ``substeps`` is < 1, ``dt / substeps`` is not > 0, a scene object is invalid, or the
+            robot has no description to simulate.
+        KeyError: when a contact sphere's (or a scene object's) body is not a body of the MuJoCo model.
     """
 
-    def __init__(self, robot, scene=(), *, dt: float = 1e-3, substeps: int = 2, q0=None, v0=None,
-                 visual: bool = False) -> None:
+    def __init__(self, robot: Robot, scene: Sequence = (), *, dt: float = 1e-3, substeps: int = 2,
+                 q0: np.ndarray | None = None, v0: np.ndarray | None = None, visual: bool = False) -> None:
         if substeps < 1:
             raise ValueError(f"substeps must be >= 1, got {substeps}")
         self.robot = robot
@@ -59,7 +73,15 @@ class Simulation:
         self._xfrc_friction = np.zeros((self.model.nbody, 6))
         self.reset(q0, v0)
 
-    def reset(self, q0=None, v0=None) -> None:
+    def reset(self, q0: np.ndarray | None = None, v0: np.ndarray | None = None) -> None:
+        """Start again from ``(q0, v0)``: MuJoCo's data reset (time 0, scene at rest), the robot's state set
+        and, for a fixed base, the motors holding gravity and Coriolis (as brakes would) so that the first
+        F/T reading is the one of an arm at rest.
+
+        Args:
+            q0: configuration ``(nq,)``, pinocchio convention; default ``robot.q_home``.
+            v0: velocity ``(nv,)``, pinocchio convention; default zero.
+        """
         mujoco.mj_resetData(self.model, self.data)
         self._xfrc_friction = np.zeros((self.model.nbody, 6))
         q0 = self.robot.q_home if q0 is None else np.asarray(q0, dtype=float)
@@ -73,15 +95,22 @@ class Simulation:
 
     @property
     def time(self) -> float:
+        """MuJoCo's simulation time [s] (0 after :meth:`reset`)."""
         return float(self.data.time)
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
+        """The robot's ``(q, v)`` now, pinocchio convention (joint encoders: exact ``qpos`` / ``qvel``)."""
         return self.mj.get_state(self.data)
 
     def apply(self, tau: np.ndarray) -> None:
         """Hold ``tau`` for one control period, then bring every derived quantity (body poses,
         contacts, sensors) up to date with the new state (``mj_step`` leaves them one physics
-        step behind)."""
+        step behind).
+
+        Args:
+            tau: joint torques [N·m] or forces [N] ``(na,)``, in ``robot.actuated_joints`` order (MuJoCo
+                clamps them to the effort limits).
+        """
         self.mj.set_torque(self.data, tau)
         for _ in range(self.substeps):
             if self._friction_surfaces:
@@ -103,7 +132,15 @@ class Simulation:
     def read_sensors(self, contact_wrench: bool = False) -> dict:
         """What the robot's sensors report now: the raw wrist F/T reading (sensor frame) if the robot has
         one and, with ``contact_wrench``, the feet's total wrench (:meth:`contact_wrench`: what foot F/T
-        sensors or force plates measure)."""
+        sensors or force plates measure).
+
+        Args:
+            contact_wrench: add ``"contact_wrench"`` (default ``False``).
+
+        Returns:
+            ``{"ft_force": (3,) [N], "ft_torque": (3,) [N·m]}`` (sensor frame) for a robot with a wrist
+            F/T sensor, and ``"contact_wrench"`` ``(6,)``; empty for neither.
+        """
         out = {}
         if self.mj.ft_adr is not None:
             f, m = self.mj.read_ft(self.data)
@@ -147,12 +184,55 @@ class Simulation:
         return np.array([s.normal_force(self.model, self.data) for s in self.surfaces])
 
     def body_position(self, name: str) -> np.ndarray:
+        """World position [m] of MuJoCo body ``name`` (its frame origin) now.
+
+        Args:
+            name: a MuJoCo body name (a URDF link, an MJCF body, a scene object's body).
+
+        Returns:
+            A copy ``(3,)``.
+
+        Raises:
+            KeyError: when the model has no body ``name``.
+        """
         return self.data.body(name).xpos.copy()
 
 
 @dataclass
 class Log:
-    """Per-tick record of a closed-loop run (arrays with one row per tick)."""
+    """Per-tick record of a closed-loop run (arrays with one row per tick).
+
+    Made by :func:`run_closed_loop`; :meth:`save` / :meth:`load` write and read it as a ``.npz``.
+
+    Args:
+        t: controller time of each tick [s].
+        q: configurations (ticks × nq), pinocchio convention (a floating base first, quaternion
+            ``(x, y, z, w)``), read before the tick's torque is applied.
+        v: velocities (ticks × nv), pinocchio convention.
+        tau: the torques the controller returned [N·m or N] (ticks × na).
+        qdd: the accelerations the QP planned (ticks × nv; zero for a hold).
+        task_errors: each task's error (reference − measured) by task name (ticks × the task's error size).
+        surface_force: normal force on each compliant surface [N], positive when the robot pushes into it
+            (ticks × surfaces; MuJoCo's contacts).
+        solved: the tick's QP was solved (no fallback).
+        iterations: the solver's iterations.
+        t_model: time of the pinocchio pass (with the input checks) [s].
+        t_assembly: time of the task rows and QP assembly [s].
+        t_solve: time of the solver [s].
+        t_total: time of the whole tick [s].
+        extra: the scenario's own per-tick values (``record``), by name.
+        fallback: fallback level of each tick: 0 none, 1 relaxed QP, 2 safe hold.
+        clipped: τ was clamped to the torque limits by more than the controller's ``residual_tol``.
+        torque_ratio: ``max_k |τ_k| / τ_max,k`` [-] of the controller's torque before its clamp.
+        joint_names: the actuated joints' names (τ's columns).
+        torque_rate_limit: the robot interface's torque-rate limit [N·m/s or N/s] (the smallest over the
+            joints), or ``None``.
+        task_kinds: each task's class name, by task name.
+        references: each task's reference at each tick, by task name (:func:`task_references`): a position
+            [m] (ticks × 3) for frame-like and CoM tasks, a force [N] (ticks,) for force tasks.
+        measured: the quantity each of those tasks tracks, at each tick, in the same units (the controller's
+            view: its kinematics and its force reading), so plots show the reference beside the measured signal.
+    """
 
     t: np.ndarray
     q: np.ndarray
@@ -179,40 +259,115 @@ class Log:
     torque_rate_limit: float | None = None
     #: each task's class name (what its error holds: a FrameTask's is [position (m); orientation (rad)])
     task_kinds: dict = field(default_factory=dict)
+    #: each task's position [m] or force [N] reference per tick, by task name (see task_references)
+    references: dict[str, np.ndarray] = field(default_factory=dict)
+    measured: dict[str, np.ndarray] = field(default_factory=dict)
 
     def save(self, path: str) -> None:
-        """Write a ``.npz``; task errors are stored as ``error/<task name>``, extras as ``extra/<name>``."""
+        """Write a ``.npz``; task errors are stored as ``error/<task name>``, extras as ``extra/<name>``,
+        references and the tracked quantities as ``reference/<task name>`` and ``measured/<task name>``.
+
+        ``joint_names``, ``torque_rate_limit`` and ``task_kinds`` are not stored.
+
+        Args:
+            path: the file to write (numpy adds ``.npz`` if it lacks it).
+        """
         arrays = {k: getattr(self, k) for k in (
             "t", "q", "v", "tau", "qdd", "surface_force", "solved", "iterations",
             "t_model", "t_assembly", "t_solve", "t_total", "fallback", "clipped", "torque_ratio")}
         arrays.update({f"error/{k}": v for k, v in self.task_errors.items()})
         arrays.update({f"extra/{k}": v for k, v in self.extra.items()})
+        arrays.update({f"reference/{k}": v for k, v in self.references.items()})
+        arrays.update({f"measured/{k}": v for k, v in self.measured.items()})
         np.savez_compressed(path, **arrays)
 
     @classmethod
     def load(cls, path: str) -> "Log":
+        """Read a log :meth:`save` wrote.
+
+        Args:
+            path: the ``.npz`` file.
+
+        Returns:
+            The log (``joint_names``, ``torque_rate_limit`` and ``task_kinds`` at their defaults).
+
+        Raises:
+            FileNotFoundError: when there is no such file.
+        """
         z = np.load(path)
         base = {k: z[k] for k in z.files if "/" not in k}
         errors = {k.split("/", 1)[1]: z[k] for k in z.files if k.startswith("error/")}
         extra = {k.split("/", 1)[1]: z[k] for k in z.files if k.startswith("extra/")}
-        return cls(task_errors=errors, extra=extra, **base)
+        refs = {k.split("/", 1)[1]: z[k] for k in z.files if k.startswith("reference/")}
+        measured = {k.split("/", 1)[1]: z[k] for k in z.files if k.startswith("measured/")}
+        return cls(task_errors=errors, extra=extra, references=refs, measured=measured, **base)
 
     def after(self, t0: float) -> np.ndarray:
-        """Boolean mask of the ticks at or after time ``t0`` [s]."""
+        """Boolean mask of the ticks at or after time ``t0`` [s].
+
+        Args:
+            t0: the window's start [s] (controller time, as ``t``).
+        """
         return self.t >= t0 - 1e-12
 
     def between(self, t0: float, t1: float) -> np.ndarray:
-        """Boolean mask of the ticks from ``t0`` to ``t1`` [s], both included."""
+        """Boolean mask of the ticks from ``t0`` to ``t1`` [s], both included.
+
+        Args:
+            t0: the window's start [s].
+            t1: the window's end [s].
+        """
         return (self.t >= t0 - 1e-12) & (self.t <= t1 + 1e-12)
 
     def last(self, seconds: float) -> np.ndarray:
-        """Boolean mask of the ticks of the last ``seconds`` [s] of the run (a steady-state window)."""
+        """Boolean mask of the ticks of the last ``seconds`` [s] of the run (a steady-state window).
+
+        Args:
+            seconds: the window's length [s], up to the last tick (included).
+        """
         return self.t >= self.t[-1] - seconds
+
+
+def task_references(controller: Controller) -> dict[str, tuple[np.ndarray | float, np.ndarray | float]]:
+    """Each task's current reference and the quantity it tracks, by task name, for logs, plots and frames.
+
+    ``(reference, measured)``: a world position [m] for the tasks that track one (``FrameTask``,
+    ``PositionTask``: their reference's translation; ``HybridTask``, ``ImpedanceTask``, ``StiffnessTask``:
+    their position reference, a ``HybridTask``'s along its free axes only; measured: the frame's origin from the
+    controller's last pinocchio pass), the centre of mass [m] for a ``CoMTask`` (``c_ref`` and ``rd.com``), and a force [N] for a ``ForceTask`` and a
+    ``HybridTask``'s force task (under ``"<task name>:force"``): ``f_ref``, the law's ramped reference
+    along the push direction, and the force it measured along it. Other tasks have none.
+
+    Args:
+        controller: the :class:`osc.Controller` whose tasks are read (after a tick: the measured values are
+            that tick's).
+    """
+    import pinocchio as pin
+
+    import tasks
+
+    rd = controller.rd
+    out: dict[str, tuple] = {}
+    for task in controller.tasks:
+        if isinstance(task, tasks.CoMTask):
+            out[task.name] = (np.array(task.c_ref, dtype=float), np.array(rd.com(), dtype=float))
+        elif isinstance(task, (tasks.FrameTask, tasks.PositionTask, tasks.HybridTask, tasks.ImpedanceTask)):
+            ref = task.reference
+            ref = np.array(ref.translation if isinstance(ref, pin.SE3) else ref, dtype=float)
+            pos = np.array(rd.frame_placement(task.frame_id).translation)
+            if isinstance(task, tasks.HybridTask):  # no position reference along the force axis: the measured one
+                d = np.asarray(task.force.direction, dtype=float)
+                ref -= d * float(d @ (ref - pos))
+            out[task.name] = (ref, pos)
+        force = task.force if isinstance(task, tasks.HybridTask) else task
+        if isinstance(force, tasks.ForceTask):
+            out[f"{task.name}:force" if force is not task else task.name] = (float(force.f_ref), float(force.force))
+    return out
 
 
 def run_closed_loop(
     sim: Simulation,
-    controller,
+    controller: Controller,
     duration: float,
     *,
     hook: Callable[[float, object], None] | None = None,
@@ -223,7 +378,12 @@ def run_closed_loop(
 ) -> Log:
     """Run ``controller`` on ``sim`` for ``duration`` seconds; return the :class:`Log`.
 
+    The controller's time starts at 0, or goes on from its last tick when it has run before (a phased run).
+
     Args:
+        sim: the simulation, from its current state (it is not reset).
+        controller: the controller (:class:`osc.Controller`) of ``sim.robot``.
+        duration: the run's length [s], > 0: ``round(duration / sim.dt)`` ticks.
         hook: ``hook(t, controller)`` before each tick (move references, switch tasks).
         sensors: ``sensors(sim)`` → the ``sensors`` argument of ``controller.step``; default:
             ``sim.read_sensors()`` (the wrist F/T reading) when the robot has a sensor and a
@@ -233,6 +393,13 @@ def run_closed_loop(
         delay: actuation delay [ticks]: the motors receive the τ computed ``delay`` ticks
             earlier (during the first ``delay`` ticks, the first τ). ``log.tau`` is what the
             controller returned at each tick.
+
+    Returns:
+        The per-tick log.
+
+    Raises:
+        ValueError: when ``duration`` is not > 0 or ``delay`` is not a whole number ≥ 0 (and whatever
+            ``controller.step`` refuses: a non-finite state).
     """
     if not duration > 0:
         raise ValueError(f"duration must be > 0 [s], got {duration!r}")
@@ -282,6 +449,12 @@ def run_closed_loop(
                 log.task_errors[name] = np.zeros((n,) + np.shape(res.task_errors[name]))
         for name in task_names:
             log.task_errors[name][k] = res.task_errors[name]
+        for name, (ref, measured) in task_references(controller).items():
+            if name not in log.references:
+                log.references[name] = np.full((n,) + np.shape(ref), np.nan)
+                log.measured[name] = np.full((n,) + np.shape(ref), np.nan)
+            log.references[name][k] = ref
+            log.measured[name][k] = measured
         log.solved[k] = res.solved
         log.iterations[k] = res.iterations
         log.t_model[k] = res.t_model
@@ -310,9 +483,18 @@ def run_closed_loop(
     return log
 
 
-def static_torque(robot, q: np.ndarray) -> np.ndarray:
+def static_torque(robot: Robot, q: np.ndarray) -> np.ndarray:
     """Joint torques holding ``robot`` at rest at ``q`` on all its feet: the minimum-norm feet
-    wrenches ``λ`` balancing the base rows (``J_uᵀ λ = g_u``), then ``τ = (g − J_cᵀ λ)_a``."""
+    wrenches ``λ`` balancing the base rows (``J_uᵀ λ = g_u``), then ``τ = (g − J_cᵀ λ)_a``.
+
+    Args:
+        robot: a floating-base robot with feet (a surface foot carries a 6-D wrench, a point foot a force;
+            world axes at the foot frame, environment on robot).
+        q: the configuration ``(nq,)``, pinocchio convention.
+
+    Returns:
+        The torques [N·m or N] ``(na,)``, in ``robot.actuated_joints`` order.
+    """
     m = robot.model
     d = m.createData()
     pin.computeJointJacobians(m, d, q)
@@ -325,11 +507,24 @@ def static_torque(robot, q: np.ndarray) -> np.ndarray:
     return (g - J.T @ lam)[nu:]
 
 
-def resting_start(sim, q: np.ndarray | None = None) -> np.ndarray:
+def resting_start(sim: Simulation, q: np.ndarray | None = None) -> np.ndarray:
     """A floating-base robot's start at rest on MuJoCo's floor: ``q`` (default ``robot.q_home``) lowered
-    into MuJoCo's soft floor until the floor carries the robot's weight under the static torques (:func:`static_torque`), so a run starts at rest in
-    equilibrium instead of dropping onto zero-penetration contacts (bisection on the base
-    height, to 1 µm). ``sim`` is reset to it."""
+    into MuJoCo's soft floor until the floor carries the robot's weight under the static torques
+    (:func:`static_torque`), so a run starts at rest in equilibrium instead of dropping onto
+    zero-penetration contacts (bisection on the base height, to 1 µm). ``sim`` is reset to it.
+
+    Args:
+        sim: the simulation of a floating-base robot with feet, on a :class:`robots.Ground` floor; reset
+            to the start it returns.
+        q: the standing configuration ``(nq,)``, pinocchio convention, feet just touching the floor;
+            default ``robot.q_home``.
+
+    Returns:
+        The start configuration (``q`` with its base height ``q[2]`` lowered).
+
+    Raises:
+        RuntimeError: when the floor does not carry the robot's weight even 5 mm deep.
+    """
     robot, mj, d = sim.robot, sim.mj, sim.data
     q = (robot.q_home if q is None else np.asarray(q, dtype=float)).copy()
     tau = static_torque(robot, q)

@@ -95,6 +95,7 @@ ContactCone::ContactCone(std::shared_ptr<Contact> c) : contact(std::move(c)) {
 void ContactCone::bind(const ModelSizes&) {
   const MatrixXd G = contact->cone_rows();
   mu_ = contact->mu;
+  basis_ = contact->basis;
   dim = static_cast<int>(G.rows());
   lam = {LambdaBlock{contact, G}};
   lower.setConstant(dim, -std::numeric_limits<double>::infinity());
@@ -104,9 +105,10 @@ void ContactCone::bind(const ModelSizes&) {
 
 void ContactCone::update(TickData& d) {
   const Contact& c = *contact;
-  if (c.mu != mu_) {  // μ changed since the rows were made
+  if (c.mu != mu_ || c.basis != basis_) {  // μ or the axes changed since the rows were made
     lam[0].B = c.cone_rows();
     mu_ = c.mu;
+    basis_ = c.basis;
   }
   const double alpha = c.activation(d.t);
   const int i = c.normal_row();

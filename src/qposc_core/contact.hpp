@@ -65,6 +65,7 @@ class ContactCone : public Constraint {
 
  private:
   double mu_ = -1.0;  // the friction coefficient the rows were made for (μ may change between ticks)
+  Matrix3d basis_ = Matrix3d::Zero();  // and the contact basis (a sole's axes turn with a walk's heading)
 };
 
 // Rigid contact rows J q̈ + J̇ v = K_P e − K_D J v towards the placement held since activation (hard);

@@ -15,6 +15,7 @@ from . import (  # noqa: F401
     slider_force,
     slider_stiffness,
     stand,
+    walk,
     whole_body_push,
 )
 from .base import Metric, Param, Params, Scenario, ScenarioResult, former_names, get, names, parse_overrides

@@ -15,8 +15,9 @@ from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["ANY", "FRACTION", "MIN_WINDOW_TICKS", "NONNEGATIVE", "POSITIVE", "Bounds", "Metric", "Param", "Params",
-           "Scenario", "ScenarioResult", "Setup", "get", "names", "parse_overrides", "register"]
+__all__ = ["ANY", "FRACTION", "MIN_WINDOW_TICKS", "MODEL_ERRORS", "NONNEGATIVE", "POSITIVE", "WORLD", "Bounds",
+           "Metric", "Param", "Params", "Scenario", "ScenarioResult", "Setup", "get", "names", "parse_overrides",
+           "register", "with_world"]
 
 
 @dataclass(frozen=True)
@@ -222,7 +223,8 @@ class Metric:
 
     ``mode="abs"``: pass if ``|measured − expected| ≤ tolerance``;
     ``mode="rel"``: pass if ``|measured − expected| ≤ tolerance · |expected|``;
-    ``mode="le"``: pass if ``measured ≤ expected`` (an upper bound; ``tolerance`` unused).
+    ``mode="le"``: pass if ``measured ≤ expected`` (an upper bound; ``tolerance`` unused);
+    ``mode="ge"``: pass if ``measured ≥ expected`` (a lower bound; ``tolerance`` unused).
     """
 
     measured: float
@@ -238,6 +240,8 @@ class Metric:
             return False
         if self.mode == "le":
             return m <= e
+        if self.mode == "ge":
+            return m >= e
         if self.mode == "rel":
             return abs(m - e) <= tol * abs(e)
         return abs(m - e) <= tol
@@ -245,6 +249,8 @@ class Metric:
     def criterion(self) -> str:
         if self.mode == "le":
             return f"≤ {self.expected:.4g}"
+        if self.mode == "ge":
+            return f"≥ {self.expected:.4g}"
         if self.mode == "rel":
             return f"{self.expected:.6g} ± {100 * self.tolerance:.3g} %"
         if self.expected == 0.0:
@@ -337,6 +343,71 @@ MODEL_ERRORS: dict[str, Param] = {
 }
 
 
+#: the world every scenario can be run in (declared once, added to each scenario's parameters where it does not
+#: declare a parameter, or a former name, of that name itself): the simulated world differs, the controller and
+#: the scenario's predictions keep the nominal one. The defaults change nothing. Where a knob acts on nothing
+#: (no F/T reading the controller uses, no compliant surface, nothing frictional) it is a no-op, named in the
+#: result's ``info["idle_knobs"]`` and by ``osc validate``.
+WORLD: dict[str, Param] = {
+    "friction_scale": Param(1.0, "", "factor on the simulated world's friction: every MuJoCo contact's and the "
+                            "scene-side Coulomb friction of compliant surfaces (1: unchanged)", bounds=POSITIVE),
+    "k_e_scale": Param(1.0, "", "factor on the simulated compliant surfaces' stiffness (1: unchanged; the "
+                       "scenario's own k_e is what the controller and the predictions assume)", bounds=POSITIVE),
+    "ft_noise": Param(0.0, "N", "σ of white noise on each axis of the F/T force reading the controller gets "
+                      "(robots with a wrist sensor)", bounds=NONNEGATIVE),
+    "push": Param(0.0, "N", "a horizontal push of this size, random heading, for 0.1 s at a random time in "
+                  "[0.1, 0.8] of the run, on the base (floating base) or the middle joint's link (arms)",
+                  bounds=NONNEGATIVE),
+    "seed": Param(0, "", "seed of the world's randomness (push time and heading, F/T noise)",
+                  bounds=Bounds.at_least(0)),
+}
+
+
+def with_world(st: Setup, params: dict, duration: float) -> list[str]:
+    """Put the :data:`WORLD` knobs that act through the loop into ``st``: the F/T noise ``ft_noise`` (its
+    sensors, :class:`~osc.validation.faults.SensorFaults`) and the ``push`` (its hook,
+    :func:`~osc.validation.faults.random_push`), both drawn from ``seed``. (``friction_scale`` and ``k_e_scale``
+    act on the simulation as it is built, :func:`.common.make_simulation`.) At their defaults nothing is changed.
+
+    Args:
+        st: the scenario's setup, before its run.
+        params: the parameters in force.
+        duration: the run's simulated time [s].
+
+    Returns:
+        The knobs set away from their default that act on nothing here (``ft_noise`` without an F/T reading the
+        controller uses).
+    """
+    from osc.validation.faults import SensorFaults, random_push
+
+    aliases = getattr(params, "aliases", {})
+
+    def knob(name: str):  # a scenario's former name (fault-push's ``push``) is not the world knob
+        return WORLD[name].default if name in aliases else params.get(name, WORLD[name].default)
+
+    idle = []
+    seed = int(knob("seed"))
+    noise = float(knob("ft_noise"))
+    if noise:
+        reads = st.sensors is not None or getattr(st.controller, "needs_wrench", False)
+        if st.sim.mj.ft_adr is None or not reads:
+            idle.append("ft_noise")
+        else:
+            st.sensors = SensorFaults(force_std=noise, seed=[seed, 2], inner=st.sensors)
+    magnitude = float(knob("push"))
+    if magnitude:
+        push, inner, sim = random_push(st.sim, magnitude, duration, [seed, 1]), st.hook, st.sim
+
+        def hook(t, ctrl):
+            push.apply(sim, t)
+            if inner is not None:
+                inner(t, ctrl)
+
+        st.hook = hook
+        st.context["world_push"] = push
+    return idle
+
+
 def with_foot_sensors(st: Setup) -> Callable:
     """The sensors callback of ``st`` (its own, or the wrist F/T reading when a task uses it) plus the
     feet's measured total wrench (``"contact_wrench"``, :meth:`~osc.validation.harness.Simulation.contact_wrench`)."""
@@ -354,7 +425,9 @@ def with_foot_sensors(st: Setup) -> Callable:
 class Scenario:
     """Base class: subclasses set ``name``, ``description``, ``params`` and implement ``run``.
 
-    Every subclass's ``params`` also get :data:`MODEL_ERRORS` (where it does not declare them itself)."""
+    Every subclass's ``params`` also get :data:`MODEL_ERRORS` and :data:`WORLD` (where it does not declare a
+    parameter, or a former name, of that name itself: e.g. ``fault-sensor``'s own ``seed``, ``fault-push``'s
+    ``force``, formerly ``push``)."""
 
     name: str = ""
     description: str = ""
@@ -363,7 +436,8 @@ class Scenario:
     def __init_subclass__(cls, **kw) -> None:
         super().__init_subclass__(**kw)
         if "params" in cls.__dict__:
-            cls.params = {**cls.params, **{k: v for k, v in MODEL_ERRORS.items() if k not in cls.params}}
+            taken = set(cls.params) | set(former_names(cls.params))  # a former name keeps its meaning
+            cls.params = {**cls.params, **{k: v for k, v in {**MODEL_ERRORS, **WORLD}.items() if k not in taken}}
     default_duration: float = 1.0
 
     def resolve(self, overrides: dict | None = None) -> Params:
@@ -424,31 +498,45 @@ class Scenario:
         """Metrics of a closed-loop log."""
         raise NotImplementedError
 
-    def run(self, params: dict, duration: float, progress: bool = False, video: dict | None = None) -> ScenarioResult:
+    def run(self, params: dict, duration: float, progress: bool = False, video: dict | None = None,
+            view: bool = False) -> ScenarioResult:
         """The closed loop and its metrics; ``video``: ``{"path", "size", "camera"}`` also renders it
-        (:mod:`osc.validation.video`; the simulation then carries the robot's visual meshes)."""
+        (:mod:`osc.validation.video`), ``view`` shows it in MuJoCo's viewer, paced to real time
+        (:mod:`osc.validation.viewer`); either way the simulation carries the robot's visual meshes."""
         from .common import timing_info, visual_simulations
 
         from osc.validation.metrics import max_torque_rate, torque_rate
 
+        if video is not None or view:
+            with visual_simulations():
+                st = self.setup(params, duration)
+        else:
+            st = self.setup(params, duration)
+        closers = []
+        if view:
+            from osc.validation.viewer import Viewer
+
+            st.record = Viewer(st.sim, st.controller, inner=st.record)
+            closers.append(st.record)
         if video is not None:
             from osc.validation.video import VideoRecorder
 
-            with visual_simulations():
-                st = self.setup(params, duration)
             st.record = VideoRecorder(st.sim, video["path"], video.get("size", (1280, 720)),
-                                      video.get("camera", (135.0, -20.0, None)), inner=st.record)
-        else:
-            st = self.setup(params, duration)
+                                      video.get("camera", (135.0, -20.0, None)), inner=st.record,
+                                      controller=st.controller)
+            closers.append(st.record)
+        idle = list(getattr(st.sim, "idle_knobs", ())) + with_world(st, params, duration)
         if not st.delay and params.get("delay", 0):
             st.delay = int(params["delay"])
         if params.get("com_filter", 0) and getattr(st.robot, "feet", None):
             st.sensors = with_foot_sensors(st)
         log = st.run(duration, progress=progress)
-        if video is not None:
-            st.record.close()
+        for c in closers:
+            c.close()
         metrics = self.evaluate(st, log, params)
         info = timing_info(log, st.controller)
+        if idle:
+            info["idle_knobs"] = idle
         # every scenario: the commanded torque's rate, checked against the robot interface's limit if it has one
         period = getattr(st.robot, "torque_rate_period", None)
         limit = getattr(st.robot, "torque_rate_limit", None)

@@ -58,17 +58,20 @@ def run_params() -> dict:
     }
 
 
-def make_controller(robot, stack, p: dict, *, rate_limit: bool = True) -> Controller:
+def make_controller(robot, stack, p: dict, *, rate_limit: bool = True, solver: object | None = None) -> Controller:
     """The controller of ``stack`` at the period ``p["dt"]``, with ``p``'s ``formulation`` and
     ``solver`` where the scenario has them (else the controller's defaults). A robot whose interface
     limits the torque rate (``robot.torque_rate_limit``: the Panda) gets a
     :class:`~tasks.TorqueRateLimit` in its stack unless it has one or ``rate_limit`` is false (the
-    peers' stacks, kept as the peers run them)."""
+    peers' stacks, kept as the peers run them). ``solver``: a solver object to use instead of the one
+    ``p["solver"]`` names (a :class:`~osc.ProxQPSolver` with other settings)."""
     import tasks
 
     from osc.validation.faults import with_model_errors
 
     kw = {k: p[k] for k in ("formulation", "solver") if k in p}
+    if solver is not None:  # a configured solver object for the scenario's ``solver`` name
+        kw["solver"] = solver
     stack = list(stack)
     if rate_limit and getattr(robot, "torque_rate_limit", None) is not None and \
             not any(isinstance(t, tasks.TorqueRateLimit) for t in stack):
@@ -98,9 +101,19 @@ def visual_simulations():
 
 def make_simulation(robot, scene, p: dict, q0=None) -> Simulation:
     """MuJoCo's ``robot`` in ``scene`` stepped at ``p["dt"]`` (with ``p["substeps"]`` physics steps
-    per tick where the scenario has it, else the harness's default), from ``q0`` at rest."""
+    per tick where the scenario has it, else the harness's default), from ``q0`` at rest, in the world of
+    ``p``'s ``friction_scale`` and ``k_e_scale`` (:data:`.base.WORLD`,
+    :func:`osc.validation.faults.scale_environment`; the factors that act on nothing in this scene are kept
+    in the simulation's ``idle_knobs``)."""
+    from osc.validation.faults import scale_environment
+
     kw = {"substeps": p["substeps"]} if "substeps" in p else {}
-    return Simulation(robot, scene, dt=p["dt"], q0=q0, visual=_VISUAL[0], **kw)
+    sim = Simulation(robot, scene, dt=p["dt"], q0=q0, visual=_VISUAL[0], **kw)
+    friction, stiffness = p.get("friction_scale", 1.0), p.get("k_e_scale", 1.0)  # (no scenario's former names)
+    if friction != 1.0 or stiffness != 1.0:
+        names = {"friction": "friction_scale", "stiffness": "k_e_scale"}
+        sim.idle_knobs = [names[k] for k in scale_environment(sim, friction, stiffness)]
+    return sim
 
 
 # --------------------------------------------------------------------------- the tool
