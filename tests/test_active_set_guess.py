@@ -192,6 +192,30 @@ def test_the_compiled_guess_is_the_numpy_oracle(seed):
         cg.solve(H[:-1, :-1], g[:-1], A[:, :-1], b, C[:, :-1], l, u, z, 1e-7)
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_zero_equality_rows_do_not_stop_the_guess(seed):
+    """A released contact's motion rows stay in the QP as 0 = 0: the guess leaves them out (zero multiplier)
+    and finds the optimum of the QP without them; a zero row with b ≠ 0 (infeasible) is refused. The compiled
+    guess agrees with the oracle."""
+    from osc import _core
+
+    rng = np.random.default_rng(100 + seed)
+    H, g, A, b, C, l, u = _random_qp(rng)
+    x, _, z = _tight(H, g, A, b, C, l, u)
+    z_prev = np.where(np.abs(z) > 1e-9, z, 0.0)
+    A0, b0 = np.vstack([A[:1], np.zeros((3, A.shape[1])), A[1:]]), np.r_[b[:1], 0.0, 0.0, 0.0, b[1:]]
+    cg = _core.ActiveSetGuess(H.shape[0], A0.shape[0], C.shape[0])
+    for guess in (active_set_guess(H, g, A0, b0, C, l, u, z_prev, 1e-7), cg.solve(H, g, A0, b0, C, l, u, z_prev, 1e-7)):
+        assert guess is not None
+        gx, gy, _ = guess
+        np.testing.assert_allclose(gx, x, atol=1e-8)
+        assert gy.shape == (A0.shape[0],) and np.all(gy[1:4] == 0.0)
+    b1 = b0.copy()
+    b1[2] = 1e-3  # 0 = 1e-3
+    assert active_set_guess(H, g, A0, b1, C, l, u, z_prev, 1e-7) is None
+    assert cg.solve(H, g, A0, b1, C, l, u, z_prev, 1e-7) is None
+
+
 def _recorded_s2_qps():
     """Two QPs of the peers' S2 closed loop (tick 0 and tick 1467: the contact force at 11 N)."""
     z = np.load(Path(__file__).parent / "data" / "s2_cold_start_qps.npz")

@@ -466,8 +466,10 @@ def _cases() -> dict[str, Case]:
         c[f"{n}.f_min"] = Case(make, lambda o: setattr(o[0], "f_min", 15.0), fresh={"f_min": 15.0}, settles=True)
         c[f"{n}.f_max"] = Case(make, lambda o: setattr(o[0], "f_max", 5.0), fresh={"f_max": 5.0}, settles=True)
         # a zero-length ramp started half a tick before the last tick: fully on / off there
+        # (settles: switched off, a contact holds λ = 0 by other rows than its cone's, so the solver starts the
+        # tick of the switch from another active set than a fresh controller does: the same optimum within eps)
         c[f"{n}.activate"] = Case(make, lambda o: o[0].activate(T_CHANGE - DT / 2, duration=0.0),
-                                  fresh={"active": True}, old={"active": False})
+                                  fresh={"active": True}, old={"active": False}, settles=True)
 
         c[f"{n}.deactivate"] = Case(make, lambda o: o[0].deactivate(T_CHANGE - DT / 2, duration=0.0),
                                     fresh={"active": False}, settles=True)

@@ -13,7 +13,7 @@
 // iterative refinement when A_W x = b_W is off by more than 1e-3 tol. The guess is kept only if it is a
 // KKT point of the whole QP within tol, as a solver's convergence test reads it: A_W x = b_W and
 // H x + g + A_Wᵀ y = 0 (the multipliers outside W are zero) to tol, every row outside W within
-// [l − tol, u + tol], and every multiplier of W of its bound's sign (ProxSuite's sign convention:
+// [l − tol, u + tol], and every multiplier of W of its bound's sign unless the row's l = u (ProxSuite's sign convention:
 // H x + g + Aᵀy + Cᵀz = 0, z ≥ 0 at u, z ≤ 0 at l). A kept guess is the QP's optimum: ProxSuite at
 // iteration 0 from it would return it as it stands. Nothing is allocated per call once resize() has run.
 #pragma once
@@ -51,6 +51,8 @@ class ActiveSetGuess {
     r1_.resize(n);
     rows_.reserve(m_in);
     upper_.reserve(m_in);
+    eq_.reserve(m_eq);
+    fixed_.reserve(m_in);
   }
 
   int n() const { return n_; }
@@ -65,26 +67,40 @@ class ActiveSetGuess {
              const VectorXd& z_prev, double tol, VectorXd& x, VectorXd& y, VectorXd& z) {
     rows_.clear();
     upper_.clear();
+    fixed_.clear();
     for (int i = 0; i < m_in_; ++i) {
       if (z_prev[i] > tol && std::isfinite(u[i])) {
         rows_.push_back(i);
         upper_.push_back(true);
+        fixed_.push_back(l[i] == u[i]);
       } else if (z_prev[i] < -tol && std::isfinite(l[i])) {
         rows_.push_back(i);
         upper_.push_back(false);
+        fixed_.push_back(l[i] == u[i]);
       }
     }
+    // equality rows that are all zero (a released contact's motion rows, 0 = 0, which keep the QP's size) are
+    // left out of W: they would make S singular (the guess would fail on every tick of a swing); they hold if
+    // their b is within tol, and their multiplier is zero
+    eq_.clear();
+    for (int i = 0; i < m_eq_; ++i) {
+      if (A.row(i).cwiseAbs().maxCoeff() > 0.0)
+        eq_.push_back(i);
+      else if (std::abs(b[i]) > tol)
+        return false;
+    }
+    const int me = static_cast<int>(eq_.size());
     const int nw = static_cast<int>(rows_.size());
-    const int m = m_eq_ + nw;
+    const int m = me + nw;
     if (m > n_) return false;  // more active rows than variables: degenerate
-    if (m_eq_) {
-      AW_.topRows(m_eq_) = A;
-      bW_.head(m_eq_) = b;
+    for (int k = 0; k < me; ++k) {
+      AW_.row(k) = A.row(eq_[k]);
+      bW_[k] = b[eq_[k]];
     }
     for (int k = 0; k < nw; ++k) {
       const int i = rows_[k];
-      AW_.row(m_eq_ + k) = C.row(i);
-      bW_[m_eq_ + k] = upper_[k] ? u[i] : l[i];
+      AW_.row(me + k) = C.row(i);
+      bW_[me + k] = upper_[k] ? u[i] : l[i];
     }
     L_ = H;
     Eigen::LLT<Eigen::Ref<MatrixXd>> llt(L_);  // in place
@@ -151,8 +167,9 @@ class ActiveSetGuess {
     z.setZero(m_in_);
     for (int k = 0; k < nw; ++k) {
       const int i = rows_[k];
-      const double zi = yw[m_eq_ + k];
-      if (upper_[k] ? !(zi > 0.0) : !(zi < 0.0)) return false;  // this row would leave W
+      const double zi = yw[me + k];
+      // this row would leave W (a row with l = u, an equality, holds whatever its multiplier's sign)
+      if (!fixed_[k] && (upper_[k] ? !(zi > 0.0) : !(zi < 0.0))) return false;
       z[i] = zi;
     }
     for (int i = 0; i < m_in_; ++i) {
@@ -160,7 +177,8 @@ class ActiveSetGuess {
       const double c = C.row(i).dot(x);
       if (c > u[i] + tol || c < l[i] - tol) return false;  // this row would enter W
     }
-    y = yw.head(m_eq_);
+    y.setZero(m_eq_);
+    for (int k = 0; k < me; ++k) y[eq_[k]] = yw[k];
     return true;
   }
 
@@ -170,6 +188,8 @@ class ActiveSetGuess {
   VectorXd bW_, y_, dy_, r2_, h_, r1_;
   std::vector<int> rows_;
   std::vector<bool> upper_;
+  std::vector<int> eq_;  // the equality rows in W (the nonzero ones)
+  std::vector<bool> fixed_;  // rows of W with l = u
 };
 
 }  // namespace qposc

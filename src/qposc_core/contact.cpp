@@ -105,12 +105,32 @@ void ContactCone::bind(const ModelSizes&) {
 
 void ContactCone::update(TickData& d) {
   const Contact& c = *contact;
+  const double alpha = c.activation(d.t);
+  const bool off = alpha <= 0.0;
+  if (off != off_) {
+    // Switched off, the cone (every row's bound scaled by α = 0) holds λ = 0 with twice as many rows at their
+    // bound as λ has components — a degenerate active set that no warm start or active-set guess can reuse, on
+    // every tick of a swing. Hold λ = 0 instead by one row per component (l = u = 0), the rest free.
+    if (off) {
+      lam[0].B.setZero();
+      lam[0].B.topRows(c.dim).setIdentity();
+      lower.setConstant(-std::numeric_limits<double>::infinity());
+      upper.setConstant(std::numeric_limits<double>::infinity());
+      lower.head(c.dim).setZero();
+      upper.head(c.dim).setZero();
+    } else {
+      lower.setConstant(-std::numeric_limits<double>::infinity());
+      upper.setZero();
+      mu_ = -1.0;  // (the cone rows are rebuilt below)
+    }
+    off_ = off;
+  }
+  if (off) return;
   if (c.mu != mu_ || c.basis != basis_) {  // μ or the axes changed since the rows were made
     lam[0].B = c.cone_rows();
     mu_ = c.mu;
     basis_ = c.basis;
   }
-  const double alpha = c.activation(d.t);
   const int i = c.normal_row();
   upper(i) = -c.f_min * alpha;
   upper(i + 1) = (alpha >= 1.0 ? c.f_max : c.ramp_force) * alpha;

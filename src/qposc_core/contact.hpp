@@ -66,6 +66,7 @@ class ContactCone : public Constraint {
  private:
   double mu_ = -1.0;  // the friction coefficient the rows were made for (μ may change between ticks)
   Matrix3d basis_ = Matrix3d::Zero();  // and the contact basis (a sole's axes turn with a walk's heading)
+  bool off_ = false;  // the rows are those of a contact switched off (λ = 0 row by row)
 };
 
 // Rigid contact rows J q̈ + J̇ v = K_P e − K_D J v towards the placement held since activation (hard);

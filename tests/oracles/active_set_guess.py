@@ -22,7 +22,11 @@ The candidate is kept only if it satisfies the KKT conditions of the whole QP wi
 * ``A_W x = b_W`` and ``H x + g + A_Wᵀ y = 0`` (primal and dual residuals, as a solver's convergence
   test reads them),
 * every row outside ``W`` within ``[l − tol, u + tol]`` (no row would enter the set), and
-* every multiplier of ``W`` of its bound's sign (no row would leave it);
+* every multiplier of ``W`` of its bound's sign (no row would leave it), except on a row with ``l = u``;
+
+equality rows that are all zero (a released contact's motion rows, ``0 = 0``, which keep the QP's size) are left
+out of ``A_W`` (they would make ``S`` singular: the guess would fail on every tick of a swing) with a zero
+multiplier, and hold if their ``b`` is within ``tol``;
 
 complementarity holds by construction. Then it *is* the QP's optimum, up to
 rounding. :class:`osc.solvers.ProxQPSolver` hands it to ProxSuite as the warm start; ProxSuite's
@@ -53,6 +57,14 @@ def active_set_guess(H, g, A, b, C, l, u, z_prev, tol: float):
     ``eps_abs``): the multiplier threshold of ``W`` and the feasibility tolerance of the rows
     outside it."""
     n = H.shape[0]
+    m_eq_all = A.shape[0]
+    # equality rows that are all zero (a released contact's motion rows, 0 = 0) are left out of W: they
+    # would make S singular; they hold if their b is within tol, and their multiplier is zero
+    zero = ~np.any(A != 0.0, axis=1) if m_eq_all else np.zeros(0, dtype=bool)
+    if np.any(np.abs(b[zero]) > tol):
+        return None
+    eq = np.flatnonzero(~zero)
+    A, b = A[eq], b[eq]
     m_eq = A.shape[0]
     if z_prev is None or not z_prev.size:
         rows, upper = np.zeros(0, dtype=int), np.zeros(0, dtype=bool)
@@ -108,7 +120,8 @@ def active_set_guess(H, g, A, b, C, l, u, z_prev, tol: float):
     if not np.abs(dual).max() <= tol:
         return None
     zw = y[m_eq:]
-    if not np.all(np.where(upper, zw > 0.0, zw < 0.0)):
+    fixed = l[rows] == u[rows]  # a row with l = u (an equality) holds whatever its multiplier's sign
+    if not np.all(fixed | np.where(upper, zw > 0.0, zw < 0.0)):
         return None  # a row of W would leave it
     z = np.zeros(C.shape[0])
     z[rows] = zw
@@ -116,4 +129,6 @@ def active_set_guess(H, g, A, b, C, l, u, z_prev, tol: float):
     c = C[free] @ x
     if np.any(c > u[free] + tol) or np.any(c < l[free] - tol):
         return None  # a row outside W would enter it
-    return x, y[:m_eq], z
+    y_full = np.zeros(m_eq_all)
+    y_full[eq] = y[:m_eq]
+    return x, y_full, z
