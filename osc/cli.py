@@ -217,7 +217,8 @@ def _validate(args) -> int:
         if not args.video.lower().endswith((".mp4", ".gif")):
             raise BadInput(f"--video must name a .mp4 or .gif file, got {args.video!r}")
         try:
-            video = {"path": args.video, "size": parse_size(args.video_size), "camera": parse_camera(args.camera)}
+            camera = parse_camera(args.camera) if args.camera is not None else (sc.camera or parse_camera(None))
+            video = {"path": args.video, "size": parse_size(args.video_size), "camera": camera}
         except ValueError as exc:
             raise BadInput(exc.args[0]) from None
     print(f"scenario {sc.name}: {sc.description}")

@@ -439,6 +439,9 @@ class Scenario:
             taken = set(cls.params) | set(former_names(cls.params))  # a former name keeps its meaning
             cls.params = {**cls.params, **{k: v for k, v in {**MODEL_ERRORS, **WORLD}.items() if k not in taken}}
     default_duration: float = 1.0
+    #: the video's camera ``(azimuth, elevation, distance)`` [deg, deg, m] (distance ``None``: from the model's
+    #: extent) that frames this scenario; ``None``: the default (135, −20, auto); ``--camera`` overrides it
+    camera: tuple[float, float, float | None] | None = None
 
     def resolve(self, overrides: dict | None = None) -> Params:
         """The parameters in force: the defaults with ``overrides`` (strings are parsed to the
@@ -522,7 +525,7 @@ class Scenario:
             from osc.validation.video import VideoRecorder
 
             st.record = VideoRecorder(st.sim, video["path"], video.get("size", (1280, 720)),
-                                      video.get("camera", (135.0, -20.0, None)), inner=st.record,
+                                      video.get("camera") or self.camera or (135.0, -20.0, None), inner=st.record,
                                       controller=st.controller)
             closers.append(st.record)
         idle = list(getattr(st.sim, "idle_knobs", ())) + with_world(st, params, duration)

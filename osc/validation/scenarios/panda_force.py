@@ -113,6 +113,7 @@ _COMMON = {
 @register
 class PandaWipe(Scenario):
     name = "panda-wipe"
+    camera = (150.0, -12.0, None)  # low and from the side: the tool on the table, its force arrows
     description = "Panda keeps 10 N on a table while its tool tracks a circle on the surface (hybrid control)"
     default_duration = 5.0
     params = dict(_COMMON, **{

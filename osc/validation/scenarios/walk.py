@@ -107,6 +107,7 @@ def _params(robot: str, **defaults) -> dict:
 class _Walk(Scenario):
     robot_name = ""
     gait = "walk"  # (or "trot": plan_trot's diagonal pairs)
+    camera = (120.0, -10.0, 2.5)  # from the front-left, the whole walk in view (the camera follows the base)
 
     @property
     def default_duration(self) -> float:
