@@ -32,10 +32,11 @@ import pinocchio as pin
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
+    import tasks
     from osc import Controller
     from robots import Robot
 
-__all__ = ["task_references", "Simulation", "Log", "run_closed_loop", "resting_start", "static_torque"]
+__all__ = ["force_tasks", "task_references", "Simulation", "Log", "run_closed_loop", "resting_start", "static_torque"]
 
 
 class Simulation:
@@ -359,9 +360,26 @@ def task_references(controller: Controller) -> dict[str, tuple[np.ndarray | floa
                 d = np.asarray(task.force.direction, dtype=float)
                 ref -= d * float(d @ (ref - pos))
             out[task.name] = (ref, pos)
-        force = task.force if isinstance(task, tasks.HybridTask) else task
-        if isinstance(force, tasks.ForceTask):
-            out[f"{task.name}:force" if force is not task else task.name] = (float(force.f_ref), float(force.force))
+    for name, force in force_tasks(controller):
+        out[name] = (float(force.f_ref), float(force.force))
+    return out
+
+
+def force_tasks(controller: Controller) -> list[tuple[str, tasks.ForceTask]]:
+    """The controller's force tasks by name: each ``ForceTask``, and each ``HybridTask``'s force task (under
+    ``"<hybrid task name>:force"``).
+
+    Args:
+        controller: the :class:`osc.Controller` whose tasks are read.
+    """
+    import tasks
+
+    out = []
+    for task in controller.tasks:
+        if isinstance(task, tasks.HybridTask):
+            out.append((f"{task.name}:force", task.force))
+        elif isinstance(task, tasks.ForceTask):
+            out.append((task.name, task))
     return out
 
 

@@ -17,8 +17,6 @@ robot's weight as 0.5 m for a floating base.
 
 from __future__ import annotations
 
-from typing import Iterable
-
 import mujoco
 import numpy as np
 
@@ -58,16 +56,11 @@ def reference_points(controller) -> list[np.ndarray]:
 
 def commanded_forces(controller) -> list[tuple[np.ndarray, np.ndarray]]:
     """``(point, force)`` [m, N] of each force task: its frame's origin and ``f_d`` along its push direction."""
-    import tasks
+    from .harness import force_tasks
 
-    out = []
     rd = controller.rd
-    for task in controller.tasks:
-        force = task.force if isinstance(task, tasks.HybridTask) else task
-        if isinstance(force, tasks.ForceTask):
-            point = rd.frame_placement(controller.robot.frame_id(force.frame)).translation
-            out.append((np.array(point), float(force.f_d) * np.asarray(force.direction, dtype=float)))
-    return out
+    return [(np.array(rd.frame_placement(controller.robot.frame_id(force.frame)).translation),
+             float(force.f_d) * np.asarray(force.direction, dtype=float)) for _, force in force_tasks(controller)]
 
 
 def _add(scene: mujoco.MjvScene) -> mujoco.MjvGeom | None:
@@ -78,10 +71,9 @@ def _add(scene: mujoco.MjvScene) -> mujoco.MjvGeom | None:
     return geom
 
 
-def add_overlay(scene: mujoco.MjvScene, controller, scale: float,
-                points: Iterable[np.ndarray] | None = None) -> None:
+def add_overlay(scene: mujoco.MjvScene, controller, scale: float) -> None:
     """Append the reference markers and commanded-force arrows to ``scene`` (after ``mjv_updateScene``)."""
-    for p in reference_points(controller) if points is None else points:
+    for p in reference_points(controller):
         geom = _add(scene)
         if geom is None:
             return

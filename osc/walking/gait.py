@@ -184,7 +184,7 @@ class WalkingPattern:
         return any(s.t0 <= t < s.t1 for s in self.swings[foot])
 
     def foot(self, foot: int, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float, float]:
-        """Foot ``foot``'s reference at ``t`` (the sample of the control period at or before it): position,
+        """Foot ``foot``'s reference at ``t`` (the plan's sample nearest to it, one per ``dt``): position,
         velocity, acceleration (world) and yaw, yaw rate, yaw acceleration."""
         row = self._feet[foot, self._k(t)]
         return row[0:3], row[3:6], row[6:9], float(row[9]), float(row[10]), float(row[11])

@@ -56,11 +56,6 @@ from .whole_body import balance_stack, contact_recorder, floor_recorder, resting
 __all__ = ["G1Walk", "TalosWalk", "foot_placements", "walk_metrics"]
 
 
-def _rot(yaw: float) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s], [s, c]])
-
-
 def foot_placements(robot, q: np.ndarray) -> list[tuple[float, float, float, float]]:
     """Each foot's placement ``(x, y, z, yaw)`` at ``q`` with ``z`` the frame's height when the foot just
     touches flat ground at z = 0 (0 for a sole frame, the radius for a sphere foot's centre)."""
@@ -155,8 +150,9 @@ class _Walk(Scenario):
         t_double = p["double_support"] * p["step_duration"]
         c0 = pin.centerOfMass(robot.model, robot.model.createData(), q0).copy()
         middle = np.mean([f[:2] for f in feet0], axis=0)
-        offsets = [(p["zmp_x"], -np.sign(np.dot(_rot(-f[3]) @ (np.array(f[:2]) - middle), [0.0, 1.0])) * p["zmp_inset"])
-                   for f in feet0]
+        # each sole's ZMP point ``zmp_x`` ahead and ``zmp_inset`` towards the feet's middle (along its own y axis)
+        offsets = [(p["zmp_x"], -float(np.sign(-math.sin(f[3]) * (f[0] - middle[0])
+                                              + math.cos(f[3]) * (f[1] - middle[1]))) * p["zmp_inset"]) for f in feet0]
         pattern = WalkingPattern(feet0, steps, c0, dt=p["dt"], height=p["step_height"], t_double=t_double,
                                  zmp_offsets=offsets)
         weight = robot.mass * 9.81
