@@ -321,6 +321,12 @@ class Controller:
         return self._tick.solver.cold_retries + getattr(self._solver, "cold_retries", 0)
 
     @property
+    def gap_resolves(self) -> int:
+        """Warm-started solves whose answer broke complementarity (a multiplier on a row off its bound: not
+        the optimum, though the residuals pass) and that ProxSuite went on solving with its duality-gap test."""
+        return self._tick.solver.gap_resolves
+
+    @property
     def active_set_guesses(self) -> tuple[int, int]:
         """``(tried, accepted)``: ticks the ProxSuite warm start was computed from the previous
         active set, and ticks ProxSuite accepted that guess at iteration 0."""

@@ -121,6 +121,11 @@ class ProxQPSolver:
         return 0 if self._qp is None else self._qp.cold_retries
 
     @property
+    def gap_resolves(self) -> int:
+        """Warm solves continued with ProxSuite's duality-gap test (their complementarity was above ``eps_abs``)."""
+        return 0 if self._qp is None else self._qp.gap_resolves
+
+    @property
     def guess_tries(self) -> int:
         return 0 if self._qp is None else self._qp.guess_tries
 

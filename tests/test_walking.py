@@ -141,9 +141,44 @@ def test_pattern_refuses_bad_input():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["g1-walk", "talos-walk"])
+@pytest.mark.parametrize("name", ["g1-walk", "talos-walk", "go2-trot"])
 def test_walk_scenarios_pass(name):
     from osc.validation import scenarios
 
     result = scenarios.get(name)()
     assert result.passed, result.table()
+
+
+@pytest.mark.slow
+def test_trot_qps_are_solved_to_their_optimum_through_the_contact_switches():
+    """Every third QP of a trot's first three steps, ProxSuite's answer (warm-started, or the active-set guess)
+    against DAQP's (an exact active-set solver) on the same matrices: the same contact forces, landing ramps
+    included, within 0.5 N (the force regularisation is weak: its flat directions move a force by ~0.1 N for 1e-7
+    of the cost). Warm-started ProxSuite once held the landing feet at ``f_min`` through their activation ramp —
+    its residuals passed — and its answer jumped to the optimum, 30 N away, at the ramp's end."""
+    import qpsolvers
+
+    from osc.validation import scenarios
+
+    sc = scenarios.get("go2-trot")
+    p = sc.resolve()
+    st = sc.setup(p, sc.check_duration(p))
+    ctrl, inner = st.controller, st.record
+    worst = [0.0, None]
+
+    def record(sim, res):
+        k = int(round(sim.time / p["dt"]))
+        if k >= 1000 and k % 3 == 0:  # (from the first unloading on)
+            H, g, A, b, C, l, u = (np.array(m) for m in ctrl.qp())
+            G, h = np.vstack([C, -C]), np.concatenate([u, -l])
+            keep = np.isfinite(h)
+            x = qpsolvers.solve_qp(H, g, G[keep], h[keep], A, b, solver="daqp")
+            lam = np.asarray(res.lam)
+            err = float(np.max(np.abs(x[-lam.size:] - lam)))
+            if err > worst[0]:
+                worst[:] = [err, round(sim.time, 3)]
+        return inner(sim, res)
+
+    st.record = record
+    st.run(2.3)
+    assert worst[0] < 0.5, f"ProxSuite's contact forces {worst[0]:.3g} N from the optimum at t = {worst[1]} s"

@@ -278,7 +278,7 @@ class Walker:
     Args:
         pattern: the walk.
         com: the ``CoMTask``.
-        feet: one ``FrameTask`` per foot (the robot's feet order).
+        feet: one ``FrameTask`` per foot (the robot's feet order), or a ``PositionTask`` for a point foot.
         contacts: one contact per foot (same order).
         weight: the robot's weight [N]: the force bound a contact ramps up to after a touch-down.
         base: the base ``OrientationTask`` (or ``None``).
@@ -288,7 +288,7 @@ class Walker:
         stance_weight: its weight in stance.
     """
 
-    def __init__(self, pattern: WalkingPattern, com: tasks.CoMTask, feet: list[tasks.FrameTask],
+    def __init__(self, pattern: WalkingPattern, com: tasks.CoMTask, feet: list[tasks.FrameTask | tasks.PositionTask],
                  contacts: list[tasks.PointContact], weight: float, base: tasks.OrientationTask | None = None,
                  swing_weight: float = 10.0, stance_weight: float = 1e-3,
                  forces: list[tasks.ContactForceTask] | None = None) -> None:
@@ -302,11 +302,28 @@ class Walker:
         self.forces = forces
         self._force_refs = [np.zeros(f.contact.dim) for f in forces] if forces is not None else []
         self._weights = [None] * len(feet)
+        from tasks import PositionTask
+
+        self._oriented = [not isinstance(t, PositionTask) for t in feet]  # a point foot: position only
         self._yaws = [None] * len(feet)
         self._base_yaw = None
         self._events = pattern.events()
         self._next = 0
         self._base_R0 = None
+        # each foot's lift-off offset: (measured − planned position at the unloading's start, swing start, end)
+        self._lift_offset: list[tuple[np.ndarray, float, float] | None] = [None] * len(feet)
+
+    def _start_swing(self, i: int, t: float, ramp: float, controller: object) -> None:
+        """Foot ``i`` starts unloading at ``t`` for a lift-off ``ramp`` seconds later: its reference is moved by
+        where the foot stands against the plan (a stance foot drifts by millimetres: a sphere rolls, a sole
+        slides), so that the unloading foot's rising task weight pulls it nowhere; the offset fades out over
+        the swing (a quintic smoothstep: zero velocity and acceleration at both ends)."""
+        rd = getattr(controller, "rd", None)
+        swing = next((s for s in self.pattern.swings[i] if abs(s.t0 - (t + ramp)) < 1e-6), None)
+        if rd is None or swing is None or controller.tick.last_t is None:
+            return
+        measured = np.array(rd.frame_placement(self.feet[i].frame_id).translation, dtype=float)
+        self._lift_offset[i] = (measured - self.pattern.foot(i, t)[0], swing.t0, swing.t1)
 
     def __call__(self, t: float, controller: object) -> None:
         p = self.pattern
@@ -314,6 +331,7 @@ class Walker:
             _, kind, i, ramp = self._events[self._next]
             if kind == "deactivate":
                 self.contacts[i].deactivate(t, ramp)
+                self._start_swing(i, t, ramp, controller)
             else:
                 contact = self.contacts[i]
                 if hasattr(contact, "sole_x"):  # the landed sole's CoP bounds along its new heading
@@ -335,10 +353,20 @@ class Walker:
             if weight != self._weights[i]:
                 task.weight = self._weights[i] = weight
             yaw = (row[9], row[10], row[11])
-            if yaw != self._yaws[i]:  # (the rotation's checks cost more than the rest: only when it turns)
+            if self._oriented[i] and yaw != self._yaws[i]:  # (the rotation's checks cost more than the rest: only when it turns)
                 task.set_orientation_reference(_yaw_rotation(yaw[0]), [0.0, 0.0, yaw[1]], [0.0, 0.0, yaw[2]])
                 self._yaws[i] = yaw
-            task.set_position_reference(row[0:3], row[3:6], row[6:9])
+            pos, vel, acc = row[0:3], row[3:6], row[6:9]
+            lift = self._lift_offset[i]
+            if lift is not None:  # the swing starts where the foot is, and reaches the plan at touch-down
+                e, t0, t1 = lift
+                if t >= t1:
+                    self._lift_offset[i] = None
+                else:
+                    T = t1 - t0
+                    s, ds, dds = smoothstep5((t - t0) / T)
+                    pos, vel, acc = pos + (1.0 - s) * e, vel - ds / T * e, acc - dds / T**2 * e
+            task.set_position_reference(pos, vel, acc)
         if self.base is not None:
             if self._base_R0 is None:  # the base's start orientation without its yaw
                 R = np.asarray(self.base.reference.rotation)

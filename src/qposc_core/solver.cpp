@@ -153,8 +153,9 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
   // both at iteration 1 with multipliers of the wrong sign on rows away from their bound: a feasible point
   // that is not the optimum (the peers' S2 with warm_start off: 116 of 2000 ticks, the contact force 7e-4 N
   // instead of 11 N). Cold solves also test the duality gap (within eps_abs). Warm solves start from the
-  // previous optimum's multipliers, cleaned above, and do not need it: on s2 and s3 it changes their answers
-  // by < 3e-9 in the objective and on s3 doubles their iterations (1.0 → 2.0 a solve, +15 µs).
+  // previous optimum's multipliers, cleaned above, and need it only when their answer breaks complementarity
+  // (tested after the solve, below): on every solve it changes the answers of s2 and s3 by < 3e-9 in the
+  // objective and on s3 doubles their iterations (1.0 → 2.0 a solve, +15 µs).
   const bool cold = !settings.warm_start || !k.has_prev;  // (a new QP object has no previous solution)
   qp->settings.check_duality_gap = cold;
   // the iterations the time left allows, from the measured time of one iteration (Talos: 28 µs at n + m = 124 on
@@ -205,6 +206,28 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
     status_ = "TIME_BUDGET_EXCEEDED";
   }
   if (guessed && ok && qp->results.info.iter == 0) ++guess_hits;
+  if (ok && !cold && !guessed && has_in) {
+    // Warm solves stop on the residuals alone (above). They can also end, a few iterations after a switch, at
+    // a point whose multipliers zero the dual residual while their rows are off their bounds: not the optimum
+    // (a trot's landing feet held at f_min through their whole activation ramp, then a jump to the optimum
+    // at its end). Complementarity, Σ |z_i| · (the distance of row i from the bound z_i's sign names), is the
+    // duality gap such a point leaves; above eps_abs, the solve goes on with ProxSuite's duality-gap test.
+    k.cx.noalias() = C * qp->results.x;
+    const auto z = qp->results.z.head(m_in);
+    double gap = 0.0;
+    for (int i = 0; i < m_in; ++i) {
+      if (z[i] > 0.0) gap += z[i] * (u[i] - k.cx[i]);
+      else if (z[i] < 0.0) gap += -z[i] * (k.cx[i] - l[i]);
+    }
+    if (!(gap <= settings.eps_abs)) {
+      ++gap_resolves;
+      qp->settings.check_duality_gap = true;
+      const bool ran = run(iterations_left());
+      qp->settings.check_duality_gap = false;
+      ok = ran && qp->results.info.status == pq::QPSolverOutput::PROXQP_SOLVED;
+      status_ = ran ? status_name(qp->results.info.status) : "TIME_BUDGET_EXCEEDED";
+    }
+  }
   if (!ok && settings.warm_start && iterations_left() >= kMinRetryIterations) {
     // a warm start far from the answer can end in a false "primal infeasible": retry once cold
     const std::string first = status_;

@@ -75,6 +75,7 @@ class ProxQP {
   const std::string& status() const { return status_; }
   int iterations() const { return iterations_; }
   int cold_retries = 0;  // solves that failed warm-started and were retried from scratch
+  int gap_resolves = 0;  // warm solves continued with the duality-gap test (complementarity above eps_abs)
   int guess_tries = 0;   // solves that tried the previous active set
   int guess_hits = 0;    // … where it was the optimum (ProxSuite not needed, or accepting it at iteration 0)
   // the measured time of one ProxSuite iteration [s] (0: not measured yet); what time_limit is converted with

@@ -1,4 +1,4 @@
-"""``g1-walk``, ``talos-walk``: walking through the same whole-body QP, in MuJoCo.
+"""``g1-walk``, ``talos-walk``, ``go2-trot``: walking and trotting through the same whole-body QP, in MuJoCo.
 
 The walking layer (:mod:`osc.walking`) plans the footsteps (straight, turning by ``turn`` over the walk,
 sideways by ``lateral`` per step), the ZMP (under the stance feet, moved across in each double support),
@@ -6,7 +6,9 @@ the CoM of the linear inverted pendulum that realises it, the swing trajectories
 acceleration at lift-off and touch-down) and the contact switches (the contacts' force ramps); its
 :class:`~osc.walking.Walker` hands them to the balance stack of the stands (:func:`.whole_body.balance_stack`:
 rigid sole or point contacts, force regularisation, CoM, base orientation, posture, torque limits) plus
-one ``FrameTask`` per foot. The whole-body QP stays the controller.
+one ``FrameTask`` per sole (a ``PositionTask`` per point foot). The whole-body QP stays the controller. The
+trot (``go2-trot``) swings the diagonal pairs together (:func:`~osc.walking.plan_trot`); its ZMP, on each
+pair's support line in turn, stays where the diagonals cross.
 
 Parameters: ``speed`` [m/s] and ``step_duration`` [s] set the advance of the feet's middle per step
 (``speed · step_duration``; each foot moves twice that, once on the first and the last step),
@@ -53,7 +55,7 @@ from .common import make_controller, make_simulation
 from .stand import balance_params, floor
 from .whole_body import balance_stack, contact_recorder, floor_recorder, resting_start
 
-__all__ = ["G1Walk", "TalosWalk", "foot_placements", "walk_metrics"]
+__all__ = ["G1Walk", "Go2Trot", "TalosWalk", "foot_placements", "walk_metrics"]
 
 
 def foot_placements(robot, q: np.ndarray) -> list[tuple[float, float, float, float]]:
@@ -134,7 +136,10 @@ class _Walk(Scenario):
         robot.feet = [dataclasses.replace(f, half_length=f.half_length * p["cop_margin"],
                                           half_width=f.half_width * p["cop_margin"]) for f in robot.feet]
         contacts, com, _, forces, stack = balance_stack(robot, p)
-        feet = [tasks.FrameTask(f.frame, kp=p["foot_kp"], weight=1e-3, name=f"foot:{f.frame}") for f in robot.feet]
+        # a sole's pose, a point foot's position (its frame turns with the shank)
+        feet = [(tasks.FrameTask if f.kind != "point" else tasks.PositionTask)(f.frame, kp=p["foot_kp"], weight=1e-3,
+                                                                              name=f"foot:{f.frame}")
+                for f in robot.feet]
         stack += feet
         base = next(t for t in stack if t.name == "base_orientation")
         # ProxSuite's default infeasibility test (1e-4) reports a false "primal infeasible" on the QP of a
@@ -226,3 +231,13 @@ class TalosWalk(_Walk):
     description = "Talos walks 1 m at 0.15 m/s through the same QP (the peers' robot)"
     robot_name = "talos"
     params = _params("talos", step_duration=0.8, step_height=0.05)
+
+
+@register
+class Go2Trot(_Walk):
+    name = "go2-trot"
+    description = "Unitree Go2 trots 1 m at 0.2 m/s (diagonal pairs, LIPM CoM, swing feet) through the same QP"
+    robot_name = "go2"
+    gait = "trot"
+    camera = (130.0, -15.0, 1.5)
+    params = _params("go2", f_min=1.0, speed=0.2, step_duration=0.4, double_support=0.25, step_height=0.05)

@@ -297,6 +297,7 @@ NB_MODULE(_core, m) {
       .def_prop_ro("status", &ProxQP::status)
       .def_prop_ro("iterations", &ProxQP::iterations)
       .def_ro("cold_retries", &ProxQP::cold_retries)
+      .def_ro("gap_resolves", &ProxQP::gap_resolves)
       .def_ro("guess_tries", &ProxQP::guess_tries)
       .def_ro("guess_hits", &ProxQP::guess_hits);
 
