@@ -44,26 +44,26 @@ from .lipm import com_from_zmp, zmp_plan
 if TYPE_CHECKING:
     import tasks
 
-__all__ = ["WalkingPattern", "Walker", "smoothstep5", "swing_height"]
+__all__ = ["WalkingPattern", "Walker", "smoothstep5", "support_knots", "swing_height"]
 
 
-def smoothstep5(s: float) -> tuple[float, float, float]:
-    """``σ = 10s³ − 15s⁴ + 6s⁵`` of ``s`` (clipped to [0, 1]) with ``dσ/ds``, ``d²σ/ds²``."""
-    if s <= 0.0:
-        return 0.0, 0.0, 0.0
-    if s >= 1.0:
-        return 1.0, 0.0, 0.0
-    return s**3 * (10 - 15 * s + 6 * s * s), 30 * s * s * (1 - s) ** 2, 60 * s * (1 - s) * (1 - 2 * s)
+def smoothstep5(s):
+    """``σ = 10s³ − 15s⁴ + 6s⁵`` of ``s`` (clipped to [0, 1]) with ``dσ/ds``, ``d²σ/ds²``: floats for a
+    number, arrays for an array (clipped, the derivatives vanish outside [0, 1])."""
+    x = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
+    out = x**3 * (10 - 15 * x + 6 * x * x), 30 * x * x * (1 - x) ** 2, 60 * x * (1 - x) * (1 - 2 * x)
+    return tuple(float(v) for v in out) if np.ndim(s) == 0 else out
 
 
-def swing_height(s: float) -> tuple[float, float, float]:
+def swing_height(s):
     """``b = 64 s³ (1 − s)³`` (peak 1 at ``s = ½``; zero outside [0, 1]) with ``db/ds``, ``d²b/ds²``: zero
     velocity and acceleration at lift-off and touch-down (a profile with a nonzero acceleration there would
-    step the foot's acceleration reference, hence the torques and the stance foot's force, at the switch)."""
-    if s <= 0.0 or s >= 1.0:
-        return 0.0, 0.0, 0.0
-    u = 1.0 - s
-    return 64 * s**3 * u**3, 192 * s * s * u * u * (u - s), 384 * s * u * (u * u - 3 * s * u + s * s)
+    step the foot's acceleration reference, hence the torques and the stance foot's force, at the switch).
+    Floats for a number, arrays for an array."""
+    x = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
+    u = 1.0 - x
+    out = 64 * x**3 * u**3, 192 * x * x * u * u * (u - x), 384 * x * u * (u * u - 3 * x * u + x * x)
+    return tuple(float(v) for v in out) if np.ndim(s) == 0 else out
 
 
 @dataclass
@@ -72,6 +72,68 @@ class _Swing:
     t1: float
     start: np.ndarray  # (x, y, z, yaw)
     end: np.ndarray
+
+
+def support_knots(feet0: list[Placement], steps: list[Step], *, t0: float, zmp0: np.ndarray, t_double: float,
+                  t_unload: float, zmp_offsets: list[tuple[float, float]] | None = None
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[list[_Swing]], list[np.ndarray]]:
+    """The support of a footstep plan, as knots of piecewise-linear profiles (the ZMP and the load shares
+    move together, :class:`WalkingPattern`), and each foot's swings.
+
+    Before each step's lift-off the double support's ``t_double − t_unload`` first seconds move the ZMP from
+    where it was to the centroid of the stance feet's ZMP points and the load onto them (evenly); the last
+    ``t_unload`` seconds hold both while the lifting feet unload. After the last touch-down the same move goes
+    to all feet. ``zmp0`` is the ZMP at ``t0``, where the load is even.
+
+    Args:
+        feet0: every foot's placement at ``t0``, ``(x, y, z, yaw)``.
+        steps: the footstep plan (:mod:`osc.walking.footsteps`).
+        t0: the plan's start [s].
+        zmp0: the ZMP at ``t0`` [m] (world x, y).
+        t_double: each double support's duration [s].
+        t_unload: its last part, in which the lifting feet unload [s].
+        zmp_offsets: each foot's ZMP point in its own frame ``(x, y)`` [m] (default its origin).
+
+    Returns:
+        ``(knots_t, zmp_knots, share_knots, swings, final_placements)``: the knots' times [s] (k), the ZMP
+        there [m] (k × 2), each foot's load share there (k × feet), one list of swings per foot, and where each
+        foot ends ``(x, y, z, yaw)``.
+
+    Raises:
+        ValueError: when a step moves a foot that does not exist.
+    """
+    nf = len(feet0)
+    offsets = zmp_offsets or [(0.0, 0.0)] * nf
+    placements = [np.array(f, dtype=float) for f in feet0]
+    swings: list[list[_Swing]] = [[] for _ in range(nf)]
+
+    def zmp_point(i: int) -> np.ndarray:
+        pl = placements[i]
+        c, s = math.cos(pl[3]), math.sin(pl[3])
+        ox, oy = offsets[i]
+        return pl[:2] + np.array([c * ox - s * oy, s * ox + c * oy])
+
+    even = np.full(nf, 1.0 / nf)
+    knots_t, knots_p, shares = [t0], [np.asarray(zmp0, dtype=float)[:2].copy()], [even]
+
+    def move_to(t_from: float, t_to: float, feet: list[int]) -> None:
+        w = np.zeros(nf)
+        w[feet] = 1.0 / len(feet)
+        knots_t.extend([t_from, t_to])
+        knots_p.extend([knots_p[-1], np.mean([zmp_point(i) for i in feet], axis=0)])
+        shares.extend([shares[-1], w])
+
+    for step in steps:
+        for i, target in zip(step.feet, step.targets):
+            if i < 0 or i >= nf:
+                raise ValueError(f"a step moves foot {i}, but there are {nf} feet")
+            swings[i].append(_Swing(step.t_lift, step.t_land, placements[i].copy(), np.array(target, float)))
+        move_to(step.t_lift - t_double, step.t_lift - t_unload, [i for i in range(nf) if i not in step.feet])
+        for i, target in zip(step.feet, step.targets):
+            placements[i] = np.array(target, dtype=float)
+    last = steps[-1].t_land
+    move_to(last, last + t_double - t_unload, list(range(nf)))
+    return np.array(knots_t), np.array(knots_p), np.array(shares), swings, placements
 
 
 @dataclass
@@ -117,56 +179,21 @@ class WalkingPattern:
             self.t_unload = 0.25 * self.t_double
         if not (math.isfinite(self.t_unload) and 0 <= self.t_unload < self.t_double or self.t_double == 0):
             raise ValueError(f"t_unload must be finite, >= 0 and below t_double ({self.t_double}), got {self.t_unload!r}")
-        placements = [np.array(f, dtype=float) for f in self.feet0]
-        self.swings = [[] for _ in range(nf)]
-        offsets = self.zmp_offsets or [(0.0, 0.0)] * nf
-
-        def zmp_point(i: int, pl: np.ndarray) -> np.ndarray:
-            c, s = math.cos(pl[3]), math.sin(pl[3])
-            ox, oy = offsets[i]
-            return pl[:2] + np.array([c * ox - s * oy, s * ox + c * oy])
-
-        knots_t = [0.0]
-        knots_p = [self.com0[:2].copy()]
-        share0 = np.full(nf, 1.0 / nf)
-        shares_t, shares_w = [0.0], [share0]
-        for step in self.steps:
-            for i, target in zip(step.feet, step.targets):
-                if i < 0 or i >= nf:
-                    raise ValueError(f"a step moves foot {i}, but there are {nf} feet")
-                self.swings[i].append(_Swing(step.t_lift, step.t_land, placements[i].copy(), np.array(target, float)))
-            stance = [i for i in range(nf) if i not in step.feet]
-            # the double support before this step: the ZMP goes to the centroid of the stance feet, then
-            # rests there while the lifting feet unload
-            knots_t += [step.t_lift - self.t_double, step.t_lift - self.t_unload]
-            knots_p += [knots_p[-1], np.mean([zmp_point(i, placements[i]) for i in stance], axis=0)]
-            w = np.zeros(nf)
-            w[stance] = 1.0 / len(stance)
-            shares_t += [step.t_lift - self.t_double, step.t_lift - self.t_unload]
-            shares_w += [shares_w[-1], w]
-            for i, target in zip(step.feet, step.targets):
-                placements[i] = np.array(target, dtype=float)
+        plan = support_knots(self.feet0, self.steps, t0=0.0, zmp0=self.com0[:2], t_double=self.t_double,
+                             t_unload=self.t_unload, zmp_offsets=self.zmp_offsets)
+        knots_t, knots_p, shares_w, self.swings, placements = plan
+        self._shares_t, self._shares_w = knots_t, shares_w
         last = self.steps[-1].t_land
-        knots_t += [last, last + self.t_double - self.t_unload]
-        knots_p += [knots_p[-1], np.mean([zmp_point(i, placements[i]) for i in range(nf)], axis=0)]
-        shares_t += [last, last + self.t_double - self.t_unload]
-        shares_w += [shares_w[-1], share0]
-        self._shares_t, self._shares_w = np.array(shares_t), np.array(shares_w)
         self.duration = last + self.t_double + self.t_settle
         self.final_placements = placements
         self.times = np.arange(int(round(self.duration / self.dt)) + 1) * self.dt
-        self.zmp = zmp_plan(self.times, np.array(knots_t), np.array(knots_p))
+        self.zmp = zmp_plan(self.times, knots_t, knots_p)
         self.z_c = float(self.com0[2] - np.mean([f[2] for f in self.feet0]))
         self.c, self.cd, self.cdd, self.dcm = com_from_zmp(self.zmp, self.dt, self.z_c, self.com0[:2])
         # every reference on the time grid, once: a tick's hook then only reads rows (µs, not a Python loop)
         n = len(self.times)
-        self._feet = np.empty((nf, n, 12))
-        self._swing = np.empty((nf, n))
-        for i in range(nf):
-            for k, t in enumerate(self.times):
-                pos, vel, acc, yaw, yawd, yawdd = self._foot_at(i, t)
-                self._feet[i, k] = (*pos, *vel, *acc, yaw, yawd, yawdd)
-                self._swing[i, k] = self._swing_share_at(i, t)
+        self._feet = np.stack([self._tabulate_foot(i) for i in range(nf)])
+        self._swing = np.stack([self._tabulate_swing_share(i) for i in range(nf)])
         self._loads = np.column_stack([np.interp(self.times, self._shares_t, self._shares_w[:, i]) for i in range(nf)])
         self._base = self._feet[:, :, 9:12].mean(axis=0)
         self._com = np.column_stack([self.c, np.full(n, self.com0[2]), self.cd, np.zeros(n), self.cdd, np.zeros(n)])
@@ -189,27 +216,30 @@ class WalkingPattern:
         row = self._feet[foot, self._k(t)]
         return row[0:3], row[3:6], row[6:9], float(row[9]), float(row[10]), float(row[11])
 
-    def _foot_at(self, foot: int, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float, float]:
-        placement = np.array(self.feet0[foot], dtype=float)
+    def _tabulate_foot(self, foot: int) -> np.ndarray:
+        """Foot ``foot``'s reference on the time grid (n × 12: position, velocity, acceleration, yaw, its rate
+        and acceleration): where it stands, and along each swing the profiles of the module docstring."""
+        t = self.times
+        out = np.zeros((len(t), 12))
+        out[:, 0:3] = self.feet0[foot][:3]
+        out[:, 9] = self.feet0[foot][3]
         for s in self.swings[foot]:
-            if t < s.t0:
-                break
-            if t >= s.t1:
-                placement = s.end
+            out[t >= s.t1, 0:3], out[t >= s.t1, 9] = s.end[:3], s.end[3]
+            on = (t >= s.t0) & (t < s.t1)
+            if not np.any(on):
                 continue
             T = s.t1 - s.t0
-            u = (t - s.t0) / T
+            u = (t[on] - s.t0) / T
             sig, dsig, ddsig = smoothstep5(u)
             b, db, ddb = swing_height(u)
             delta = s.end - s.start
-            pos = s.start[:3] + sig * delta[:3]
-            pos[2] = s.start[2] + sig * delta[2] + self.height * b
-            vel = dsig / T * delta[:3]
-            vel[2] += self.height * db / T
-            acc = ddsig / T**2 * delta[:3]
-            acc[2] += self.height * ddb / T**2
-            return pos, vel, acc, s.start[3] + sig * delta[3], dsig / T * delta[3], ddsig / T**2 * delta[3]
-        return placement[:3].copy(), np.zeros(3), np.zeros(3), float(placement[3]), 0.0, 0.0
+            for col, (prof, scale) in enumerate(((sig, 1.0), (dsig, 1.0 / T), (ddsig, 1.0 / T**2))):
+                out[on, 3 * col:3 * col + 3] = np.outer(prof * scale, delta[:3]) + (s.start[:3] if col == 0 else 0.0)
+                out[on, 9 + col] = prof * scale * delta[3] + (s.start[3] if col == 0 else 0.0)
+            out[on, 2] += self.height * b
+            out[on, 5] += self.height * db / T
+            out[on, 8] += self.height * ddb / T**2
+        return out
 
     def load_shares(self, t: float) -> np.ndarray:
         """Each foot's share of the load at ``t`` (they add up to 1): even over the feet that carry a swing,
@@ -222,16 +252,18 @@ class WalkingPattern:
         touch-down (what a foot task's weight follows, so that no task appears or vanishes in one tick)."""
         return float(self._swing[foot, self._k(t)])
 
-    def _swing_share_at(self, foot: int, t: float) -> float:
+    def _tabulate_swing_share(self, foot: int) -> np.ndarray:
+        """:meth:`swing_share` on the time grid."""
+        t = self.times
         t_act = 0.5 * (self.t_double - self.t_unload)
-        share = 0.0
+        share = np.zeros(len(t))
         for s in self.swings[foot]:
-            if s.t0 - self.t_unload <= t < s.t0:
-                share = smoothstep5((t - (s.t0 - self.t_unload)) / self.t_unload)[0] if self.t_unload > 0 else 1.0
-            elif s.t0 <= t < s.t1:
-                share = 1.0
-            elif s.t1 <= t < s.t1 + t_act:
-                share = 1.0 - smoothstep5((t - s.t1) / t_act)[0]
+            unload = (t >= s.t0 - self.t_unload) & (t < s.t0)
+            share[unload] = smoothstep5((t[unload] - (s.t0 - self.t_unload)) / self.t_unload)[0] \
+                if self.t_unload > 0 else 1.0
+            share[(t >= s.t0) & (t < s.t1)] = 1.0
+            land = (t >= s.t1) & (t < s.t1 + t_act)
+            share[land] = 1.0 - smoothstep5((t[land] - s.t1) / t_act)[0]
         return share
 
     def base_yaw(self, t: float) -> tuple[float, float, float]:
