@@ -53,12 +53,17 @@ class ProxQPSolver:
             ``H`` and of the Schur complement of the active rows) is the answer when it is the QP's
             optimum within ``eps_abs`` — primal and dual residuals, multiplier signs, every other row
             feasible — which is what ProxSuite would return at iteration 0 from it (solver status
-            ``"ACTIVE_SET_SOLVED"``). ProxSuite solves whenever the active set changes (a contact starts
-            to slide, a torque saturates). ``None`` (default): for QPs of at most :attr:`GUESS_AUTO_MAX_N`
+            ``"ACTIVE_SET_SOLVED"``). When the active set has changed (a contact starts to slide, a torque
+            saturates) the guess changes it (``active_set_updates``), then ProxSuite solves. ``None`` (default): for QPs of at most :attr:`GUESS_AUTO_MAX_N`
             variables — every stack of the library's scenarios, where it costs less than ProxSuite's update and
             solve (see the benchmarks page). Needs ``warm_start``.
         confirm_with_proxsuite: hand an accepted guess to ProxSuite as its warm start, which then returns
             it at iteration 0 (the same answer, slower: ProxSuite's update and solve run every tick).
+        active_set_updates: when the previous active set is not this QP's, change it and solve again, up to
+            this many times, before ProxSuite solves (a primal–dual active-set step: the rows of wrong-signed
+            multipliers leave, the violated rows enter; each change costs one Schur-complement solve, a
+            fraction of ProxSuite's update and factorisation). An answer is still kept only as the QP's
+            optimum within ``eps_abs``. 0: the previous active set only.
     """
 
     #: the largest QP (number of variables) that uses the active-set guess by default
@@ -69,7 +74,7 @@ class ProxQPSolver:
     def __init__(self, eps_abs: float = 1e-7, max_iter: int = 1000, warm_start: bool = True,
                  eps_infeasible: float | None = None, update_preconditioner: bool = False,
                  max_iter_in: int = 200, rho: float = 1e-8, active_set_guess: bool | None = None,
-                 confirm_with_proxsuite: bool = False) -> None:
+                 confirm_with_proxsuite: bool = False, active_set_updates: int = 3) -> None:
         if not (math.isfinite(eps_abs) and eps_abs > 0):
             raise ValueError(f"eps_abs must be finite and > 0, got {eps_abs!r}")
         if not (math.isfinite(rho) and rho > 0):
@@ -89,6 +94,10 @@ class ProxQPSolver:
         self.rho = float(rho)
         self.active_set_guess = active_set_guess
         self.confirm_with_proxsuite = bool(confirm_with_proxsuite)
+        if (isinstance(active_set_updates, bool) or not isinstance(active_set_updates, (int, float))
+                or int(active_set_updates) != active_set_updates or active_set_updates < 0):
+            raise ValueError(f"active_set_updates must be a whole number >= 0, got {active_set_updates!r}")
+        self.active_set_updates = int(active_set_updates)
         self._qp = None
 
     def settings(self) -> "_core.SolverSettings":
@@ -99,6 +108,7 @@ class ProxQPSolver:
         s.eps_infeasible = -1.0 if self.eps_infeasible is None else float(self.eps_infeasible)
         s.active_set_guess = -1 if self.active_set_guess is None else int(bool(self.active_set_guess))
         s.confirm_with_proxsuite = self.confirm_with_proxsuite
+        s.active_set_updates = self.active_set_updates
         return s
 
     def uses_active_set_guess(self, n: int) -> bool:
@@ -119,6 +129,11 @@ class ProxQPSolver:
     def cold_retries(self) -> int:
         """Solves that failed warm-started and were retried from scratch."""
         return 0 if self._qp is None else self._qp.cold_retries
+
+    @property
+    def guess_updates(self) -> int:
+        """Working-set changes made by the accepted active-set guesses (``active_set_updates``)."""
+        return 0 if self._qp is None else self._qp.guess_updates
 
     @property
     def gap_resolves(self) -> int:

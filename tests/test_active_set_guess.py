@@ -247,3 +247,54 @@ def test_a_solve_after_an_update_is_the_optimum_cold_or_warm(warm_start):
     assert x_ref[-1] == pytest.approx(11.03, abs=0.01)  # the normal force the stack asks for
     assert objective(sol.x) - objective(x_ref) < 1e-8
     np.testing.assert_allclose(sol.x, x_ref, atol=1e-4)
+
+
+def test_working_set_updates_reach_the_optimum_from_a_neighbouring_active_set():
+    """On 40 random QPs, the previous active set one row away from each one's (a row dropped, or a row added at
+    a bound the optimum does not touch): the plain guess refuses it; with working-set updates (one row in or
+    out each, no line search: a heuristic that may cycle, after which ProxSuite solves) the compiled guess
+    returns the QP's optimum (ProxSuite's at 1e-12) in at least 90 % of the cases — and whenever it answers,
+    from any start, the answer is that optimum. (Working sets of as many rows as variables are left out.)"""
+    from osc import _core
+
+    reached = tried = 0
+    for seed in range(40):
+        rng = np.random.default_rng(300 + seed)
+        H, g, A, b, C, l, u = _random_qp(rng, n=10, neq=2, nin=8)
+        x, _, z = _tight(H, g, A, b, C, l, u)
+        active = np.flatnonzero(np.abs(z) > 1e-9)
+        inactive = np.flatnonzero((np.abs(z) <= 1e-9) & np.isfinite(u))
+        z_prev = np.where(np.abs(z) > 1e-9, z, 0.0)
+        neighbours = []
+        if active.size:
+            dropped = z_prev.copy()
+            dropped[active[seed % active.size]] = 0.0
+            neighbours.append(dropped)
+        if inactive.size and A.shape[0] + active.size + 1 < H.shape[0]:
+            added = z_prev.copy()
+            added[inactive[seed % inactive.size]] = 1.0  # held at u, which the optimum does not touch
+            neighbours.append(added)
+        cg = _core.ActiveSetGuess(H.shape[0], A.shape[0], C.shape[0])
+        for z_near in neighbours:
+            assert cg.solve(H, g, A, b, C, l, u, z_near, 1e-7) is None  # not this QP's active set
+            got = cg.solve(H, g, A, b, C, l, u, z_near, 1e-7, max_updates=6)
+            tried += 1
+            if got is not None:
+                reached += 1
+                np.testing.assert_allclose(got[0], x, atol=1e-7)
+                assert cg.last_updates >= 1
+        for z_far in (np.zeros_like(z), -z, rng.normal(size=z.size)):
+            got = cg.solve(H, g, A, b, C, l, u, z_far, 1e-7, max_updates=6)
+            if got is not None:
+                np.testing.assert_allclose(got[0], x, atol=1e-7)
+    assert tried >= 60 and reached >= 0.9 * tried, f"{reached} of {tried} neighbouring active sets reached"
+    with pytest.raises(ValueError, match="max_updates"):
+        cg.solve(H, g, A, b, C, l, u, z, 1e-7, max_updates=-1)
+
+
+def test_active_set_updates_setting():
+    assert ProxQPSolver().active_set_updates == 3
+    assert ProxQPSolver(active_set_updates=0).settings().active_set_updates == 0
+    for bad in (-1, 1.5, True, "2"):
+        with pytest.raises((ValueError, TypeError), match="active_set_updates"):
+            ProxQPSolver(active_set_updates=bad)

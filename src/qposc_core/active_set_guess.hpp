@@ -51,6 +51,7 @@ class ActiveSetGuess {
     r1_.resize(n);
     rows_.reserve(m_in);
     upper_.reserve(m_in);
+    in_w_.reserve(m_in);
     eq_.reserve(m_eq);
     fixed_.reserve(m_in);
   }
@@ -61,22 +62,23 @@ class ActiveSetGuess {
 
   // z_prev: the previous solution's inequality multipliers (> tol: held at u; < −tol: held at l);
   // tol also bounds the violation of the rows outside W. On success fills x (n), y (m_eq), z (m_in)
-  // and returns true.
+  // and returns true. With max_updates > 0, a working set that fails the test is changed by one row and solved
+  // again, up to max_updates times: the row outside W furthest beyond a bound enters it at that bound, or, if
+  // none, the row of W whose multiplier has the most wrong sign leaves it (an active-set method's step,
+  // without its line search: a contact switch changes a row or two, which ProxSuite would otherwise find in
+  // a full solve). Whatever the path, an answer is returned only when it passes the whole KKT test above: it
+  // is the QP's optimum.
   template <class M, class V>
   bool solve(const M& H, const V& g, const M& A, const V& b, const M& C, const V& l, const V& u,
-             const VectorXd& z_prev, double tol, VectorXd& x, VectorXd& y, VectorXd& z) {
+             const VectorXd& z_prev, double tol, VectorXd& x, VectorXd& y, VectorXd& z, int max_updates = 0) {
     rows_.clear();
     upper_.clear();
     fixed_.clear();
     for (int i = 0; i < m_in_; ++i) {
       if (z_prev[i] > tol && std::isfinite(u[i])) {
-        rows_.push_back(i);
-        upper_.push_back(true);
-        fixed_.push_back(l[i] == u[i]);
+        hold(i, true, l, u);
       } else if (z_prev[i] < -tol && std::isfinite(l[i])) {
-        rows_.push_back(i);
-        upper_.push_back(false);
-        fixed_.push_back(l[i] == u[i]);
+        hold(i, false, l, u);
       }
     }
     // equality rows that are all zero (a released contact's motion rows, 0 = 0, which keep the QP's size) are
@@ -89,10 +91,80 @@ class ActiveSetGuess {
       else if (std::abs(b[i]) > tol)
         return false;
     }
+    L_ = H;
+    Eigen::LLT<Eigen::Ref<MatrixXd>> llt(L_);  // in place, once for every working set
+    if (llt.info() != Eigen::Success) return false;
+    h_ = g;
+    llt.matrixL().solveInPlace(h_);  // h = L⁻¹ g
+    for (int update = 0;; ++update) {
+      const Verdict v = solve_working_set(llt, H, g, A, b, C, l, u, tol, x, y, z);
+      if (v == Verdict::kOptimal) {
+        last_updates_ = update;
+        return true;
+      }
+      if (v == Verdict::kFailed || update >= max_updates) return false;
+      // the next working set, one change: the row outside W furthest beyond a bound enters it at that bound;
+      // if none, the row of W whose multiplier has the most wrong sign leaves it
+      in_w_.assign(m_in_, false);
+      for (int i : rows_) in_w_[i] = true;
+      int enter = -1;
+      bool enter_upper = false;
+      double worst_v = tol;
+      for (int i = 0; i < m_in_; ++i) {
+        if (in_w_[i]) continue;
+        const double c = C.row(i).dot(x);
+        if (c - u[i] > worst_v) {
+          enter = i, enter_upper = true, worst_v = c - u[i];
+        } else if (l[i] - c > worst_v) {
+          enter = i, enter_upper = false, worst_v = l[i] - c;
+        }
+      }
+      if (enter >= 0) {
+        hold(enter, enter_upper, l, u);
+        continue;
+      }
+      const int me = static_cast<int>(eq_.size());
+      int leave = -1;
+      double worst_z = -1.0;
+      for (size_t k = 0; k < rows_.size(); ++k) {
+        if (fixed_[k]) continue;
+        const double wrong = upper_[k] ? -y_[me + static_cast<int>(k)] : y_[me + static_cast<int>(k)];
+        if (wrong >= 0.0 && wrong > worst_z) {
+          leave = static_cast<int>(k);
+          worst_z = wrong;
+        }
+      }
+      if (leave < 0) return false;  // (a change was asked for: cannot happen)
+      rows_.erase(rows_.begin() + leave);
+      upper_.erase(upper_.begin() + leave);
+      fixed_.erase(fixed_.begin() + leave);
+    }
+  }
+
+  // the working-set changes the last successful solve made (0: the previous active set was the answer)
+  int last_updates() const { return last_updates_; }
+
+ private:
+  enum class Verdict { kOptimal, kChange, kFailed };
+
+  template <class V>
+  void hold(int i, bool at_upper, const V& l, const V& u) {
+    rows_.push_back(i);
+    upper_.push_back(at_upper);
+    fixed_.push_back(l[i] == u[i]);
+  }
+
+  // the KKT solution on the working set (rows_, upper_; eq_), and whether it is the QP's optimum (kOptimal),
+  // whether W should change (kChange: a multiplier of the wrong sign or a violated row outside W; y_ then
+  // holds W's multipliers and x the point), or whether no answer can come from W (kFailed: degenerate,
+  // not finite, residuals beyond tol)
+  template <class M, class V>
+  Verdict solve_working_set(Eigen::LLT<Eigen::Ref<MatrixXd>>& llt, const M& H, const V& g, const M& A, const V& b,
+                            const M& C, const V& l, const V& u, double tol, VectorXd& x, VectorXd& y, VectorXd& z) {
     const int me = static_cast<int>(eq_.size());
     const int nw = static_cast<int>(rows_.size());
     const int m = me + nw;
-    if (m > n_) return false;  // more active rows than variables: degenerate
+    if (m > n_) return Verdict::kFailed;  // more active rows than variables: degenerate
     for (int k = 0; k < me; ++k) {
       AW_.row(k) = A.row(eq_[k]);
       bW_[k] = b[eq_[k]];
@@ -102,15 +174,10 @@ class ActiveSetGuess {
       AW_.row(me + k) = C.row(i);
       bW_[me + k] = upper_[k] ? u[i] : l[i];
     }
-    L_ = H;
-    Eigen::LLT<Eigen::Ref<MatrixXd>> llt(L_);  // in place
-    if (llt.info() != Eigen::Success) return false;
     const auto Lh = llt.matrixL();
     auto Aw = AW_.topRows(m);
     auto G = G_.leftCols(m);
     auto yw = y_.head(m);
-    h_ = g;
-    Lh.solveInPlace(h_);  // h = L⁻¹ g
     double r2max = 0.0;   // max |b_W − A_W x| of the answer
     if (m > 0) {
       G = Aw.transpose();
@@ -118,10 +185,10 @@ class ActiveSetGuess {
       auto S = S_.topLeftCorner(m, m);
       S.noalias() = G.transpose() * G;
       Eigen::LLT<Eigen::Ref<MatrixXd>> lls(S);
-      if (lls.info() != Eigen::Success) return false;
+      if (lls.info() != Eigen::Success) return Verdict::kFailed;
       // rows of W (nearly) dependent on each other: leave the problem to ProxSuite
       const auto d = S.diagonal().cwiseAbs();
-      if (!(d.minCoeff() > kDependentRowsRatio * d.maxCoeff())) return false;
+      if (!(d.minCoeff() > kDependentRowsRatio * d.maxCoeff())) return Verdict::kFailed;
       yw.noalias() = -G.transpose() * h_;
       yw -= bW_.head(m);
       lls.solveInPlace(yw);
@@ -155,35 +222,36 @@ class ActiveSetGuess {
       x = -h_;
       Lh.transpose().solveInPlace(x);
     }
-    if (!x.allFinite() || !yw.allFinite()) return false;
+    if (!x.allFinite() || !yw.allFinite()) return Verdict::kFailed;
     // the primal and dual residuals of the answer within tol
     r1_ = g;
     r1_.noalias() += H * x;
     if (m > 0) {
-      if (!(r2max <= tol)) return false;
+      if (!(r2max <= tol)) return Verdict::kFailed;
       r1_.noalias() += Aw.transpose() * yw;
     }
-    if (!(r1_.cwiseAbs().maxCoeff() <= tol)) return false;
+    if (!(r1_.cwiseAbs().maxCoeff() <= tol)) return Verdict::kFailed;
     z.setZero(m_in_);
     for (int k = 0; k < nw; ++k) {
       const int i = rows_[k];
       const double zi = yw[me + k];
       // this row would leave W (a row with l = u, an equality, holds whatever its multiplier's sign)
-      if (!fixed_[k] && (upper_[k] ? !(zi > 0.0) : !(zi < 0.0))) return false;
+      if (!fixed_[k] && (upper_[k] ? !(zi > 0.0) : !(zi < 0.0))) return Verdict::kChange;
       z[i] = zi;
     }
     for (int i = 0; i < m_in_; ++i) {
       if (z[i] != 0.0) continue;
       const double c = C.row(i).dot(x);
-      if (c > u[i] + tol || c < l[i] - tol) return false;  // this row would enter W
+      if (c > u[i] + tol || c < l[i] - tol) return Verdict::kChange;  // this row would enter W
     }
     y.setZero(m_eq_);
     for (int k = 0; k < me; ++k) y[eq_[k]] = yw[k];
-    return true;
+    return Verdict::kOptimal;
   }
 
- private:
   int n_ = 0, m_eq_ = 0, m_in_ = 0;
+  int last_updates_ = 0;
+  std::vector<bool> in_w_;
   MatrixXd L_, G_, S_, AW_;
   VectorXd bW_, y_, dy_, r2_, h_, r1_;
   std::vector<int> rows_;

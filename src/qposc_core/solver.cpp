@@ -84,7 +84,9 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
   };
   if (same_qp && k.has_prev && k.use_guess) {
     ++guess_tries;
-    guessed = k.guess.solve(H, g, A, b, C, l, u, k.z, settings.eps_abs, k.gx, k.gy, k.gz);
+    guessed = k.guess.solve(H, g, A, b, C, l, u, k.z, settings.eps_abs, k.gx, k.gy, k.gz,
+                            settings.active_set_updates);
+    if (guessed) guess_updates += k.guess.last_updates();
     if (guessed && !settings.confirm_with_proxsuite) {
       ++guess_hits;
       k.x = k.gx;

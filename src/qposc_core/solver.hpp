@@ -32,6 +32,7 @@ struct SolverSettings {
   bool detect_dual_infeasible = true;
   int active_set_guess = -1;     // -1: auto (QPs of at most kActiveSetGuessAutoMaxN variables), 0 off, 1 on
   bool confirm_with_proxsuite = false;  // hand an accepted guess to ProxSuite as its warm start (slower)
+  int active_set_updates = 3;  // working-set changes the guess may make before ProxSuite solves
 };
 
 // the largest QP (number of variables) that uses the active-set guess by default. Measured, `osc bench NAME
@@ -75,6 +76,7 @@ class ProxQP {
   const std::string& status() const { return status_; }
   int iterations() const { return iterations_; }
   int cold_retries = 0;  // solves that failed warm-started and were retried from scratch
+  int guess_updates = 0;  // working-set changes in the accepted guesses (active_set_updates)
   int gap_resolves = 0;  // warm solves continued with the duality-gap test (complementarity above eps_abs)
   int guess_tries = 0;   // solves that tried the previous active set
   int guess_hits = 0;    // … where it was the optimum (ProxSuite not needed, or accepting it at iteration 0)

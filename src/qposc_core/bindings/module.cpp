@@ -274,7 +274,8 @@ NB_MODULE(_core, m) {
       .def_rw("update_preconditioner", &SolverSettings::update_preconditioner)
       .def_rw("eps_infeasible", &SolverSettings::eps_infeasible)
       .def_rw("active_set_guess", &SolverSettings::active_set_guess)
-      .def_rw("confirm_with_proxsuite", &SolverSettings::confirm_with_proxsuite);
+      .def_rw("confirm_with_proxsuite", &SolverSettings::confirm_with_proxsuite)
+      .def_rw("active_set_updates", &SolverSettings::active_set_updates);
   m.attr("ACTIVE_SET_GUESS_AUTO_MAX_N") = kActiveSetGuessAutoMaxN;
   m.def("uses_active_set_guess", &uses_active_set_guess, nb::arg("settings"), nb::arg("n"),
         "Whether a QP of n variables is solved from the active-set guess first under these settings.");
@@ -298,6 +299,7 @@ NB_MODULE(_core, m) {
       .def_prop_ro("iterations", &ProxQP::iterations)
       .def_ro("cold_retries", &ProxQP::cold_retries)
       .def_ro("gap_resolves", &ProxQP::gap_resolves)
+      .def_ro("guess_updates", &ProxQP::guess_updates)
       .def_ro("guess_tries", &ProxQP::guess_tries)
       .def_ro("guess_hits", &ProxQP::guess_hits);
 
@@ -312,7 +314,7 @@ NB_MODULE(_core, m) {
       .def(
           "solve",
           [](ActiveSetGuess& guess, CRef H, VRef g, CRef A, VRef b, CRef C, VRef l, VRef u, VRef z_prev,
-             double tol) -> nb::object {
+             double tol, int max_updates) -> nb::object {
             const int n = guess.n(), me = guess.m_eq(), mi = guess.m_in();
             if (H.rows() != n || H.cols() != n || g.size() != n || A.rows() != me || (me && A.cols() != n) ||
                 b.size() != me || C.rows() != mi || (mi && C.cols() != n) || l.size() != mi || u.size() != mi ||
@@ -321,9 +323,15 @@ NB_MODULE(_core, m) {
             VectorXd x, y, z;
             const RowMatrixXd Hm = H, Am = A, Cm = C;
             const VectorXd gv = g, bv = b, lv = l, uv = u;
-            if (!guess.solve(Hm, gv, Am, bv, Cm, lv, uv, VectorXd(z_prev), tol, x, y, z)) return nb::none();
+            if (max_updates < 0) throw nb::value_error("ActiveSetGuess.solve: max_updates must be >= 0");
+            if (!guess.solve(Hm, gv, Am, bv, Cm, lv, uv, VectorXd(z_prev), tol, x, y, z, max_updates))
+              return nb::none();
             return nb::make_tuple(x, y, z);
-          });
+          },
+          nb::arg("H"), nb::arg("g"), nb::arg("A"), nb::arg("b"), nb::arg("C"), nb::arg("l"), nb::arg("u"),
+          nb::arg("z_prev"), nb::arg("tol"), nb::arg("max_updates") = 0)
+      .def_prop_ro("last_updates", &ActiveSetGuess::last_updates,
+                   "The working-set changes of the last successful solve.");
 
   // -------------------------------------------------------------- tasks and contacts
   bind_tasks(m);
