@@ -58,6 +58,18 @@ def run_params() -> dict:
     }
 
 
+def contact_switching_solver(p: dict):
+    """The solver of a scenario whose contacts switch (a foot lifts and lands): ProxSuite's default
+    infeasibility test (1e-4) reports a false "primal infeasible" on the QP of a touch-down tick (the landing
+    contact's rows appear; DAQP, quadprog and Clarabel solve the same QP to 1e-13), and its cold retry then
+    runs into the tick's time budget — a relaxed fallback on one run, a solve on the next, depending on the
+    machine's load. These QPs are feasible by construction: a tiny threshold, ``ProxQPSolver(eps_infeasible=
+    1e-10)``. ``None`` (the scenario's ``solver`` by name) for the other backends."""
+    from osc import ProxQPSolver
+
+    return ProxQPSolver(eps_infeasible=1e-10) if p.get("solver", "proxsuite") == "proxsuite" else None
+
+
 def make_controller(robot, stack, p: dict, *, rate_limit: bool = True, solver: object | None = None) -> Controller:
     """The controller of ``stack`` at the period ``p["dt"]``, with ``p``'s ``formulation`` and
     ``solver`` where the scenario has them (else the controller's defaults). A robot whose interface

@@ -8,6 +8,8 @@ soft :class:`~tasks.PositionTask` on the lifted foot's frame (the centre of its 
 the legs pivot about the spheres' lowest points as MuJoCo's spheres do (~0.15 rad as the legs bend
 for the shift). An earlier model held a material point of each sphere fixed instead; it left the
 legs with a ~0.2 N·m torque the model did not have and needed CoM / base gains of 50 1/s².
+The solver is the walks' (:func:`.common.contact_switching_solver`: no false "primal infeasible" at the
+touch-down, whose cold retry made the run depend on the machine's load).
 Phases (``t_start`` then back to back; :func:`schedule`):
 
 1. *shift*: the CoM reference moves (C² quintic smoothstep over ``t_shift``) horizontally
@@ -49,7 +51,7 @@ import tasks
 from osc.validation.metrics import drift, foot_slip, max_torque_ratio, non_foot_contact_ticks, rise, supported_tick
 
 from .base import NONNEGATIVE, POSITIVE, Metric, Param, Scenario, Setup, register
-from .common import make_controller, make_simulation
+from .common import contact_switching_solver, make_controller, make_simulation
 from .stand import balance_params, floor
 from .whole_body import balance_stack, contact_recorder, floor_recorder, resting_start
 
@@ -171,7 +173,7 @@ class Go2LiftLeg(Scenario):
         foot = tasks.PositionTask(contact.frame, kp=p["foot_kp"], weight=p["foot_weight"],
                                   name=f"swing:{contact.frame}")
         stack.append(foot)
-        ctrl = make_controller(robot, stack, p)
+        ctrl = make_controller(robot, stack, p, solver=contact_switching_solver(p))
         sim = make_simulation(robot, [floor(p)], p)
         q0 = resting_start(sim)
 

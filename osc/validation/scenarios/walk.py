@@ -46,12 +46,11 @@ import pinocchio as pin
 
 import robots
 import tasks
-from osc import ProxQPSolver
 from osc.validation.metrics import fallback_ticks, max_torque_ratio, non_foot_contact_ticks, rms, supported_tick
 from osc.walking import Walker, WalkingPattern, plan_trot, plan_walk
 
 from .base import ANY, POSITIVE, Bounds, Metric, Param, Scenario, Setup, register
-from .common import make_controller, make_simulation
+from .common import contact_switching_solver, make_controller, make_simulation
 from .stand import balance_params, floor
 from .whole_body import balance_stack, contact_recorder, floor_recorder, resting_start
 
@@ -142,12 +141,7 @@ class _Walk(Scenario):
                 for f in robot.feet]
         stack += feet
         base = next(t for t in stack if t.name == "base_orientation")
-        # ProxSuite's default infeasibility test (1e-4) reports a false "primal infeasible" on the QP of a
-        # touch-down tick (the landing contact's rows appear; DAQP, quadprog and Clarabel solve the same QP to
-        # 1e-13), and the cold retry then overruns the time budget: the walks' QPs, feasible by construction,
-        # use a tiny threshold (ProxQPSolver(eps_infeasible=...)).
-        solver = ProxQPSolver(eps_infeasible=1e-10) if p["solver"] == "proxsuite" else None
-        ctrl = make_controller(robot, stack, p, solver=solver)
+        ctrl = make_controller(robot, stack, p, solver=contact_switching_solver(p))
         sim = make_simulation(robot, [floor(p)], p)
         q0 = resting_start(sim)
         feet0 = foot_placements(robot, q0)
