@@ -4,8 +4,8 @@ switches; the whole-body QP (:class:`osc.Controller`) stays the controller. Pure
 rotations)."""
 
 from .footsteps import Placement, Step, plan_trot, plan_walk
-from .gait import Walker, WalkingPattern, smoothstep5, support_knots, swing_height
+from .gait import Walker, WalkingPattern, smoothstep5, swing_height
 from .lipm import com_from_zmp, omega, zmp_plan
 
 __all__ = ["Placement", "Step", "plan_walk", "plan_trot", "WalkingPattern", "Walker", "smoothstep5", "swing_height",
-           "support_knots", "com_from_zmp", "omega", "zmp_plan"]
+           "com_from_zmp", "omega", "zmp_plan"]

@@ -44,7 +44,7 @@ from .lipm import com_from_zmp, zmp_plan
 if TYPE_CHECKING:
     import tasks
 
-__all__ = ["WalkingPattern", "Walker", "smoothstep5", "support_knots", "swing_height"]
+__all__ = ["WalkingPattern", "Walker", "smoothstep5", "swing_height"]
 
 
 def smoothstep5(s):
@@ -74,7 +74,7 @@ class _Swing:
     end: np.ndarray
 
 
-def support_knots(feet0: list[Placement], steps: list[Step], *, t0: float, zmp0: np.ndarray, t_double: float,
+def _support_knots(feet0: list[Placement], steps: list[Step], *, t0: float, zmp0: np.ndarray, t_double: float,
                   t_unload: float, zmp_offsets: list[tuple[float, float]] | None = None
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[list[_Swing]], list[np.ndarray]]:
     """The support of a footstep plan, as knots of piecewise-linear profiles (the ZMP and the load shares
@@ -179,7 +179,7 @@ class WalkingPattern:
             self.t_unload = 0.25 * self.t_double
         if not (math.isfinite(self.t_unload) and 0 <= self.t_unload < self.t_double or self.t_double == 0):
             raise ValueError(f"t_unload must be finite, >= 0 and below t_double ({self.t_double}), got {self.t_unload!r}")
-        plan = support_knots(self.feet0, self.steps, t0=0.0, zmp0=self.com0[:2], t_double=self.t_double,
+        plan = _support_knots(self.feet0, self.steps, t0=0.0, zmp0=self.com0[:2], t_double=self.t_double,
                              t_unload=self.t_unload, zmp_offsets=self.zmp_offsets)
         knots_t, knots_p, shares_w, self.swings, placements = plan
         self._shares_t, self._shares_w = knots_t, shares_w

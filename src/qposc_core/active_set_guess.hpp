@@ -15,7 +15,9 @@
 // H x + g + A_Wᵀ y = 0 (the multipliers outside W are zero) to tol, every row outside W within
 // [l − tol, u + tol], and every multiplier of W of its bound's sign unless the row's l = u (ProxSuite's sign convention:
 // H x + g + Aᵀy + Cᵀz = 0, z ≥ 0 at u, z ≤ 0 at l). A kept guess is the QP's optimum: ProxSuite at
-// iteration 0 from it would return it as it stands. Nothing is allocated per call once resize() has run.
+// iteration 0 from it would return it as it stands. A W that fails the test can be changed one row at a time
+// and solved again (solve's max_updates; the Cholesky of H is reused). Nothing is allocated per call once
+// resize() has run.
 #pragma once
 
 #include <Eigen/Dense>
