@@ -101,7 +101,9 @@ class ForceTask(Compiled, Task):
         speed_limit: runaway protection: the speed bound ``v_max`` along ``d`` [m/s], ≥ 0.
         k_speed: runaway protection: the speed regulator's gain [1/s], ≥ 0.
         search_distance: travel [m] along ``d`` without contact before the task stops, ≥ 0.
-        contact_threshold: force [N] that counts as contact, ≥ 0.
+        contact_threshold: force [N] that counts as contact, ≥ 0. Keep it above the F/T reading's noise
+            (about 4 σ): a noisy reading that crosses it in the air is a false contact, and the force law
+            then winds its integrator before the real touch.
         k_e: environment stiffness [N/m] of the ``fe`` / ``fd`` laws, finite and > 0; default ``None``: not
             given (only the explicit law is available).
         kpf: force-error stiffness ``k_pf`` [1/s²] of the ``fe`` / ``fd`` laws, ≥ 0.

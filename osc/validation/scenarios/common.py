@@ -146,7 +146,8 @@ def explicit_force_params(**defaults) -> dict:
     """The explicit force law's parameters, named after the :class:`~tasks.ForceTask` attributes
     they set (the force task is ``HybridTask.force``): ``force_kp`` → ``force.kp``,
     ``force_ki`` → ``force.ki``, ``force_damping`` → ``force.damping``, and ``speed_limit``,
-    ``search_distance``, ``compensate_tangential``; ``defaults`` overrides their defaults."""
+    ``search_distance``, ``contact_threshold``, ``compensate_tangential``; ``defaults`` overrides their
+    defaults."""
     p = {
         "force_kp": Param(0.5, "", "explicit force law K_P (ForceTask.kp)", bounds=NONNEGATIVE),
         "force_ki": Param(20.0, "1/s", "explicit force law K_I (ForceTask.ki)", bounds=NONNEGATIVE),
@@ -154,6 +155,8 @@ def explicit_force_params(**defaults) -> dict:
                                bounds=NONNEGATIVE),
         "speed_limit": Param(0.1, "m/s", "runaway protection: max speed along the push", bounds=POSITIVE),
         "search_distance": Param(0.1, "m", "travel without contact before stopping", bounds=POSITIVE),
+        "contact_threshold": Param(0.5, "N", "force that counts as contact (ForceTask.contact_threshold)",
+                                   bounds=NONNEGATIVE),
         "compensate_tangential": Param(True, "", "feed the measured tangential (friction) force forward"),
         "tare": Param(0.05, "s", "time constant of the tare of the F/T reading at the start of the search "
                       "(ForceTask.tare_filter; 0: none)", bounds=NONNEGATIVE),
@@ -167,7 +170,7 @@ def explicit_force_options(p: dict) -> dict:
     """``HybridTask(force_options=…)`` of the explicit law from :func:`explicit_force_params`."""
     return {"law": "explicit", "kp": p["force_kp"], "ki": p["force_ki"], "damping": p["force_damping"],
             "speed_limit": p["speed_limit"], "search_distance": p["search_distance"],
-            "compensate_tangential": bool(p["compensate_tangential"]), "tare_filter": p["tare"]}
+            "contact_threshold": p["contact_threshold"], "compensate_tangential": bool(p["compensate_tangential"]), "tare_filter": p["tare"]}
 
 
 # --------------------------------------------------------------------------- references and records

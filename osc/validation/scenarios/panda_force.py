@@ -128,6 +128,10 @@ class PandaWipe(Scenario):
         "settle": Param(2.0, "s", "metrics start here", bounds=NONNEGATIVE),
         "x": Param(0.55, "m", "circle start point x", bounds=ANY),
         "y": Param(0.0, "m", "circle start point y", bounds=ANY),
+        # above a real wrist sensor's noise: with σ 0.5 N per axis, the 3 ms low-pass of the reading crosses
+        # 0.5 N while the tool is still in the air, and each false contact winds the force law's integrator
+        # (a 4–10 N overshoot at the real touch)
+        "contact_threshold": _COMMON["contact_threshold"].with_default(2.0),
     })
 
     def setup(self, p: dict, duration: float) -> Setup:
