@@ -26,8 +26,10 @@
   just landed, carrying little, is pushed to its friction limit).
 
 :class:`Walker` is the ``hook(t, controller)`` of a closed loop that writes these into the tasks (a
-``CoMTask``, one ``FrameTask`` per foot, the contacts, an optional base ``OrientationTask``) and fires the
-contact switches on time. The whole-body QP stays the controller; this layer only produces references.
+``CoMTask``, one ``FrameTask`` per sole or ``PositionTask`` per point foot, the contacts, an optional base
+``OrientationTask``) and fires the contact switches on time. A swing starts where the foot stands: at the
+start of its unloading, the foot's reference is moved by its measured offset from the plan, an offset that
+fades out over the swing. The whole-body QP stays the controller; this layer only produces references.
 """
 
 from __future__ import annotations
