@@ -14,7 +14,8 @@ soles = [tasks.SurfaceContact(f.frame, 0.8 * f.half_length, 0.8 * f.half_width, 
 forces = [tasks.ContactForceTask(c, weight=1e-5) for c in soles]
 com, base = tasks.CoMTask(kp=40.0), tasks.OrientationTask("pelvis", kp=40.0)
 feet = [tasks.FrameTask(f.frame, kp=400.0, weight=1e-3) for f in g1.feet]
-ctrl = osc.Controller(g1, [*soles, *forces, com, base, *feet, tasks.PostureTask(weight=1e-3), tasks.TorqueLimit()])
+ctrl = osc.Controller(g1, [*soles, *forces, com, base, *feet, tasks.PostureTask(weight=1e-3), tasks.TorqueLimit()],
+                      solver=osc.ProxQPSolver(eps_infeasible=1e-10))  # no false "infeasible" at a touch-down
 
 sim = Simulation(g1, [robots.Ground(cone="elliptic", impratio=10.0, solimp=(0.99, 0.99, 0.001, 0.5, 2.0))])
 q0 = resting_start(sim)                                                     # at rest on the floor

@@ -182,3 +182,23 @@ def test_trot_qps_are_solved_to_their_optimum_through_the_contact_switches():
     st.record = record
     st.run(2.3)
     assert worst[0] < 0.5, f"ProxSuite's contact forces {worst[0]:.3g} N from the optimum at t = {worst[1]} s"
+
+
+@pytest.mark.slow
+def test_the_walk_example_walks_without_a_fallback():
+    """``examples/walk.py`` (the public API, ≤ 40 lines) walks the G1 its 60 cm in MuJoCo, every tick solved by
+    the QP itself."""
+    import os
+    import re
+    import subprocess
+    import sys
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    script = os.path.join(root, "examples", "walk.py")
+    assert sum(1 for _ in open(script, encoding="utf-8")) <= 40
+    out = subprocess.run([sys.executable, script], capture_output=True, text=True, timeout=300, cwd=root,
+                         env=dict(os.environ, PYTHONPATH=root, MPLBACKEND="Agg"))
+    assert out.returncode == 0, out.stderr[-2000:]
+    moved, plan, fallbacks = re.search(r"moved ([-\d.]+) m forward \(plan ([-\d.]+) m\).* (\d+) fallback ticks",
+                                       out.stdout).groups()
+    assert float(moved) >= 0.95 * float(plan) and int(fallbacks) == 0, out.stdout
