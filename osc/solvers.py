@@ -32,6 +32,11 @@ class QPSolution(NamedTuple):
     iterations: int
 
 
+def _counter(name: str, doc: str, before: float = 0) -> property:
+    """A read-only statistic ``name`` of the compiled solver (``before`` until it exists)."""
+    return property(lambda self: before if self._qp is None else getattr(self._qp, name), doc=doc)
+
+
 class ProxQPSolver:
     """ProxSuite ``proxqp.dense``, kept alive and warm-started.
 
@@ -120,33 +125,15 @@ class ProxQPSolver:
         if self._qp is not None:
             self._qp.reset()
 
-    @property
-    def sec_per_iter(self) -> float:
-        """The measured time of one ProxSuite iteration [s] (0 before the first solve)."""
-        return 0.0 if self._qp is None else self._qp.sec_per_iter
-
-    @property
-    def cold_retries(self) -> int:
-        """Solves that failed warm-started and were retried from scratch."""
-        return 0 if self._qp is None else self._qp.cold_retries
-
-    @property
-    def guess_updates(self) -> int:
-        """Working-set changes made by the accepted active-set guesses (``active_set_updates``)."""
-        return 0 if self._qp is None else self._qp.guess_updates
-
-    @property
-    def gap_resolves(self) -> int:
-        """Warm solves continued with ProxSuite's duality-gap test (their complementarity was above ``eps_abs``)."""
-        return 0 if self._qp is None else self._qp.gap_resolves
-
-    @property
-    def guess_tries(self) -> int:
-        return 0 if self._qp is None else self._qp.guess_tries
-
-    @property
-    def guess_hits(self) -> int:
-        return 0 if self._qp is None else self._qp.guess_hits
+    sec_per_iter = _counter("sec_per_iter", "The measured time of one ProxSuite iteration [s] (0 before the first "
+                            "solve).", before=0.0)
+    cold_retries = _counter("cold_retries", "Solves that failed warm-started and were retried from scratch.")
+    guess_updates = _counter("guess_updates", "Working-set changes made by the accepted active-set guesses "
+                             "(``active_set_updates``).")
+    gap_resolves = _counter("gap_resolves", "Warm solves continued with ProxSuite's duality-gap test (their "
+                            "complementarity was above ``eps_abs``).")
+    guess_tries = _counter("guess_tries", "Solves that tried the active-set guess first.")
+    guess_hits = _counter("guess_hits", "Solves the active-set guess answered.")
 
     def solve(self, H, g, A, b, C, l, u, time_limit: float = math.inf) -> QPSolution:
         """Solve one QP (the solver is kept between calls: warm start, active-set guess).

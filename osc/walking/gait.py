@@ -76,22 +76,21 @@ class _Swing:
     end: np.ndarray
 
 
-def _support_knots(feet0: list[Placement], steps: list[Step], *, t0: float, zmp0: np.ndarray, t_double: float,
-                  t_unload: float, zmp_offsets: list[tuple[float, float]] | None = None
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[list[_Swing]], list[np.ndarray]]:
+def _support_knots(feet0: list[Placement], steps: list[Step], *, zmp0: np.ndarray, t_double: float,
+                   t_unload: float, zmp_offsets: list[tuple[float, float]] | None = None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[list[_Swing]], list[np.ndarray]]:
     """The support of a footstep plan, as knots of piecewise-linear profiles (the ZMP and the load shares
     move together, :class:`WalkingPattern`), and each foot's swings.
 
     Before each step's lift-off the double support's ``t_double − t_unload`` first seconds move the ZMP from
     where it was to the centroid of the stance feet's ZMP points and the load onto them (evenly); the last
     ``t_unload`` seconds hold both while the lifting feet unload. After the last touch-down the same move goes
-    to all feet. ``zmp0`` is the ZMP at ``t0``, where the load is even.
+    to all feet. ``zmp0`` is the ZMP at t = 0, where the load is even.
 
     Args:
-        feet0: every foot's placement at ``t0``, ``(x, y, z, yaw)``.
+        feet0: every foot's placement at the start, ``(x, y, z, yaw)``.
         steps: the footstep plan (:mod:`osc.walking.footsteps`).
-        t0: the plan's start [s].
-        zmp0: the ZMP at ``t0`` [m] (world x, y).
+        zmp0: the ZMP at the start [m] (world x, y).
         t_double: each double support's duration [s].
         t_unload: its last part, in which the lifting feet unload [s].
         zmp_offsets: each foot's ZMP point in its own frame ``(x, y)`` [m] (default its origin).
@@ -116,7 +115,7 @@ def _support_knots(feet0: list[Placement], steps: list[Step], *, t0: float, zmp0
         return pl[:2] + np.array([c * ox - s * oy, s * ox + c * oy])
 
     even = np.full(nf, 1.0 / nf)
-    knots_t, knots_p, shares = [t0], [np.asarray(zmp0, dtype=float)[:2].copy()], [even]
+    knots_t, knots_p, shares = [0.0], [np.asarray(zmp0, dtype=float)[:2].copy()], [even]
 
     def move_to(t_from: float, t_to: float, feet: list[int]) -> None:
         w = np.zeros(nf)
@@ -181,10 +180,9 @@ class WalkingPattern:
             self.t_unload = 0.25 * self.t_double
         if not (math.isfinite(self.t_unload) and 0 <= self.t_unload < self.t_double or self.t_double == 0):
             raise ValueError(f"t_unload must be finite, >= 0 and below t_double ({self.t_double}), got {self.t_unload!r}")
-        plan = _support_knots(self.feet0, self.steps, t0=0.0, zmp0=self.com0[:2], t_double=self.t_double,
-                             t_unload=self.t_unload, zmp_offsets=self.zmp_offsets)
-        knots_t, knots_p, shares_w, self.swings, placements = plan
-        self._shares_t, self._shares_w = knots_t, shares_w
+        knots_t, knots_p, shares, self.swings, placements = _support_knots(
+            self.feet0, self.steps, zmp0=self.com0[:2], t_double=self.t_double, t_unload=self.t_unload,
+            zmp_offsets=self.zmp_offsets)
         last = self.steps[-1].t_land
         self.duration = last + self.t_double + self.t_settle
         self.final_placements = placements
@@ -196,7 +194,7 @@ class WalkingPattern:
         n = len(self.times)
         self._feet = np.stack([self._tabulate_foot(i) for i in range(nf)])
         self._swing = np.stack([self._tabulate_swing_share(i) for i in range(nf)])
-        self._loads = np.column_stack([np.interp(self.times, self._shares_t, self._shares_w[:, i]) for i in range(nf)])
+        self._loads = np.column_stack([np.interp(self.times, knots_t, shares[:, i]) for i in range(nf)])
         self._base = self._feet[:, :, 9:12].mean(axis=0)
         self._com = np.column_stack([self.c, np.full(n, self.com0[2]), self.cd, np.zeros(n), self.cdd, np.zeros(n)])
 
@@ -235,12 +233,15 @@ class WalkingPattern:
             sig, dsig, ddsig = smoothstep5(u)
             b, db, ddb = swing_height(u)
             delta = s.end - s.start
-            for col, (prof, scale) in enumerate(((sig, 1.0), (dsig, 1.0 / T), (ddsig, 1.0 / T**2))):
-                out[on, 3 * col:3 * col + 3] = np.outer(prof * scale, delta[:3]) + (s.start[:3] if col == 0 else 0.0)
-                out[on, 9 + col] = prof * scale * delta[3] + (s.start[3] if col == 0 else 0.0)
+            out[on, 0:3] = s.start[:3] + np.outer(sig, delta[:3])
+            out[on, 3:6] = np.outer(dsig / T, delta[:3])
+            out[on, 6:9] = np.outer(ddsig / T**2, delta[:3])
             out[on, 2] += self.height * b
             out[on, 5] += self.height * db / T
             out[on, 8] += self.height * ddb / T**2
+            out[on, 9] = s.start[3] + sig * delta[3]
+            out[on, 10] = dsig / T * delta[3]
+            out[on, 11] = ddsig / T**2 * delta[3]
         return out
 
     def load_shares(self, t: float) -> np.ndarray:

@@ -44,6 +44,14 @@ static std::string status_name(pq::QPSolverOutput s) {
   }
 }
 
+// how far row i (value cx) is from the bound its multiplier z names: u − cx for z > 0, cx − l for z < 0, 0 for
+// z = 0 (the slack whose product with |z| complementarity asks to be zero)
+static double held_bound_slack(double z, double cx, double l, double u) {
+  if (z > 0.0) return u - cx;
+  if (z < 0.0) return cx - l;
+  return 0.0;
+}
+
 // ProxSuite's loops capped at about `total` inner iterations in all: max_iter outer loops of at most
 // max_iter_in + 1 inner ones each, within the settings' own caps
 static void cap_iterations(pq::Settings<double>& s, const SolverSettings& cfg, double total) {
@@ -149,7 +157,7 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
     k.cx.noalias() = C * qp->results.x;
     const double tol = settings.eps_abs;
     for (int i = 0; i < m_in; ++i)
-      if ((z[i] > 0.0 && k.cx[i] < u[i] - tol) || (z[i] < 0.0 && k.cx[i] > l[i] + tol)) z[i] = 0.0;
+      if (held_bound_slack(z[i], k.cx[i], l[i], u[i]) > tol) z[i] = 0.0;
   }
   // ProxSuite stops on the primal and dual residuals alone. From a cold start after an update it can meet
   // both at iteration 1 with multipliers of the wrong sign on rows away from their bound: a feasible point
@@ -217,10 +225,7 @@ bool ProxQP::solve(const Eigen::Ref<const RowMatrixXd>& H, const Eigen::Ref<cons
     k.cx.noalias() = C * qp->results.x;
     const auto z = qp->results.z.head(m_in);
     double gap = 0.0;
-    for (int i = 0; i < m_in; ++i) {
-      if (z[i] > 0.0) gap += z[i] * (u[i] - k.cx[i]);
-      else if (z[i] < 0.0) gap += -z[i] * (k.cx[i] - l[i]);
-    }
+    for (int i = 0; i < m_in; ++i) gap += std::abs(z[i]) * held_bound_slack(z[i], k.cx[i], l[i], u[i]);
     if (!(gap <= settings.eps_abs)) {
       ++gap_resolves;
       qp->settings.check_duality_gap = true;
